@@ -1,0 +1,10 @@
+#pragma once
+/// Umbrella header: everything a flight stack needs from dyntraj.
+
+#include "dyntraj/error.hpp"
+#include "dyntraj/minimum_derivative.hpp"
+#include "dyntraj/piecewise_polynomial.hpp"
+#include "dyntraj/polynomial.hpp"
+#include "dyntraj/state.hpp"
+#include "dyntraj/version.hpp"
+#include "dyntraj/waypoint.hpp"

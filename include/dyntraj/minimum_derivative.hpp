@@ -1,0 +1,287 @@
+#pragma once
+/// Minimum-acceleration, -jerk and -snap piecewise polynomials through waypoints, for fixed
+/// segment times, in O(n) time and memory.
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+#include <Eigen/LU>
+#include <cmath>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "dyntraj/detail/hermite.hpp"
+#include "dyntraj/error.hpp"
+#include "dyntraj/piecewise_polynomial.hpp"
+#include "dyntraj/waypoint.hpp"
+
+namespace dyntraj {
+
+/// The derivative s whose squared norm is integrated: J = Σ_axes ∫ (p^(s))² dt. Pieces have degree
+/// 2s − 1, so 2s coefficients per axis.
+enum class Minimize : int { acceleration = 2, jerk = 3, snap = 4 };
+
+[[nodiscard]] inline std::string_view to_string(Minimize m) noexcept {
+  switch (m) {
+    case Minimize::acceleration: return "acceleration";
+    case Minimize::jerk: return "jerk";
+    case Minimize::snap: return "snap";
+  }
+  return "unknown";
+}
+[[nodiscard]] inline std::optional<Minimize> minimize_from_string(std::string_view name) noexcept {
+  for (Minimize m : {Minimize::acceleration, Minimize::jerk, Minimize::snap})
+    if (name == to_string(m)) return m;
+  return std::nullopt;
+}
+/// s as an integer (2, 3 or 4).
+[[nodiscard]] constexpr int order_of(Minimize m) noexcept { return static_cast<int>(m); }
+
+struct MinimumDerivativeResult {
+  PiecewisePolynomial trajectory;     ///< through every waypoint, 2s coefficients per axis
+  double cost = 0.0;                  ///< J = Σ_axes ∫ (p^(s))² dt [m²/s^(2s−1)]
+  std::vector<double> cost_gradient;  ///< ∂J/∂T_i at the optimum, one per segment
+};
+
+/// Throws InvalidInput naming the field unless: at least two waypoints, one finite positive time
+/// per segment, every value finite, and no fixed derivative of order ≥ s.
+inline void validate_minimum_derivative_input(std::span<const Waypoint> waypoints,
+                                              std::span<const double> segment_times, Minimize minimize) {
+  const auto field = [](std::size_t i, const char* name) {
+    return "waypoints[" + std::to_string(i) + "]." + name;
+  };
+  if (waypoints.size() < 2)
+    throw InvalidInput("waypoints: need at least 2, got " + std::to_string(waypoints.size()));
+  if (segment_times.size() != waypoints.size() - 1)
+    throw InvalidInput("segment_times: need " + std::to_string(waypoints.size() - 1) +
+                       " (one per segment), got " + std::to_string(segment_times.size()));
+  for (std::size_t i = 0; i < segment_times.size(); ++i)
+    if (!std::isfinite(segment_times[i]) || segment_times[i] <= 0.0)
+      throw InvalidInput("segment_times[" + std::to_string(i) + "] must be finite and > 0, got " +
+                         std::to_string(segment_times[i]));
+  static constexpr const char* kNames[] = {"position", "velocity", "acceleration", "jerk"};
+  for (std::size_t i = 0; i < waypoints.size(); ++i) {
+    if (!waypoints[i].position.allFinite()) throw InvalidInput(field(i, "position") + " is not finite");
+    for (int k = 1; k <= 3; ++k) {
+      const Eigen::Vector3d* d = waypoints[i].fixed_derivative(k);
+      if (d == nullptr) continue;
+      if (k >= order_of(minimize))
+        throw InvalidInput(field(i, kNames[k]) + " is fixed, but minimising " +
+                           std::string(to_string(minimize)) + " allows fixing derivatives of order < " +
+                           std::to_string(order_of(minimize)) + " only");
+      if (!d->allFinite()) throw InvalidInput(field(i, kNames[k]) + " is not finite");
+    }
+  }
+}
+
+namespace detail {
+
+/// The few-constraint case: with fewer conditions c (positions plus fixed derivatives) than s, the
+/// minimum cost 0 is reached by a whole family of polynomials of degree < s. We return the unique
+/// one of lowest degree c − 1 (minimum snap, then minimum jerk, … lexicographically: two free
+/// waypoints give the straight line at constant speed).
+template <int S>
+MinimumDerivativeResult solve_low_degree(std::span<const Waypoint> waypoints, std::span<const double> T) {
+  const int n = static_cast<int>(waypoints.size());
+  std::vector<double> t(n, 0.0);
+  for (int i = 1; i < n; ++i) t[i] = t[i - 1] + T[i - 1];
+  const double total = t.back();
+  int c = 0;
+  for (const Waypoint& w : waypoints) {
+    ++c;
+    for (int k = 1; k < S; ++k) c += w.fixed_derivative(k) != nullptr;
+  }
+  // Conditions on g (coefficients in u = t/total, positions relative to the first waypoint).
+  Eigen::MatrixXd m = Eigen::MatrixXd::Zero(c, c);
+  Eigen::MatrixXd rhs(c, 3);
+  int row = 0;
+  for (int i = 0; i < n; ++i) {
+    const double u = t[i] / total;
+    for (int k = 0; k < S; ++k) {
+      const Eigen::Vector3d* d = k == 0 ? &waypoints[i].position : waypoints[i].fixed_derivative(k);
+      if (d == nullptr) continue;
+      for (int j = k; j < c; ++j) m(row, j) = kFallingFactorial[j][k] * std::pow(u, j - k);
+      rhs.row(row) = k == 0 ? (*d - waypoints[0].position).transpose().eval()
+                            : (*d * std::pow(total, k)).transpose().eval();
+      ++row;
+    }
+  }
+  const Eigen::FullPivLU<Eigen::MatrixXd> lu(m);
+  if (!lu.isInvertible())
+    throw InvalidInput("waypoints: the fixed derivatives contradict each other or do not determine a "
+                       "unique trajectory");
+  const Eigen::MatrixXd g = lu.solve(rhs);
+  constexpr int kCount = 2 * S;
+  std::vector<double> coefficients((n - 1) * 3 * kCount, 0.0);
+  for (int i = 0; i + 1 < n; ++i) {
+    const double u = t[i] / total;
+    for (int axis = 0; axis < 3; ++axis)
+      for (int k = 0; k < c; ++k) {
+        double value = 0.0;  // d^k/du^k at u_i
+        for (int j = k; j < c; ++j) value += g(j, axis) * kFallingFactorial[j][k] * std::pow(u, j - k);
+        value /= kFallingFactorial[k][k] * std::pow(total, k);  // τ-coefficient: p^(k)(t_i) / k!
+        coefficients[(i * 3 + axis) * kCount + k] = value + (k == 0 ? waypoints[0].position[axis] : 0.0);
+      }
+  }
+  return {PiecewisePolynomial(std::vector<double>(T.begin(), T.end()), kCount, std::move(coefficients)),
+          0.0, std::vector<double>(n - 1, 0.0)};
+}
+
+/// The banded solve. Unknowns: derivatives 1..s−1 at each waypoint (m = s−1 per waypoint, all three
+/// axes share the matrix). Each segment couples only its two waypoints, so the normal equations
+/// ∂J/∂x = 0 are block tridiagonal, symmetric positive definite: one block-Cholesky sweep.
+/// A fixed derivative keeps its row as the identity equation x = value, its column moved to the
+/// right-hand side, so the block size stays m and the matrix stays SPD.
+template <int S>
+MinimumDerivativeResult solve_banded(std::span<const Waypoint> waypoints, std::span<const double> T) {
+  constexpr int m = S - 1;
+  constexpr int kCount = 2 * S;
+  using Block = Eigen::Matrix<double, m, m>;
+  using Rhs = Eigen::Matrix<double, m, 3>;
+  using SegmentMatrix = typename HermiteTables<S>::Matrix;
+  const SegmentMatrix& q1 = hermite_tables<S>().cost;
+  const SegmentMatrix& a1 = hermite_tables<S>().coefficient_map;
+  const int n = static_cast<int>(waypoints.size());
+
+  // Q(T)_jl = Q_jl · T^{k(j)+k(l)+1−2s}: the segment's cost matrix in unscaled end values.
+  const auto segment_cost_matrix = [&](double duration) {
+    Eigen::Matrix<double, 2 * S - 1, 1> inverse_power;  // inverse_power[e] = T^{-e}
+    inverse_power[0] = 1.0;
+    for (int e = 1; e < 2 * S - 1; ++e) inverse_power[e] = inverse_power[e - 1] / duration;
+    const double base = inverse_power[2 * S - 2] / duration;  // T^{1−2s}
+    SegmentMatrix q;
+    for (int j = 0; j < kCount; ++j)
+      for (int l = 0; l < kCount; ++l) {
+        const int e = 2 * S - 1 - (j % S) - (l % S);  // −exponent, 1..2s−1
+        q(j, l) = q1(j, l) * (e == 2 * S - 1 ? base : inverse_power[e]);
+      }
+    return q;
+  };
+
+  std::vector<Block> diagonal(n, Block::Zero());
+  std::vector<Block> upper(n - 1);  // upper[i] = A_{i,i+1}
+  std::vector<Rhs> rhs(n, Rhs::Zero());
+  for (int i = 0; i + 1 < n; ++i) {
+    const SegmentMatrix q = segment_cost_matrix(T[i]);
+    // Translation invariance (a constant has zero cost) lets the position columns act on Δp only,
+    // which keeps 1e4 m coordinates from costing digits.
+    const Eigen::RowVector3d dp = (waypoints[i + 1].position - waypoints[i].position).transpose();
+    diagonal[i] += q.template block<m, m>(1, 1);
+    diagonal[i + 1] += q.template block<m, m>(S + 1, S + 1);
+    upper[i] = q.template block<m, m>(1, S + 1);
+    rhs[i] -= q.template block<m, 1>(1, S) * dp;
+    rhs[i + 1] -= q.template block<m, 1>(S + 1, S) * dp;
+  }
+  for (int i = 0; i < n; ++i)
+    for (int k = 1; k < S; ++k) {
+      const Eigen::Vector3d* v = waypoints[i].fixed_derivative(k);
+      if (v == nullptr) continue;
+      const Eigen::RowVector3d value = v->transpose();
+      const int r = k - 1;
+      rhs[i] -= diagonal[i].col(r) * value;
+      if (i > 0) rhs[i - 1] -= upper[i - 1].col(r) * value;
+      if (i + 1 < n) rhs[i + 1] -= upper[i].row(r).transpose() * value;
+      diagonal[i].row(r).setZero();
+      diagonal[i].col(r).setZero();
+      diagonal[i](r, r) = 1.0;
+      if (i > 0) upper[i - 1].col(r).setZero();
+      if (i + 1 < n) upper[i].row(r).setZero();
+      rhs[i].row(r) = value;
+    }
+
+  // Forward sweep: D'_i = A_ii − A_{i−1,i}ᵀ D'^{-1}_{i−1} A_{i−1,i}, same on the right-hand side.
+  std::vector<Eigen::LLT<Block>> factor(n);
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Matrix<double, m, 1> before = diagonal[i].diagonal();
+    if (i > 0) {
+      diagonal[i] -= upper[i - 1].transpose() * factor[i - 1].solve(upper[i - 1]);
+      rhs[i] -= upper[i - 1].transpose() * factor[i - 1].solve(rhs[i - 1]);
+    }
+    factor[i].compute(diagonal[i]);
+    // A pivot that lost all but 1e-12 of its diagonal means the constraints leave a zero-cost
+    // direction (a Birkhoff-singular configuration): the minimiser is not unique.
+    bool degenerate = factor[i].info() != Eigen::Success;
+    for (int k = 0; k < m && !degenerate; ++k) {
+      const double l = factor[i].matrixL()(k, k);
+      degenerate = !(l * l > 1e-12 * before[k]);
+    }
+    if (degenerate)
+      throw InvalidInput("waypoints: the constraints around waypoint " + std::to_string(i) +
+                         " do not determine a unique minimum-derivative trajectory; fix or free a "
+                         "derivative there");
+  }
+  std::vector<Rhs> x(n);
+  x[n - 1] = factor[n - 1].solve(rhs[n - 1]);
+  for (int i = n - 2; i >= 0; --i) x[i] = factor[i].solve(rhs[i] - upper[i] * x[i + 1]);
+
+  MinimumDerivativeResult result;
+  result.cost_gradient.assign(n - 1, 0.0);
+  std::vector<double> coefficients((n - 1) * 3 * kCount);
+  for (int i = 0; i + 1 < n; ++i) {
+    const double duration = T[i];
+    double power[kCount];  // T^j
+    power[0] = 1.0;
+    for (int j = 1; j < kCount; ++j) power[j] = power[j - 1] * duration;
+    Eigen::Matrix<double, kCount, 3> z;  // scaled end values, positions relative to waypoint i
+    z.row(0).setZero();
+    z.row(S) = (waypoints[i + 1].position - waypoints[i].position).transpose();
+    for (int k = 1; k < S; ++k) {
+      z.row(k) = x[i].row(k - 1) * power[k];
+      z.row(S + k) = x[i + 1].row(k - 1) * power[k];
+    }
+    const Eigen::Matrix<double, kCount, 3> a = a1 * z;
+    for (int axis = 0; axis < 3; ++axis) {
+      double* c = coefficients.data() + (i * 3 + axis) * kCount;
+      c[0] = waypoints[i].position[axis];
+      for (int j = 1; j < kCount; ++j) c[j] = a(j, axis) / power[j];
+    }
+    const double scale = 1.0 / (power[kCount - 1] * duration);  // T^{−2s}
+    double cost = 0.0, slope = 0.0;
+    for (int j = 0; j < kCount; ++j)
+      for (int l = 0; l < kCount; ++l) {
+        const double term = q1(j, l) * z.row(j).dot(z.row(l));
+        cost += term;
+        slope += (j % S + l % S + 1 - 2 * S) * term;
+      }
+    result.cost += cost * scale * duration;
+    result.cost_gradient[i] = slope * scale;
+  }
+  result.trajectory =
+      PiecewisePolynomial(std::vector<double>(T.begin(), T.end()), kCount, std::move(coefficients));
+  return result;
+}
+
+template <int S>
+MinimumDerivativeResult solve(std::span<const Waypoint> waypoints, std::span<const double> T) {
+  int conditions = 0;
+  for (const Waypoint& w : waypoints) {
+    ++conditions;
+    for (int k = 1; k < S; ++k) conditions += w.fixed_derivative(k) != nullptr;
+  }
+  return conditions < S ? solve_low_degree<S>(waypoints, T) : solve_banded<S>(waypoints, T);
+}
+
+}  // namespace detail
+
+/// Minimises J = Σ_axes ∫_0^{ΣT} (p^(s)(t))² dt over piecewise polynomials of degree 2s − 1 that pass
+/// every waypoint's position at t_i = T_0 + … + T_{i−1} and meet every fixed derivative there.
+/// Free derivatives (the two ends included) take their natural, optimal values, which makes the
+/// result C^{2s−2} at every waypoint where only the position is fixed. O(n) time and memory.
+///
+/// Throws InvalidInput naming the field for bad input (see validate_minimum_derivative_input) and
+/// when the constraints do not determine a unique optimum.
+[[nodiscard]] inline MinimumDerivativeResult solve_minimum_derivative(std::span<const Waypoint> waypoints,
+                                                                      std::span<const double> segment_times,
+                                                                      Minimize minimize = Minimize::snap) {
+  validate_minimum_derivative_input(waypoints, segment_times, minimize);
+  switch (minimize) {
+    case Minimize::acceleration: return detail::solve<2>(waypoints, segment_times);
+    case Minimize::jerk: return detail::solve<3>(waypoints, segment_times);
+    case Minimize::snap: break;
+  }
+  return detail::solve<4>(waypoints, segment_times);
+}
+
+}  // namespace dyntraj

@@ -1,0 +1,157 @@
+#pragma once
+/// A 3-D piecewise polynomial trajectory: the base trajectory every other part builds on.
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "dyntraj/error.hpp"
+#include "dyntraj/polynomial.hpp"
+#include "dyntraj/state.hpp"
+
+namespace dyntraj {
+
+/// Segments i = 0..n−1 of durations T_i > 0 placed end to end from t = 0. On segment i each axis is
+/// a polynomial in local time τ = t − t_i ∈ [0, T_i], coefficients in ascending powers of τ.
+///
+/// Outside [0, duration] the trajectory is clamped: before 0 it returns the start state (all
+/// derivatives at t = 0), after the end the final position with zero derivatives, so a controller
+/// holding on past the end is told to stop. A NaN time counts as "before the start".
+///
+/// Invariant: breakpoints strictly increasing and finite; coefficients finite.
+/// Thread-safety: an immutable value; const calls may run concurrently. `evaluate` is noexcept and
+/// does not allocate.
+class PiecewisePolynomial {
+ public:
+  /// Coefficient counts above this are refused (degree 15: far above the solver's 7).
+  static constexpr int kMaxCoefficients = 16;
+  /// Highest derivative order `evaluate(t, order)` supports.
+  static constexpr int kMaxDerivative = 7;
+
+  /// An empty trajectory: duration 0, evaluates to the zero state.
+  PiecewisePolynomial() = default;
+
+  /// `coefficients[(i·3 + axis)·coefficient_count + j]` is c_j of axis `axis` on segment i.
+  /// Throws InvalidInput naming the bad field if a duration is not finite and positive, the
+  /// coefficient count is outside 1..16, the vector has the wrong size or holds a non-finite value.
+  PiecewisePolynomial(const std::vector<double>& segment_durations, int coefficient_count,
+                      std::vector<double> coefficients)
+      : coefficient_count_(coefficient_count), coefficients_(std::move(coefficients)) {
+    if (segment_durations.empty()) throw InvalidInput("segment_durations is empty");
+    if (coefficient_count < 1 || coefficient_count > kMaxCoefficients)
+      throw InvalidInput("coefficient_count must be in 1..16, got " +
+                         std::to_string(coefficient_count));
+    const std::size_t expected = segment_durations.size() * 3 * coefficient_count;
+    if (coefficients_.size() != expected)
+      throw InvalidInput("coefficients has " + std::to_string(coefficients_.size()) +
+                         " values, expected " + std::to_string(expected));
+    breakpoints_.resize(segment_durations.size() + 1);
+    breakpoints_[0] = 0.0;
+    for (std::size_t i = 0; i < segment_durations.size(); ++i) {
+      const double T = segment_durations[i];
+      if (!std::isfinite(T) || T <= 0.0)
+        throw InvalidInput("segment_durations[" + std::to_string(i) +
+                           "] must be finite and > 0, got " + std::to_string(T));
+      breakpoints_[i + 1] = breakpoints_[i] + T;
+    }
+    for (std::size_t k = 0; k < coefficients_.size(); ++k)
+      if (!std::isfinite(coefficients_[k]))
+        throw InvalidInput("coefficients[" + std::to_string(k) + "] is not finite");
+  }
+
+  [[nodiscard]] bool empty() const noexcept { return breakpoints_.size() < 2; }
+  [[nodiscard]] int segment_count() const noexcept {
+    return empty() ? 0 : static_cast<int>(breakpoints_.size()) - 1;
+  }
+  [[nodiscard]] int coefficient_count() const noexcept { return coefficient_count_; }
+  /// Total duration Σ T_i [s].
+  [[nodiscard]] double duration() const noexcept { return empty() ? 0.0 : breakpoints_.back(); }
+  /// Global start time t_i of segment i [s].
+  [[nodiscard]] double segment_start(int i) const noexcept { return breakpoints_[i]; }
+  /// T_i [s].
+  [[nodiscard]] double segment_duration(int i) const noexcept {
+    return breakpoints_[i + 1] - breakpoints_[i];
+  }
+  [[nodiscard]] std::vector<double> segment_durations() const {
+    std::vector<double> T(segment_count());
+    for (int i = 0; i < segment_count(); ++i) T[i] = segment_duration(i);
+    return T;
+  }
+  /// Pointer to the coefficient_count() ascending coefficients of one axis on one segment.
+  [[nodiscard]] const double* coefficients(int segment, int axis) const noexcept {
+    return coefficients_.data() + (segment * 3 + axis) * coefficient_count_;
+  }
+  [[nodiscard]] const std::vector<double>& coefficients() const noexcept { return coefficients_; }
+  [[nodiscard]] Polynomial polynomial(int segment, int axis) const {
+    const double* c = coefficients(segment, axis);
+    return Polynomial(std::vector<double>(c, c + coefficient_count_));
+  }
+
+  /// Index of the segment holding global time t (clamped to the first and last segment).
+  [[nodiscard]] int segment_index(double t) const noexcept {
+    const auto it = std::upper_bound(breakpoints_.begin() + 1, breakpoints_.end() - 1, t);
+    return static_cast<int>(it - (breakpoints_.begin() + 1));
+  }
+
+  /// Derivative `order` (0..7) of the position at global time t, clamped as described above.
+  [[nodiscard]] Eigen::Vector3d evaluate(double t, int order) const noexcept {
+    Eigen::Vector3d r = Eigen::Vector3d::Zero();
+    if (empty() || order < 0 || order > kMaxDerivative) return r;
+    if (t > duration() && order > 0) return r;
+    const auto [i, tau] = locate(t);
+    for (int axis = 0; axis < 3; ++axis)
+      r[axis] = detail::horner(coefficients(i, axis), coefficient_count_, tau, order);
+    return r;
+  }
+
+  /// Position, velocity, acceleration, jerk and snap at global time t, clamped as described above.
+  [[nodiscard]] State evaluate(double t) const noexcept {
+    State s;
+    if (empty()) return s;
+    const auto [i, tau] = locate(t);
+    const int orders = t > duration() ? 1 : 5;
+    for (int axis = 0; axis < 3; ++axis) {
+      const double* c = coefficients(i, axis);
+      for (int k = 0; k < orders; ++k) s.derivative(k)[axis] = detail::horner(c, coefficient_count_, tau, k);
+    }
+    return s;
+  }
+
+  /// The piecewise polynomial of the derivative of the given order (same segments).
+  [[nodiscard]] PiecewisePolynomial derivative(int order) const {
+    if (empty() || order <= 0) return *this;
+    const int count = std::max(1, coefficient_count_ - order);
+    std::vector<double> d(segment_count() * 3 * count, 0.0);
+    for (int i = 0; i < segment_count(); ++i)
+      for (int axis = 0; axis < 3; ++axis)
+        for (int j = order; j < coefficient_count_; ++j)
+          d[(i * 3 + axis) * count + (j - order)] =
+              coefficients(i, axis)[j] * detail::kFallingFactorial[j][order];
+    return PiecewisePolynomial(segment_durations(), count, std::move(d));
+  }
+
+ private:
+  struct Location {
+    int segment;
+    double tau;
+  };
+  /// Segment and local time for global t, clamped into [0, duration]; NaN maps to 0.
+  [[nodiscard]] Location locate(double t) const noexcept {
+    if (!(t > 0.0)) return {0, 0.0};
+    if (t >= duration()) {
+      const int last = segment_count() - 1;
+      return {last, segment_duration(last)};
+    }
+    const int i = segment_index(t);
+    return {i, t - breakpoints_[i]};
+  }
+
+  std::vector<double> breakpoints_;  ///< t_0 = 0 < t_1 < … < t_n = duration [s]
+  int coefficient_count_ = 0;
+  std::vector<double> coefficients_;
+};
+
+}  // namespace dyntraj
