@@ -1,1 +1,17 @@
+# Google Benchmark programs (Debian: libbenchmark-dev). Every benchmarks/bench_*.cpp is one
+# executable; scripts/bench.sh builds them in Release and prints one Markdown table for all.
+find_package(benchmark REQUIRED)
 
+file(GLOB DYNTRAJ_BENCHMARK_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
+foreach(source ${DYNTRAJ_BENCHMARK_SOURCES})
+  get_filename_component(name ${source} NAME_WE)
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE dyntraj::dyntraj benchmark::benchmark_main)
+  # Figures are only meaningful optimised: Release flags whatever the build type (a later -O3
+  # overrides the configuration's level), Eigen's assertions off. No -march=native, so numbers
+  # and binaries stay portable across machines.
+  if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+    target_compile_options(${name} PRIVATE -O3)
+  endif()
+  target_compile_definitions(${name} PRIVATE NDEBUG)
+endforeach()

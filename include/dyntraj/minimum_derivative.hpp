@@ -2,7 +2,6 @@
 /// Minimum-acceleration, -jerk and -snap piecewise polynomials through waypoints, for fixed
 /// segment times, in O(n) time and memory.
 
-#include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <Eigen/LU>
 #include <cmath>
@@ -13,6 +12,7 @@
 #include <vector>
 
 #include "dyntraj/detail/hermite.hpp"
+#include "dyntraj/detail/minimum_derivative_system.hpp"
 #include "dyntraj/error.hpp"
 #include "dyntraj/piecewise_polynomial.hpp"
 #include "dyntraj/waypoint.hpp"
@@ -129,127 +129,17 @@ MinimumDerivativeResult solve_low_degree(std::span<const Waypoint> waypoints, st
           0.0, std::vector<double>(n - 1, 0.0)};
 }
 
-/// The banded solve. Unknowns: derivatives 1..s−1 at each waypoint (m = s−1 per waypoint, all three
-/// axes share the matrix). Each segment couples only its two waypoints, so the normal equations
-/// ∂J/∂x = 0 are block tridiagonal, symmetric positive definite: one block-Cholesky sweep.
-/// A fixed derivative keeps its row as the identity equation x = value, its column moved to the
-/// right-hand side, so the block size stays m and the matrix stays SPD.
+/// The banded O(n) solve (see MinimumDerivativeSystem).
 template <int S>
 MinimumDerivativeResult solve_banded(std::span<const Waypoint> waypoints, std::span<const double> T) {
-  constexpr int m = S - 1;
-  constexpr int kCount = 2 * S;
-  using Block = Eigen::Matrix<double, m, m>;
-  using Rhs = Eigen::Matrix<double, m, 3>;
-  using SegmentMatrix = typename HermiteTables<S>::Matrix;
-  const SegmentMatrix& q1 = hermite_tables<S>().cost;
-  const SegmentMatrix& a1 = hermite_tables<S>().coefficient_map;
-  const int n = static_cast<int>(waypoints.size());
-
-  // Q(T)_jl = Q_jl · T^{k(j)+k(l)+1−2s}: the segment's cost matrix in unscaled end values.
-  const auto segment_cost_matrix = [&](double duration) {
-    Eigen::Matrix<double, 2 * S - 1, 1> inverse_power;  // inverse_power[e] = T^{-e}
-    inverse_power[0] = 1.0;
-    for (int e = 1; e < 2 * S - 1; ++e) inverse_power[e] = inverse_power[e - 1] / duration;
-    const double base = inverse_power[2 * S - 2] / duration;  // T^{1−2s}
-    SegmentMatrix q;
-    for (int j = 0; j < kCount; ++j)
-      for (int l = 0; l < kCount; ++l) {
-        const int e = 2 * S - 1 - (j % S) - (l % S);  // −exponent, 1..2s−1
-        q(j, l) = q1(j, l) * (e == 2 * S - 1 ? base : inverse_power[e]);
-      }
-    return q;
-  };
-
-  std::vector<Block> diagonal(n, Block::Zero());
-  std::vector<Block> upper(n - 1);  // upper[i] = A_{i,i+1}
-  std::vector<Rhs> rhs(n, Rhs::Zero());
-  for (int i = 0; i + 1 < n; ++i) {
-    const SegmentMatrix q = segment_cost_matrix(T[i]);
-    // Translation invariance (a constant has zero cost) lets the position columns act on Δp only,
-    // which keeps 1e4 m coordinates from costing digits.
-    const Eigen::RowVector3d dp = (waypoints[i + 1].position - waypoints[i].position).transpose();
-    diagonal[i] += q.template block<m, m>(1, 1);
-    diagonal[i + 1] += q.template block<m, m>(S + 1, S + 1);
-    upper[i] = q.template block<m, m>(1, S + 1);
-    rhs[i] -= q.template block<m, 1>(1, S) * dp;
-    rhs[i + 1] -= q.template block<m, 1>(S + 1, S) * dp;
-  }
-  for (int i = 0; i < n; ++i)
-    for (int k = 1; k < S; ++k) {
-      const Eigen::Vector3d* v = waypoints[i].fixed_derivative(k);
-      if (v == nullptr) continue;
-      const Eigen::RowVector3d value = v->transpose();
-      const int r = k - 1;
-      rhs[i] -= diagonal[i].col(r) * value;
-      if (i > 0) rhs[i - 1] -= upper[i - 1].col(r) * value;
-      if (i + 1 < n) rhs[i + 1] -= upper[i].row(r).transpose() * value;
-      diagonal[i].row(r).setZero();
-      diagonal[i].col(r).setZero();
-      diagonal[i](r, r) = 1.0;
-      if (i > 0) upper[i - 1].col(r).setZero();
-      if (i + 1 < n) upper[i].row(r).setZero();
-      rhs[i].row(r) = value;
-    }
-
-  // Forward sweep: D'_i = A_ii − A_{i−1,i}ᵀ D'^{-1}_{i−1} A_{i−1,i}, same on the right-hand side.
-  std::vector<Eigen::LLT<Block>> factor(n);
-  for (int i = 0; i < n; ++i) {
-    const Eigen::Matrix<double, m, 1> before = diagonal[i].diagonal();
-    if (i > 0) {
-      diagonal[i] -= upper[i - 1].transpose() * factor[i - 1].solve(upper[i - 1]);
-      rhs[i] -= upper[i - 1].transpose() * factor[i - 1].solve(rhs[i - 1]);
-    }
-    factor[i].compute(diagonal[i]);
-    // A pivot that lost all but 1e-12 of its diagonal means the constraints leave a zero-cost
-    // direction (a Birkhoff-singular configuration): the minimiser is not unique.
-    bool degenerate = factor[i].info() != Eigen::Success;
-    for (int k = 0; k < m && !degenerate; ++k) {
-      const double l = factor[i].matrixL()(k, k);
-      degenerate = !(l * l > 1e-12 * before[k]);
-    }
-    if (degenerate)
-      throw InvalidInput("waypoints: the constraints around waypoint " + std::to_string(i) +
-                         " do not determine a unique minimum-derivative trajectory; fix or free a "
-                         "derivative there");
-  }
-  std::vector<Rhs> x(n);
-  x[n - 1] = factor[n - 1].solve(rhs[n - 1]);
-  for (int i = n - 2; i >= 0; --i) x[i] = factor[i].solve(rhs[i] - upper[i] * x[i + 1]);
-
+  MinimumDerivativeSystem<S> system;
+  system.set_waypoints(waypoints);
+  system.solve(T);
   MinimumDerivativeResult result;
-  result.cost_gradient.assign(n - 1, 0.0);
-  std::vector<double> coefficients((n - 1) * 3 * kCount);
-  for (int i = 0; i + 1 < n; ++i) {
-    const double duration = T[i];
-    double power[kCount];  // T^j
-    power[0] = 1.0;
-    for (int j = 1; j < kCount; ++j) power[j] = power[j - 1] * duration;
-    Eigen::Matrix<double, kCount, 3> z;  // scaled end values, positions relative to waypoint i
-    z.row(0).setZero();
-    z.row(S) = (waypoints[i + 1].position - waypoints[i].position).transpose();
-    for (int k = 1; k < S; ++k) {
-      z.row(k) = x[i].row(k - 1) * power[k];
-      z.row(S + k) = x[i + 1].row(k - 1) * power[k];
-    }
-    const Eigen::Matrix<double, kCount, 3> a = a1 * z;
-    for (int axis = 0; axis < 3; ++axis) {
-      double* c = coefficients.data() + (i * 3 + axis) * kCount;
-      c[0] = waypoints[i].position[axis];
-      for (int j = 1; j < kCount; ++j) c[j] = a(j, axis) / power[j];
-    }
-    const double scale = 1.0 / (power[kCount - 1] * duration);  // T^{−2s}
-    double cost = 0.0, slope = 0.0;
-    for (int j = 0; j < kCount; ++j)
-      for (int l = 0; l < kCount; ++l) {
-        const double term = q1(j, l) * z.row(j).dot(z.row(l));
-        cost += term;
-        slope += (j % S + l % S + 1 - 2 * S) * term;
-      }
-    result.cost += cost * scale * duration;
-    result.cost_gradient[i] = slope * scale;
-  }
-  result.trajectory =
-      PiecewisePolynomial(std::vector<double>(T.begin(), T.end()), kCount, std::move(coefficients));
+  result.cost = system.cost();
+  result.cost_gradient.resize(T.size());
+  system.cost_gradient(result.cost_gradient);
+  result.trajectory = system.trajectory();
   return result;
 }
 

@@ -11,13 +11,14 @@ namespace dyntraj {
 
 namespace detail {
 
-/// Falling factorials j!/(j−k)! for j < 16, k < 8 (0 where k > j): the factor a derivative of
-/// order k puts on τ^j.
+/// Falling factorials j!/(j−k)! for j, k < 16 (0 where k > j): the factor a derivative of order k
+/// puts on τ^j. k runs as far as j so that any derivative of a degree-15 polynomial has its factor
+/// (PiecewisePolynomial::derivative(k) takes k up to the coefficient count).
 inline constexpr auto kFallingFactorial = [] {
-  std::array<std::array<double, 8>, 16> f{};
+  std::array<std::array<double, 16>, 16> f{};
   for (int j = 0; j < 16; ++j) {
     double v = 1.0;
-    for (int k = 0; k < 8; ++k) {
+    for (int k = 0; k < 16; ++k) {
       f[j][k] = k <= j ? v : 0.0;
       v *= static_cast<double>(j - k);
     }
@@ -25,7 +26,7 @@ inline constexpr auto kFallingFactorial = [] {
   return f;
 }();
 
-/// k-th derivative at x of Σ_{j<count} c[j] x^j, by Horner's rule. Needs count ≤ 16 and k < 8.
+/// k-th derivative at x of Σ_{j<count} c[j] x^j, by Horner's rule. Needs count ≤ 16 and k < 16.
 [[nodiscard]] inline double horner(const double* c, int count, double x, int k) noexcept {
   double r = 0.0;
   for (int j = count - 1; j >= k; --j) r = r * x + c[j] * kFallingFactorial[j][k];

@@ -22,6 +22,7 @@ struct HermiteTables {
   using Matrix = Eigen::Matrix<double, kSize, kSize>;
   Matrix coefficient_map;  ///< A: scaled end values → coefficients in u
   Matrix cost;             ///< Q: scaled end values → ∫_0^1 (q^(s))² du
+  Matrix cost_exponent;    ///< k(j) + k(l) + 1 − 2s: Q(T)_jl ∝ T^{cost_exponent_jl}
 
   HermiteTables() {
     Matrix end_values = Matrix::Zero();  // M: coefficients in u → scaled end values
@@ -37,6 +38,8 @@ struct HermiteTables {
         h(j, l) = kFallingFactorial[j][S] * kFallingFactorial[l][S] / static_cast<double>(j + l - 2 * S + 1);
     const Matrix q = coefficient_map.transpose() * h * coefficient_map;
     cost = 0.5 * (q + q.transpose());
+    for (int j = 0; j < kSize; ++j)
+      for (int l = 0; l < kSize; ++l) cost_exponent(j, l) = j % S + l % S + 1 - 2 * S;
   }
 };
 

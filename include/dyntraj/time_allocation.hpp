@@ -1,0 +1,75 @@
+#pragma once
+/// Base trajectory generation: segment times chosen under speed and acceleration limits.
+
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "dyntraj/feasibility.hpp"
+#include "dyntraj/minimum_derivative.hpp"
+#include "dyntraj/piecewise_polynomial.hpp"
+#include "dyntraj/waypoint.hpp"
+
+namespace dyntraj {
+
+struct TimeAllocationOptions {
+  DynamicLimits limits;                ///< v_max, a_max (required, > 0), optional j_max
+  Minimize minimize = Minimize::snap;  ///< the derivative whose squared integral J is minimised
+  /// ρ in  J(T)/J(T₀) + ρ·ΣT/ΣT₀ (T₀: the limit-scaled initial guess). Dimensionless: ρ above 2s − 1
+  /// pushes every segment against the limits (fast), small ρ gives slower, smoother trajectories.
+  double time_weight = 100.0;
+  /// Fix zero velocity, acceleration (and jerk, below s) at the first and last waypoint wherever the
+  /// waypoint does not give them. The start state of a moving vehicle goes in waypoints.front().
+  bool rest_to_rest = true;
+  /// Per segment: a value > 0 keeps T_i fixed (e.g. stitching segments), 0 leaves it free.
+  /// Empty: every segment is free.
+  std::vector<double> fixed_segment_times;
+  /// Objective evaluations allowed to the optimiser (each O(n)). 60 keeps 26 waypoints near a
+  /// millisecond; the duration then lies within ~10 % of the converged optimum (README).
+  int max_evaluations = 60;
+  double max_wall_time = 0.0;  ///< [s] time budget of the optimiser, 0 = none
+};
+
+enum class AllocationStatus {
+  converged,         ///< the optimiser met its tolerances
+  evaluation_limit,  ///< stopped at max_evaluations; best trajectory returned
+  time_limit,        ///< stopped at max_wall_time; best trajectory returned
+  optimizer_failed,  ///< NLopt gave up (roundoff, failure); best trajectory returned
+  infeasible,        ///< no trajectory meets the limits (e.g. a fixed speed above v_max): none returned
+};
+[[nodiscard]] std::string_view to_string(AllocationStatus status) noexcept;
+
+struct TimeAllocationResult {
+  AllocationStatus status = AllocationStatus::infeasible;
+  std::string message;              ///< why it stopped, in words
+  PiecewisePolynomial trajectory;   ///< respects every limit (empty when infeasible)
+  std::vector<double> segment_times;  ///< [s]
+  double duration = 0.0;            ///< [s]
+  double cost = 0.0;                ///< J of the returned trajectory
+  double max_speed = 0.0;           ///< exact max ‖v‖ [m/s]
+  double max_acceleration = 0.0;    ///< exact max ‖a‖ [m/s²]
+  double max_jerk = 0.0;            ///< exact max ‖j‖ [m/s³]
+  int evaluations = 0;              ///< objective evaluations used
+  double time_scale = 1.0;          ///< final stretch of the free segments that enforced the limits
+  double wall_time = 0.0;           ///< [s] whole call
+
+  /// True when a trajectory was returned (every status but infeasible).
+  [[nodiscard]] bool ok() const noexcept { return status != AllocationStatus::infeasible; }
+};
+
+/// Chooses segment times for the waypoints and solves the minimum-derivative problem:
+/// 1. initial guess from distances and limits (trapezoidal speed profile over the path), stretched
+///    so the limits hold;
+/// 2. NLopt L-BFGS over log T of J/J₀ + ρ·ΣT/ΣT₀ + penalty on ‖v‖, ‖a‖ (‖j‖) above the limits at
+///    fixed sample points, with the exact gradient (envelope theorem for J, one adjoint solve for
+///    the penalty), O(n) per evaluation;
+/// 3. the free segments are stretched until the exact maxima (feasibility.hpp) meet every limit.
+/// Whatever the optimiser does, a returned trajectory respects the limits.
+///
+/// Throws InvalidInput naming the field for malformed input (fewer than 2 waypoints, non-finite
+/// values, limits not > 0, a fixed derivative of order ≥ s, wrong fixed_segment_times size).
+[[nodiscard]] TimeAllocationResult allocate_times(std::span<const Waypoint> waypoints,
+                                                  const TimeAllocationOptions& options);
+
+}  // namespace dyntraj

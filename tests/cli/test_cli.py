@@ -1,0 +1,369 @@
+#!/usr/bin/env python3
+"""Tests of `dyntraj solve` through the real binary: the command-line contract in DESIGN.md,
+kept inside the repository so a clean clone can run them (ctest -L cli).
+
+usage: test_cli.py PATH/TO/dyntraj REPO_ROOT
+"""
+import copy
+import json
+import math
+import subprocess
+import sys
+import tempfile
+import unittest
+from pathlib import Path
+
+EXE = None
+ROOT = None
+
+BASE = {
+    "minimize": "snap",
+    "waypoints": [
+        {"id": 0, "position": [0, 0, 1], "velocity": [0, 0, 0], "acceleration": [0, 0, 0], "jerk": [0, 0, 0]},
+        {"id": 1, "position": [4, 2, 1]},
+        {"id": 2, "position": [8, 0, 2], "velocity": [0, 0, 0]},
+    ],
+    "segment_times": [2.0, 1.5],
+    "limits": {"velocity": 5.0, "acceleration": 8.0},
+    "samples": {"per_segment": 11},
+}
+KEYS = ["status", "segment_times", "duration", "cost", "max_speed", "max_acceleration",
+        "coefficients", "samples", "solve_time_us"]
+SAMPLE_KEYS = ["t", "segment", "position", "velocity", "acceleration", "jerk", "snap"]
+
+
+def problem(**changes):
+    """BASE with top-level keys replaced; a value of None removes the key."""
+    p = copy.deepcopy(BASE)
+    for key, value in changes.items():
+        if value is None:
+            p.pop(key, None)
+        else:
+            p[key] = value
+    return p
+
+
+def run(args, stdin=b""):
+    p = subprocess.run([EXE] + args, input=stdin, capture_output=True, timeout=120)
+    return p.returncode, p.stdout.decode(), p.stderr.decode()
+
+
+def run_text(text):
+    return run(["solve", "-"], text.encode())
+
+
+def solve(payload, args=("solve", "-")):
+    return run(list(args), json.dumps(payload).encode())
+
+
+class BadInput(unittest.TestCase):
+    """Every bad input: exit status 2, nothing on stdout, one stderr line naming the field."""
+
+    def expect_error(self, result, *fields):
+        code, out, err = result
+        self.assertEqual(code, 2, f"exit {code}, stderr {err!r}")
+        self.assertEqual(out, "", "nothing may be printed on stdout on failure")
+        lines = err.splitlines()
+        self.assertEqual(len(lines), 1, f"stderr must be exactly one line, got {err!r}")
+        for field in fields:
+            self.assertIn(field, lines[0])
+
+    def test_one_waypoint(self):
+        self.expect_error(solve(problem(waypoints=[{"position": [0, 0, 0]}], segment_times=[])), "waypoints")
+
+    def test_negative_time(self):
+        self.expect_error(solve(problem(segment_times=[2.0, -1.0])), "segment_times[1]")
+
+    def test_zero_time(self):
+        self.expect_error(solve(problem(segment_times=[0.0, 1.5])), "segment_times[0]")
+
+    def test_wrong_count_of_times(self):
+        self.expect_error(solve(problem(segment_times=[2.0])), "segment_times")
+        self.expect_error(solve(problem(segment_times=[2.0, 1.0, 1.0])), "segment_times")
+
+    def test_two_component_position(self):
+        p = problem(waypoints=[{"position": [0, 0]}, {"position": [1, 1, 1]}], segment_times=[1.0])
+        self.expect_error(solve(p), "waypoints[0].position", "3 numbers")
+
+    def test_position_not_an_array(self):
+        p = problem(waypoints=[{"position": 1}, {"position": [1, 1, 1]}], segment_times=[1.0])
+        self.expect_error(solve(p), "waypoints[0].position")
+
+    def test_missing_position(self):
+        p = problem(waypoints=[{"position": [0, 0, 0]}, {"id": 4}], segment_times=[1.0])
+        self.expect_error(solve(p), "waypoints[1].position")
+
+    def test_string_in_place_of_number(self):
+        self.expect_error(solve(problem(segment_times=["two", 1.5])), "segment_times[0]", "number")
+        p = problem()
+        p["waypoints"][1]["position"][2] = "1"
+        self.expect_error(solve(p), "waypoints[1].position[2]")
+        p = problem()
+        p["limits"]["velocity"] = "fast"
+        self.expect_error(solve(p), "limits.velocity")
+
+    def test_wrong_container_type(self):
+        self.expect_error(solve(problem(waypoints={"position": [0, 0, 0]})), "waypoints")
+        self.expect_error(solve(problem(segment_times=2.0)), "segment_times")
+        self.expect_error(solve([1, 2, 3]), "input")
+
+    def test_unknown_key(self):
+        self.expect_error(solve(problem(segmenttimes=[1, 1])), "segmenttimes")
+        p = problem()
+        p["waypoints"][1]["velocty"] = [0, 0, 0]
+        self.expect_error(solve(p), "waypoints[1].velocty")
+        self.expect_error(solve(problem(samples={"step": 0.1})), "samples.step")
+        self.expect_error(solve(problem(limits={"velocity": 1, "acceleration": 1, "snap": 1})), "limits.snap")
+
+    def test_duplicate_key(self):
+        text = ('{"waypoints": [{"position": [0, 0, 0]}, {"position": [1, 1, 1], "position": [2, 2, 2]}],'
+                ' "segment_times": [1]}')
+        self.expect_error(run_text(text), "waypoints[1].position")
+
+    def test_snap_fixed_while_minimising_snap(self):
+        p = problem(waypoints=[{"position": [0, 0, 0], "snap": [0, 0, 0]}, {"position": [1, 1, 1]}],
+                    segment_times=[1.0])
+        self.expect_error(solve(p), "waypoints[0].snap")
+
+    def test_jerk_fixed_while_minimising_jerk(self):
+        p = problem(minimize="jerk", waypoints=[{"position": [0, 0, 0], "jerk": [0, 0, 0]},
+                                                {"position": [1, 1, 1]}], segment_times=[1.0])
+        self.expect_error(solve(p), "waypoints[0].jerk")
+
+    def test_acceleration_fixed_while_minimising_acceleration(self):
+        p = problem(minimize="acceleration", waypoints=[{"position": [0, 0, 0], "acceleration": [0, 0, 0]},
+                                                        {"position": [1, 1, 1]}], segment_times=[1.0])
+        self.expect_error(solve(p), "waypoints[0].acceleration")
+
+    def test_neither_times_nor_limits(self):
+        self.expect_error(solve(problem(segment_times=None, limits=None)), "segment_times", "limits")
+
+    def test_start_speed_above_the_limit_is_infeasible(self):
+        p = problem(segment_times=None)
+        p["waypoints"][0]["velocity"] = [9, 0, 0]
+        self.expect_error(solve(p), "limits", "waypoints[0].velocity")
+
+    def test_bad_limits(self):
+        self.expect_error(solve(problem(limits={"velocity": -1, "acceleration": 8})), "limits.velocity")
+        self.expect_error(solve(problem(limits={"velocity": 5, "acceleration": 0})), "limits.acceleration")
+        self.expect_error(solve(problem(limits={"velocity": 5})), "limits.acceleration")
+        self.expect_error(solve(problem(limits={"velocity": 5, "acceleration": 8, "jerk": 0})), "limits.jerk")
+
+    def test_bad_minimize(self):
+        self.expect_error(solve(problem(minimize="crackle")), "minimize")
+        self.expect_error(solve(problem(minimize=4)), "minimize")
+
+    def test_bad_id(self):
+        p = problem()
+        p["waypoints"][1]["id"] = 1.5
+        self.expect_error(solve(p), "waypoints[1].id")
+        p["waypoints"][1]["id"] = "one"
+        self.expect_error(solve(p), "waypoints[1].id")
+
+    def test_malformed_json(self):
+        self.expect_error(run_text("{not json"), "JSON")
+        self.expect_error(run_text(""), "JSON")
+        self.expect_error(run_text('{"waypoints": [1, 2,'), "JSON")
+
+    def test_non_finite_numbers(self):
+        for token in ("NaN", "Infinity", "-Infinity", "1e400"):
+            text = json.dumps(problem()).replace('"segment_times": [2.0', '"segment_times": [' + token)
+            self.expect_error(run_text(text), "input")
+
+    def test_bad_samples(self):
+        self.expect_error(solve(problem(samples={"per_segment": 1})), "samples.per_segment")
+        self.expect_error(solve(problem(samples={"per_segment": 2.5})), "samples.per_segment")
+        self.expect_error(solve(problem(samples={"dt": 0})), "samples.dt")
+        self.expect_error(solve(problem(samples={"dt": -0.1})), "samples.dt")
+        self.expect_error(solve(problem(samples={"times": [0.1, 9.0]})), "samples.times[1]")
+        self.expect_error(solve(problem(samples={"times": [-0.5]})), "samples.times[0]")
+        self.expect_error(solve(problem(samples={"times": [0.1, "x"]})), "samples.times[1]")
+        self.expect_error(solve(problem(samples={})), "samples")
+        self.expect_error(solve(problem(samples={"dt": 0.1, "per_segment": 3})), "samples")
+
+    def test_absurd_sample_counts(self):
+        self.expect_error(solve(problem(samples={"per_segment": 10**9})), "samples.per_segment")
+        self.expect_error(solve(problem(samples={"per_segment": 6_000_000})), "samples.per_segment")
+        self.expect_error(solve(problem(samples={"dt": 1e-12})), "samples.dt")
+
+    def test_deeply_nested_input(self):
+        self.expect_error(run_text("[" * 100000 + "]" * 100000), "input")
+
+    def test_command_line(self):
+        self.expect_error(run([]), "command")
+        self.expect_error(run(["splve"]), "splve")
+        self.expect_error(run(["solve", "a.json", "b.json"]), "usage")
+        self.expect_error(run(["solve", "--verbose"]), "--verbose")
+        self.expect_error(run(["solve", "/nonexistent/problem.json"]), "/nonexistent/problem.json")
+
+
+class GoodInput(unittest.TestCase):
+    def answer(self, payload):
+        code, out, err = solve(payload)
+        self.assertEqual(code, 0, err)
+        self.assertEqual(err, "")
+        self.assertEqual(len(out.splitlines()), 1, "one JSON object on one line")
+        return json.loads(out)
+
+    def test_keys_in_contract_order(self):
+        r = self.answer(problem())
+        self.assertEqual(list(r), KEYS)
+        self.assertEqual(r["status"], "ok")
+        self.assertEqual(r["segment_times"], [2.0, 1.5])
+        self.assertEqual(r["duration"], 3.5)
+        for s in r["samples"]:
+            self.assertEqual(list(s), SAMPLE_KEYS)
+            for k in SAMPLE_KEYS[2:]:
+                self.assertEqual(len(s[k]), 3)
+                self.assertTrue(all(math.isfinite(x) for x in s[k]))
+
+    def test_per_segment_samples(self):
+        r = self.answer(problem(samples={"per_segment": 11}))
+        s = r["samples"]
+        self.assertEqual(len(s), 22)
+        self.assertEqual([x["segment"] for x in s], [0] * 11 + [1] * 11)
+        for k, x in enumerate(s[:11]):
+            self.assertAlmostEqual(x["t"], 0.2 * k, delta=1e-12)
+        self.assertEqual(s[10]["t"], 2.0)  # both ends of each segment included
+        self.assertEqual(s[11]["t"], 2.0)
+        self.assertEqual(s[-1]["t"], 3.5)
+        for a, b in zip(s[10]["position"], s[11]["position"]):
+            self.assertAlmostEqual(a, b, delta=1e-9)
+
+    def test_dt_samples(self):
+        s = self.answer(problem(samples={"dt": 0.5}))["samples"]
+        self.assertEqual([x["t"] for x in s], [0.5 * k for k in range(8)])
+        s = self.answer(problem(samples={"dt": 0.3}))["samples"]  # 0 .. 3.3, then the end 3.5
+        self.assertEqual(len(s), 13)
+        self.assertEqual(s[-1]["t"], 3.5)
+        self.assertAlmostEqual(s[-2]["t"], 3.3, delta=1e-12)
+        s = self.answer(problem(samples={"dt": 0.1}))["samples"]  # 35·0.1 within the 1e-9 slack
+        self.assertEqual(len(s), 36)
+        s = self.answer(problem(samples={"dt": 10.0}))["samples"]
+        self.assertEqual([x["t"] for x in s], [0.0, 3.5])
+        self.assertEqual([x["segment"] for x in s], [0, 1])
+
+    def test_listed_samples(self):
+        s = self.answer(problem(samples={"times": [0.1, 3.4, 2.0, 0.0, 3.5]}))["samples"]
+        self.assertEqual([x["t"] for x in s], [0.1, 3.4, 2.0, 0.0, 3.5])
+        self.assertEqual([x["segment"] for x in s], [0, 1, 1, 0, 1])
+        self.assertEqual(self.answer(problem(samples={"times": []}))["samples"], [])
+
+    def test_no_samples(self):
+        self.assertEqual(self.answer(problem(samples=None))["samples"], [])
+
+    def test_samples_meet_the_waypoints(self):
+        s = self.answer(problem())["samples"]
+        for got, want in ((s[0]["position"], [0, 0, 1]), (s[11]["position"], [4, 2, 1]),
+                          (s[-1]["position"], [8, 0, 2]), (s[0]["velocity"], [0, 0, 0]),
+                          (s[-1]["velocity"], [0, 0, 0]), (s[0]["acceleration"], [0, 0, 0])):
+            for a, b in zip(got, want):
+                self.assertAlmostEqual(a, b, delta=1e-9)
+
+    def test_coefficients_shape_for_each_minimize(self):
+        for minimize, fixed, count in (("acceleration", ["velocity"], 4),
+                                       ("jerk", ["velocity", "acceleration"], 6),
+                                       ("snap", ["velocity", "acceleration", "jerk"], 8)):
+            first = {"position": [0, 0, 1], **{k: [0, 0, 0] for k in fixed}}
+            p = problem(minimize=minimize, waypoints=[first, {"position": [4, 2, 1]}, {"position": [8, 0, 2]},
+                                                      {"position": [9, 3, 2]}], segment_times=[2.0, 1.5, 1.0])
+            r = self.answer(p)
+            c = r["coefficients"]
+            self.assertEqual(len(c), 3, minimize)
+            for seg in c:
+                self.assertEqual(len(seg), 3, minimize)
+                self.assertTrue(all(len(axis) == count for axis in seg), minimize)
+            self.assertEqual(c[0][0][0], 0.0)  # ascending powers: c0 is the start position
+            self.assertEqual(c[0][2][0], 1.0)
+            self.assertAlmostEqual(r["samples"][0]["position"][2], 1.0, delta=1e-9)
+
+    def test_default_minimize_is_snap(self):
+        r = self.answer(problem(minimize=None))
+        self.assertEqual(len(r["coefficients"][0][0]), 8)
+
+    def test_ids_optional_and_limits_only_validated(self):
+        p = problem(limits=None)
+        for w in p["waypoints"]:
+            w.pop("id")
+        a, b = self.answer(p), self.answer(problem())
+        a.pop("solve_time_us"), b.pop("solve_time_us")
+        self.assertEqual(a, b)
+
+    def test_maxima_bound_the_samples(self):
+        r = self.answer(problem(samples={"per_segment": 51}))
+        speed = max(math.hypot(*s["velocity"]) for s in r["samples"])
+        acceleration = max(math.hypot(*s["acceleration"]) for s in r["samples"])
+        self.assertGreaterEqual(r["max_speed"], speed - 1e-9)
+        self.assertGreaterEqual(r["max_acceleration"], acceleration - 1e-9)
+        self.assertGreaterEqual(r["solve_time_us"], 0.0)
+
+    def test_deterministic_apart_from_solve_time(self):
+        def strip(out):
+            r = json.loads(out)
+            r.pop("solve_time_us")
+            return json.dumps(r)
+        payload = json.dumps(problem(samples={"dt": 0.05})).encode()
+        outs = [run(["solve", "-"], payload)[1] for _ in range(3)]
+        self.assertEqual(len({strip(o) for o in outs}), 1)
+
+    def test_file_stdin_and_dash_agree(self):
+        payload = json.dumps(problem())
+        with tempfile.NamedTemporaryFile("w", suffix=".json", delete=False) as f:
+            f.write(payload)
+        try:
+            outs = [run(["solve", f.name])[1], run(["solve", "-"], payload.encode())[1],
+                    run(["solve"], payload.encode())[1]]
+        finally:
+            Path(f.name).unlink()
+        stripped = set()
+        for out in outs:
+            r = json.loads(out)
+            r.pop("solve_time_us")
+            stripped.add(json.dumps(r))
+        self.assertEqual(len(stripped), 1)
+
+    def test_round_trip_precision(self):
+        times = [0.1 + 0.2, 1.0 / 3.0]
+        r = self.answer(problem(segment_times=times))
+        self.assertEqual(r["segment_times"], times)  # printed so they parse back bit for bit
+
+
+class Example(unittest.TestCase):
+    def test_gates_example_and_summary(self):
+        gates = ROOT / "examples" / "data" / "gates.json"
+        code, out, err = run(["solve", str(gates)])
+        self.assertEqual(code, 0, err)
+        r = json.loads(out)
+        self.assertEqual(r["status"], "ok")
+        self.assertEqual(len(r["segment_times"]), len(json.loads(gates.read_text())["waypoints"]) - 1)
+        s = subprocess.run([sys.executable, str(ROOT / "scripts" / "summarize_solve.py")], input=out.encode(),
+                           capture_output=True, timeout=60)
+        self.assertEqual(s.returncode, 0, s.stderr.decode())
+        text = s.stdout.decode()
+        for word in ("waypoints", "duration", "cost", "max speed", "max acceleration", "solve time"):
+            self.assertIn(word, text)
+
+
+class Allocation(unittest.TestCase):
+    """Without segment_times the times come from the limits, which the result respects exactly."""
+
+    def test_limits_respected_and_waypoints_met(self):
+        code, out, err = solve(problem(segment_times=None, samples={"dt": 0.01}))
+        self.assertEqual(code, 0, err)
+        r = json.loads(out)
+        self.assertEqual(len(r["segment_times"]), 2)
+        self.assertTrue(all(t > 0 for t in r["segment_times"]))
+        self.assertLessEqual(r["max_speed"], 5.0 * (1 + 1e-9))
+        self.assertLessEqual(r["max_acceleration"], 8.0 * (1 + 1e-9))
+        # Either limit binds: the allocation is not needlessly slow.
+        self.assertGreater(max(r["max_speed"] / 5.0, r["max_acceleration"] / 8.0), 0.999)
+        for s in r["samples"]:  # sampled speeds never exceed the exact maximum reported
+            self.assertLessEqual(sum(v * v for v in s["velocity"]) ** 0.5, r["max_speed"] * (1 + 1e-9))
+        self.assertAlmostEqual(r["duration"], sum(r["segment_times"]), places=9)
+
+
+if __name__ == "__main__":
+    if len(sys.argv) < 3:
+        sys.exit(__doc__)
+    EXE, ROOT = sys.argv[1], Path(sys.argv[2])
+    unittest.main(argv=[sys.argv[0]] + sys.argv[3:])

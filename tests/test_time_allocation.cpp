@@ -1,0 +1,544 @@
+// Time allocation: limits respected on seeded random problems (exact maxima and dense sampling),
+// monotone in the limits and in ρ, start states, fixed segment times, bad input, degenerate
+// waypoints and the optimiser's stop conditions.
+
+#include "dyntraj/time_allocation.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <optional>
+#include <ostream>
+#include <random>
+#include <stdexcept>
+#include <string>
+#include <type_traits>
+#include <utility>
+#include <vector>
+
+#include "dyntraj/feasibility.hpp"
+#include "dyntraj/minimum_derivative.hpp"
+
+namespace dyntraj {
+namespace {
+
+// ---------------------------------------------------------------------------------------------
+// Helpers
+
+/// One allocation problem, printable as a reproducer (17 significant digits, JSON-like).
+struct Case {
+  std::vector<Waypoint> waypoints;
+  TimeAllocationOptions options;
+};
+
+std::ostream& operator<<(std::ostream& os, const Case& c) {
+  const auto old_precision = os.precision(17);
+  const auto vec = [&](const Eigen::Vector3d& v) { os << "[" << v[0] << ", " << v[1] << ", " << v[2] << "]"; };
+  const TimeAllocationOptions& o = c.options;
+  os << "{\"minimize\": \"" << to_string(o.minimize) << "\", \"velocity\": " << o.limits.velocity
+     << ", \"acceleration\": " << o.limits.acceleration;
+  if (o.limits.jerk) os << ", \"jerk\": " << *o.limits.jerk;
+  os << ", \"time_weight\": " << o.time_weight << ", \"rest_to_rest\": " << (o.rest_to_rest ? "true" : "false")
+     << ", \"max_evaluations\": " << o.max_evaluations << ", \"max_wall_time\": " << o.max_wall_time;
+  if (!o.fixed_segment_times.empty()) {
+    os << ", \"fixed_segment_times\": [";
+    for (std::size_t i = 0; i < o.fixed_segment_times.size(); ++i) os << (i ? ", " : "") << o.fixed_segment_times[i];
+    os << "]";
+  }
+  os << ", \"waypoints\": [";
+  static constexpr const char* kNames[] = {"position", "velocity", "acceleration", "jerk"};
+  for (std::size_t i = 0; i < c.waypoints.size(); ++i) {
+    os << (i ? ", " : "") << "{\"position\": ";
+    vec(c.waypoints[i].position);
+    for (int k = 1; k <= 3; ++k)
+      if (const Eigen::Vector3d* d = c.waypoints[i].fixed_derivative(k)) {
+        os << ", \"" << kNames[k] << "\": ";
+        vec(*d);
+      }
+    os << "}";
+  }
+  os << "]}";
+  os.precision(old_precision);
+  return os;
+}
+
+TimeAllocationResult allocate(const Case& c) { return allocate_times(c.waypoints, c.options); }
+
+/// Shape of the random problems.
+struct RandomShape {
+  int min_waypoints = 2, max_waypoints = 40;
+  bool jerk_limit = false;     ///< also draw j_max
+  bool free_ends = false;      ///< draw rest_to_rest = false for a quarter of the problems
+  int max_evaluations = 60;
+};
+
+/// Random 3-D positions in a box of random size (0.5–50 m), v_max ∈ [1, 20] m/s, a_max ∈ [1, 30]
+/// m/s², optional j_max ∈ [2, 100] m/s³, and one of the three costs.
+Case random_case(std::mt19937& rng, const RandomShape& shape) {
+  std::uniform_int_distribution<int> count(shape.min_waypoints, shape.max_waypoints);
+  std::uniform_int_distribution<int> order(2, 4);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0), uniform01(0.0, 1.0);
+  Case c;
+  const int n = count(rng);
+  const double extent = 0.5 * std::pow(100.0, uniform01(rng));
+  for (int i = 0; i < n; ++i) {
+    Waypoint w;
+    w.id = i;
+    w.position = extent * Eigen::Vector3d(unit(rng), unit(rng), unit(rng));
+    c.waypoints.push_back(w);
+  }
+  c.options.minimize = static_cast<Minimize>(order(rng));
+  c.options.limits.velocity = 1.0 + 19.0 * uniform01(rng);
+  c.options.limits.acceleration = 1.0 + 29.0 * uniform01(rng);
+  if (shape.jerk_limit) c.options.limits.jerk = 2.0 + 98.0 * uniform01(rng);
+  if (shape.free_ends) c.options.rest_to_rest = uniform01(rng) >= 0.25;
+  c.options.max_evaluations = shape.max_evaluations;
+  return c;
+}
+
+/// max of ‖p^(order)‖ over `per_segment` evenly spaced samples per segment, both ends included.
+double sampled_max(const PiecewisePolynomial& p, int order, int per_segment = 65) {
+  double best = 0.0;
+  for (int i = 0; i < p.segment_count(); ++i) {
+    const double start = p.segment_start(i), duration = p.segment_duration(i);
+    for (int k = 0; k < per_segment; ++k)
+      best = std::max(best, p.evaluate(start + duration * k / (per_segment - 1), order).norm());
+  }
+  return best;
+}
+
+bool all_finite(const PiecewisePolynomial& p) {
+  return std::all_of(p.coefficients().begin(), p.coefficients().end(), [](double c) { return std::isfinite(c); }) &&
+         std::isfinite(p.duration());
+}
+
+double position_scale(const Case& c) {
+  double scale = 1.0;
+  for (const Waypoint& w : c.waypoints) scale = std::max(scale, w.position.cwiseAbs().maxCoeff());
+  return scale;
+}
+
+/// Everything a returned trajectory promises: finite, one segment per pair of waypoints, through
+/// every waypoint, every limit respected by the exact maxima and by dense sampling, the reported
+/// figures equal to the trajectory's, and rest at the ends where asked for.
+void expect_valid(const Case& c, const TimeAllocationResult& r) {
+  ASSERT_TRUE(r.ok()) << to_string(r.status) << ": " << r.message << "\n" << c;
+  const PiecewisePolynomial& p = r.trajectory;
+  ASSERT_TRUE(all_finite(p)) << c;
+  const int segments = static_cast<int>(c.waypoints.size()) - 1;
+  ASSERT_EQ(p.segment_count(), segments) << c;
+  ASSERT_EQ(r.segment_times.size(), static_cast<std::size_t>(segments)) << c;
+  for (int i = 0; i < segments; ++i) {
+    EXPECT_GT(r.segment_times[i], 0.0) << c;
+    EXPECT_NEAR(p.segment_duration(i), r.segment_times[i], 1e-13 * p.duration()) << c;
+  }
+  EXPECT_DOUBLE_EQ(r.duration, p.duration()) << c;
+  EXPECT_GE(r.cost, 0.0) << c;
+  EXPECT_TRUE(std::isfinite(r.cost)) << c;
+
+  const double tolerance = 1e-9 * position_scale(c);
+  for (int i = 0; i < segments; ++i)
+    EXPECT_LE((p.evaluate(p.segment_start(i), 0) - c.waypoints[i].position).norm(), tolerance) << "waypoint " << i << " of " << c;
+  EXPECT_LE((p.evaluate(p.duration(), 0) - c.waypoints.back().position).norm(), tolerance) << c;
+
+  const DynamicLimits& limits = c.options.limits;
+  const double v = max_norm(p, 1).value, a = max_norm(p, 2).value;
+  EXPECT_LE(v, limits.velocity * (1.0 + 1e-9)) << c;
+  EXPECT_LE(a, limits.acceleration * (1.0 + 1e-9)) << c;
+  EXPECT_LE(sampled_max(p, 1), limits.velocity * (1.0 + 1e-9)) << c;
+  EXPECT_LE(sampled_max(p, 2), limits.acceleration * (1.0 + 1e-9)) << c;
+  if (limits.jerk) {
+    EXPECT_LE(max_norm(p, 3).value, *limits.jerk * (1.0 + 1e-9)) << c;
+    EXPECT_LE(sampled_max(p, 3), *limits.jerk * (1.0 + 1e-9)) << c;
+  }
+  EXPECT_DOUBLE_EQ(r.max_speed, v) << c;
+  EXPECT_DOUBLE_EQ(r.max_acceleration, a) << c;
+  EXPECT_DOUBLE_EQ(r.max_jerk, max_norm(p, 3).value) << c;
+
+  if (c.options.rest_to_rest) {
+    // t = duration evaluates the last segment at its end (only later times report zero).
+    const int s = order_of(c.options.minimize);
+    for (const auto& [w, t] : {std::pair{&c.waypoints.front(), 0.0}, std::pair{&c.waypoints.back(), p.duration()}}) {
+      if (!w->velocity) EXPECT_LE(p.evaluate(t, 1).norm(), 1e-9 * limits.velocity) << "t=" << t << " of " << c;
+      if (s > 2 && !w->acceleration)
+        EXPECT_LE(p.evaluate(t, 2).norm(), 1e-9 * limits.acceleration) << "t=" << t << " of " << c;
+    }
+  }
+}
+
+template <class F>
+void expect_invalid_input(F&& call, const std::string& needle) {
+  static_assert(std::is_base_of_v<std::invalid_argument, InvalidInput>);
+  try {
+    call();
+    ADD_FAILURE() << "no exception, expected InvalidInput mentioning \"" << needle << "\"";
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos)
+        << "message \"" << e.what() << "\" does not mention \"" << needle << "\"";
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << "wrong exception type, message: " << e.what();
+  }
+}
+
+/// A closed circuit of n waypoints around a 10 m × 6 m ellipse with random height and jitter.
+Case circuit(int n, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> jitter(-1.0, 1.0);
+  Case c;
+  for (int i = 0; i < n; ++i) {
+    const double angle = 2.0 * 3.141592653589793 * i / (n - 1);
+    Waypoint w;
+    w.id = i;
+    w.position = {10.0 * std::cos(angle) + jitter(rng), 6.0 * std::sin(angle) + jitter(rng), 2.0 + jitter(rng)};
+    c.waypoints.push_back(w);
+  }
+  c.options.limits = {5.0, 5.0, std::nullopt};
+  return c;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Seeded random problems: the limits hold whatever the optimiser does.
+
+struct RandomCase {
+  unsigned seed;
+  int problems;
+  RandomShape shape;
+};
+void PrintTo(const RandomCase& c, std::ostream* os) {
+  *os << "{seed=" << c.seed << ", problems=" << c.problems << ", waypoints=" << c.shape.min_waypoints << ".."
+      << c.shape.max_waypoints << ", jerk_limit=" << c.shape.jerk_limit << ", free_ends=" << c.shape.free_ends
+      << ", max_evaluations=" << c.shape.max_evaluations << "}";
+}
+
+class RandomAllocation : public ::testing::TestWithParam<RandomCase> {};
+
+TEST_P(RandomAllocation, RespectsTheLimitsAndInterpolates) {
+  std::mt19937 rng(GetParam().seed);
+  for (int k = 0; k < GetParam().problems; ++k) {
+    const Case c = random_case(rng, GetParam().shape);
+    expect_valid(c, allocate(c));
+    if (HasFatalFailure()) return;
+  }
+}
+
+// 600 problems at 20 evaluations (the default 60 on 60 of them), 150 with a jerk limit.
+INSTANTIATE_TEST_SUITE_P(
+    Seeded, RandomAllocation,
+    ::testing::Values(RandomCase{11u, 150, {2, 40, false, true, 20}}, RandomCase{12u, 150, {2, 40, false, true, 20}},
+                      RandomCase{13u, 150, {2, 40, false, false, 20}}, RandomCase{14u, 60, {2, 40, false, true, 60}},
+                      RandomCase{15u, 100, {2, 40, true, true, 20}}, RandomCase{16u, 50, {2, 12, true, false, 60}}));
+
+// Twice the limits admit the old trajectory flown √2 times faster, so the duration must drop.
+TEST(TimeAllocation, DurationShrinksAsTheLimitsGrow) {
+  std::mt19937 rng(21);
+  for (int k = 0; k < 40; ++k) {
+    Case c = random_case(rng, {3, 20, k % 2 == 1, false, 60});
+    double previous = std::numeric_limits<double>::infinity();
+    for (int step = 0; step < 3; ++step) {
+      const TimeAllocationResult r = allocate(c);
+      ASSERT_TRUE(r.ok()) << c;
+      EXPECT_LT(r.duration, previous) << "step " << step << " of " << c;
+      previous = r.duration;
+      c.options.limits.velocity *= 2.0;
+      c.options.limits.acceleration *= 2.0;
+      if (c.options.limits.jerk) *c.options.limits.jerk *= 2.0;
+    }
+  }
+}
+
+// ρ trades time for smoothness: a larger ρ never gives a longer duration or a smoother (cheaper)
+// trajectory, up to the optimiser's accuracy (1 %).
+TEST(TimeAllocation, TimeWeightTradesDurationForCost) {
+  std::mt19937 rng(31);
+  for (int k = 0; k < 12; ++k) {
+    Case c = k < 3 ? circuit(6 + 4 * k, 100u + k) : random_case(rng, {3, 20, false, false, 200});
+    c.options.max_evaluations = 200;
+    double last_duration = std::numeric_limits<double>::infinity(), last_cost = 0.0;
+    for (double rho : {1.0, 3.0, 10.0, 100.0, 1000.0}) {
+      c.options.time_weight = rho;
+      const TimeAllocationResult r = allocate(c);
+      ASSERT_TRUE(r.ok()) << c;
+      EXPECT_LE(r.duration, last_duration * 1.01) << "rho " << rho << " of " << c;
+      EXPECT_GE(r.cost, last_cost * 0.99) << "rho " << rho << " of " << c;
+      last_duration = r.duration;
+      last_cost = r.cost;
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The gradient the allocator relies on, in the allocator's own setting: rest-to-rest ends plus a
+// fixed nonzero start velocity and acceleration, at the times it returns (log-uniform spread), and
+// as ∂J/∂log T_i = T_i ∂J/∂T_i (the variables NLopt moves). 5-point central differences.
+
+TEST(TimeAllocationGradient, CostGradientMatchesFiniteDifferencesWithAFixedStartState) {
+  std::mt19937 rng(41);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  for (int k = 0; k < 30; ++k) {
+    Case c = random_case(rng, {2, 15, false, false, 60});
+    const int s = order_of(c.options.minimize);
+    Waypoint& first = c.waypoints.front();
+    first.velocity = 0.4 * c.options.limits.velocity * Eigen::Vector3d(unit(rng), unit(rng), unit(rng)).normalized();
+    if (s > 2) first.acceleration = 0.3 * c.options.limits.acceleration * Eigen::Vector3d(unit(rng), unit(rng), unit(rng)) / std::sqrt(3.0);
+    const TimeAllocationResult allocated = allocate(c);
+    ASSERT_TRUE(allocated.ok()) << allocated.message << "\n" << c;
+    // The problem the allocator solved: its rest-to-rest conditions made explicit.
+    std::vector<Waypoint> w = c.waypoints;
+    for (Waypoint* end : {&w.front(), &w.back()}) {
+      if (!end->velocity) end->velocity = Eigen::Vector3d::Zero();
+      if (s > 2 && !end->acceleration) end->acceleration = Eigen::Vector3d::Zero();
+      if (s > 3 && !end->jerk) end->jerk = Eigen::Vector3d::Zero();
+    }
+    std::vector<double> times = allocated.segment_times;
+    for (double& t : times) t *= std::exp(unit(rng));  // spread: ratios up to e² between segments
+    const MinimumDerivativeResult r = solve_minimum_derivative(w, times, c.options.minimize);
+    for (std::size_t i = 0; i < times.size(); ++i) {
+      const double h = 1e-3;  // in log T
+      const auto cost_at = [&](double offset) {
+        std::vector<double> t = times;
+        t[i] *= std::exp(offset);
+        return solve_minimum_derivative(w, t, c.options.minimize).cost;
+      };
+      const double difference = (8.0 * (cost_at(h) - cost_at(-h)) - (cost_at(2.0 * h) - cost_at(-2.0 * h))) / (12.0 * h);
+      const double analytic = times[i] * r.cost_gradient[i];
+      const double scale = std::max(std::abs(analytic), 1e-2 * r.cost);
+      EXPECT_NEAR(analytic, difference, 1e-5 * scale) << "segment " << i << " of " << c;
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Start states
+
+TEST(TimeAllocation, StartVelocityIsKeptAndTheEndIsAtRest) {
+  std::mt19937 rng(51);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  for (int k = 0; k < 30; ++k) {
+    Case c = random_case(rng, {2, 20, k % 3 == 0, false, 60});
+    const int s = order_of(c.options.minimize);
+    // Within the limit, towards the next waypoint or in a random direction.
+    const Eigen::Vector3d direction = k % 2 == 0 ? Eigen::Vector3d(c.waypoints[1].position - c.waypoints[0].position)
+                                                 : Eigen::Vector3d(unit(rng), unit(rng), unit(rng));
+    const Eigen::Vector3d v0 = 0.5 * c.options.limits.velocity * direction.normalized();
+    c.waypoints.front().velocity = v0;
+    const TimeAllocationResult r = allocate(c);
+    expect_valid(c, r);
+    if (HasFatalFailure()) return;
+    EXPECT_LE((r.trajectory.evaluate(0.0, 1) - v0).norm(), 1e-9 * v0.norm()) << c;
+    if (s > 2) EXPECT_LE(r.trajectory.evaluate(0.0, 2).norm(), 1e-9 * c.options.limits.acceleration) << c;
+  }
+}
+
+TEST(TimeAllocation, StartVelocityAboveTheLimitIsInfeasible) {
+  Case c = circuit(8, 5u);
+  c.waypoints.front().velocity = Eigen::Vector3d(4.0, 3.0, 0.1);  // ‖v‖ > 5 m/s
+  const TimeAllocationResult r = allocate(c);
+  EXPECT_EQ(r.status, AllocationStatus::infeasible);
+  EXPECT_FALSE(r.ok());
+  EXPECT_NE(r.message.find("waypoints[0]"), std::string::npos) << r.message;
+  EXPECT_NE(r.message.find("velocity"), std::string::npos) << r.message;
+  EXPECT_TRUE(r.trajectory.empty());
+  EXPECT_TRUE(r.segment_times.empty());
+
+  // The same at an interior waypoint and for the acceleration.
+  c.waypoints.front().velocity.reset();
+  c.waypoints[3].acceleration = Eigen::Vector3d(0.0, 0.0, 5.5);
+  const TimeAllocationResult interior = allocate(c);
+  EXPECT_EQ(interior.status, AllocationStatus::infeasible);
+  EXPECT_NE(interior.message.find("waypoints[3]"), std::string::npos) << interior.message;
+  EXPECT_NE(interior.message.find("acceleration"), std::string::npos) << interior.message;
+  EXPECT_TRUE(interior.trajectory.empty());
+}
+
+// ---------------------------------------------------------------------------------------------
+// Fixed segment times
+
+TEST(TimeAllocation, FixedSegmentTimesAreHonouredExactly) {
+  std::mt19937 rng(61);
+  std::uniform_real_distribution<double> uniform01(0.0, 1.0);
+  for (int k = 0; k < 30; ++k) {
+    Case c = random_case(rng, {3, 20, k % 3 == 0, false, 60});
+    const TimeAllocationResult free = allocate(c);
+    ASSERT_TRUE(free.ok()) << c;
+    // Fix about a third of the segments, at 1–2 times what the free allocation chose (room for the
+    // limits) — and at least one.
+    const std::size_t segments = free.segment_times.size();
+    c.options.fixed_segment_times.assign(segments, 0.0);
+    for (std::size_t i = 0; i < segments; ++i)
+      if (uniform01(rng) < 1.0 / 3.0 || i == static_cast<std::size_t>(k) % segments)
+        c.options.fixed_segment_times[i] = free.segment_times[i] * (1.0 + uniform01(rng));
+    const TimeAllocationResult r = allocate(c);
+    expect_valid(c, r);
+    if (HasFatalFailure()) return;
+    for (std::size_t i = 0; i < segments; ++i) {
+      const double fixed = c.options.fixed_segment_times[i];
+      if (fixed <= 0.0) continue;
+      EXPECT_NEAR(r.segment_times[i], fixed, 1e-12 * fixed) << "segment " << i << " of " << c;
+      EXPECT_NEAR(r.trajectory.segment_duration(i), fixed, 1e-12 * r.duration) << "segment " << i << " of " << c;
+    }
+  }
+}
+
+TEST(TimeAllocation, AllSegmentsFixed) {
+  Case c = circuit(6, 7u);
+  c.options.fixed_segment_times = {4.0, 4.0, 4.0, 4.0, 4.0};  // slow enough for 5 m/s, 5 m/s²
+  const TimeAllocationResult r = allocate(c);
+  expect_valid(c, r);
+  EXPECT_EQ(r.status, AllocationStatus::converged);
+  EXPECT_EQ(r.evaluations, 0);
+  for (double t : r.segment_times) EXPECT_EQ(t, 4.0);
+
+  c.options.fixed_segment_times = {0.1, 0.1, 0.1, 0.1, 0.1};  // far too fast, and nothing to stretch
+  const TimeAllocationResult fast = allocate(c);
+  EXPECT_EQ(fast.status, AllocationStatus::infeasible);
+  EXPECT_TRUE(fast.trajectory.empty());
+  EXPECT_FALSE(fast.message.empty());
+}
+
+// ---------------------------------------------------------------------------------------------
+// Bad input
+
+TEST(TimeAllocationInput, LimitsMustBeFiniteAndPositive) {
+  const Case base = circuit(5, 1u);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (double bad : {0.0, -1.0, nan, std::numeric_limits<double>::infinity()}) {
+    Case c = base;
+    c.options.limits.velocity = bad;
+    expect_invalid_input([&] { (void)allocate(c); }, "limits.velocity");
+    c = base;
+    c.options.limits.acceleration = bad;
+    expect_invalid_input([&] { (void)allocate(c); }, "limits.acceleration");
+    c = base;
+    c.options.limits.jerk = bad;
+    expect_invalid_input([&] { (void)allocate(c); }, "limits.jerk");
+  }
+  Case c = base;
+  c.options.time_weight = 0.0;
+  expect_invalid_input([&] { (void)allocate(c); }, "time_weight");
+  c.options.time_weight = nan;
+  expect_invalid_input([&] { (void)allocate(c); }, "time_weight");
+  c = base;
+  c.options.max_wall_time = -1.0;
+  expect_invalid_input([&] { (void)allocate(c); }, "max_wall_time");
+}
+
+TEST(TimeAllocationInput, WaypointsMustBeValid) {
+  const Case base = circuit(5, 2u);
+  Case c = base;
+  c.waypoints[2].position.y() = std::numeric_limits<double>::quiet_NaN();
+  expect_invalid_input([&] { (void)allocate(c); }, "waypoints[2].position");
+  c = base;
+  c.waypoints[1].velocity = Eigen::Vector3d(std::numeric_limits<double>::quiet_NaN(), 0.0, 0.0);
+  expect_invalid_input([&] { (void)allocate(c); }, "waypoints[1].velocity");
+  c = base;
+  c.options.minimize = Minimize::jerk;
+  c.waypoints[1].jerk = Eigen::Vector3d::Zero();  // order ≥ s
+  expect_invalid_input([&] { (void)allocate(c); }, "waypoints[1].jerk");
+  for (int n : {0, 1}) {
+    c = base;
+    c.waypoints.resize(n);
+    expect_invalid_input([&] { (void)allocate(c); }, "waypoints");
+  }
+}
+
+TEST(TimeAllocationInput, FixedSegmentTimesNeedOnePerSegment) {
+  Case c = circuit(5, 3u);  // 4 segments
+  c.options.fixed_segment_times = {1.0, 0.0, 2.0};
+  expect_invalid_input([&] { (void)allocate(c); }, "fixed_segment_times");
+  c.options.fixed_segment_times = {1.0, 0.0, 2.0, 0.0, 1.0};
+  expect_invalid_input([&] { (void)allocate(c); }, "fixed_segment_times");
+  c.options.fixed_segment_times = {1.0, -1.0, 2.0, 0.0};
+  expect_invalid_input([&] { (void)allocate(c); }, "fixed_segment_times[1]");
+  c.options.fixed_segment_times = {1.0, 0.0, std::numeric_limits<double>::quiet_NaN(), 0.0};
+  expect_invalid_input([&] { (void)allocate(c); }, "fixed_segment_times[2]");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Degenerate waypoints: coincident neighbours get a floor of time (1 % of the mean segment), all
+// identical waypoints give a trajectory that stands still. Neither hangs nor produces NaN.
+
+TEST(TimeAllocationDegenerate, CoincidentConsecutiveWaypoints) {
+  for (Minimize minimize : {Minimize::acceleration, Minimize::jerk, Minimize::snap})
+    for (bool rest : {true, false}) {
+      Case c = circuit(8, 9u);
+      c.waypoints[3].position = c.waypoints[2].position;
+      c.waypoints[4].position = c.waypoints[2].position;  // three in a row
+      c.waypoints.back().position = c.waypoints[6].position;
+      c.options.minimize = minimize;
+      c.options.rest_to_rest = rest;
+      expect_valid(c, allocate(c));
+    }
+}
+
+TEST(TimeAllocationDegenerate, AllWaypointsIdentical) {
+  for (Minimize minimize : {Minimize::acceleration, Minimize::jerk, Minimize::snap})
+    for (int n : {2, 3, 7})
+      for (bool rest : {true, false}) {
+        Case c;
+        for (int i = 0; i < n; ++i) {
+          Waypoint w;
+          w.position = {1.0, -2.0, 3.0};
+          c.waypoints.push_back(w);
+        }
+        c.options.limits = {3.0, 4.0, 10.0};
+        c.options.minimize = minimize;
+        c.options.rest_to_rest = rest;
+        const TimeAllocationResult r = allocate(c);
+        expect_valid(c, r);
+        if (HasFatalFailure()) return;
+        EXPECT_GT(r.duration, 0.0) << c;
+        EXPECT_LE(r.max_speed, 1e-12) << c;
+        EXPECT_LE(r.cost, 1e-12) << c;
+      }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The optimiser's stop conditions: a returned trajectory respects the limits whatever stopped it.
+
+TEST(TimeAllocationStop, OneEvaluationStillGivesAFeasibleTrajectory) {
+  for (int n : {3, 14, 40}) {
+    Case c = circuit(n, 11u);
+    c.options.max_evaluations = 1;
+    const TimeAllocationResult r = allocate(c);
+    expect_valid(c, r);
+    EXPECT_EQ(r.status, AllocationStatus::evaluation_limit) << r.message;
+    EXPECT_EQ(r.evaluations, 1);
+  }
+}
+
+TEST(TimeAllocationStop, ATinyWallTimeStillGivesAFeasibleTrajectory) {
+  for (int n : {3, 14, 40}) {
+    Case c = circuit(n, 12u);
+    c.options.max_wall_time = 1e-9;
+    const TimeAllocationResult r = allocate(c);
+    expect_valid(c, r);
+    EXPECT_TRUE(r.status == AllocationStatus::time_limit || r.status == AllocationStatus::evaluation_limit)
+        << to_string(r.status) << ": " << r.message;
+    EXPECT_LE(r.evaluations, c.options.max_evaluations);
+  }
+}
+
+TEST(TimeAllocationStop, EvaluationsStayWithinTheBudget) {
+  std::mt19937 rng(71);
+  for (int k = 0; k < 40; ++k) {
+    Case c = random_case(rng, {2, 30, false, true, 1 + k % 25});
+    const TimeAllocationResult r = allocate(c);
+    expect_valid(c, r);
+    if (HasFatalFailure()) return;
+    EXPECT_LE(r.evaluations, c.options.max_evaluations) << c;
+    EXPECT_GE(r.time_scale, 1.0) << c;
+  }
+}
+
+TEST(TimeAllocationStop, StatusNamesRoundTrip) {
+  EXPECT_EQ(to_string(AllocationStatus::converged), "converged");
+  EXPECT_EQ(to_string(AllocationStatus::evaluation_limit), "evaluation_limit");
+  EXPECT_EQ(to_string(AllocationStatus::time_limit), "time_limit");
+  EXPECT_EQ(to_string(AllocationStatus::optimizer_failed), "optimizer_failed");
+  EXPECT_EQ(to_string(AllocationStatus::infeasible), "infeasible");
+}
+
+}  // namespace
+}  // namespace dyntraj

@@ -1,0 +1,325 @@
+/// `dyntraj solve [FILE|-]`: parses a waypoint problem, solves it with the minimum-derivative
+/// solver and prints the trajectory, its summary figures and the requested samples as one JSON
+/// object.
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <utility>
+#include <variant>
+#include <vector>
+
+#include "commands.hpp"
+#include "dyntraj/error.hpp"
+#include "dyntraj/feasibility.hpp"
+#include "dyntraj/minimum_derivative.hpp"
+#include "dyntraj/piecewise_polynomial.hpp"
+#include "dyntraj/state.hpp"
+#include "dyntraj/time_allocation.hpp"
+#include "dyntraj/waypoint.hpp"
+#include "json_input.hpp"
+
+namespace dyntraj::cli {
+
+namespace {
+
+using OrderedJson = nlohmann::ordered_json;
+
+/// More samples than this is certainly a typo (and gigabytes of output): refuse it.
+constexpr std::int64_t kMaxSamples = 10'000'000;
+/// Slack of the dt rule and of sample times at the ends of the trajectory [s] (DESIGN.md).
+constexpr double kTimeTolerance = 1e-9;
+
+using Limits = DynamicLimits;
+
+/// K evenly spaced local times per segment, both ends included.
+struct PerSegmentSamples {
+  std::int64_t count = 0;
+};
+/// Global times k·dt while k·dt ≤ duration + 1e-9, plus the end time.
+struct PeriodicSamples {
+  double dt = 0.0;  ///< [s]
+};
+/// Exactly these global times, in this order.
+struct ListedSamples {
+  std::vector<double> times;  ///< [s]
+};
+using SampleSpec = std::variant<std::monostate, PerSegmentSamples, PeriodicSamples, ListedSamples>;
+
+struct SolveRequest {
+  Minimize minimize = Minimize::snap;
+  std::vector<Waypoint> waypoints;
+  std::optional<std::vector<double>> segment_times;  ///< [s]; absent: allocate from limits
+  std::optional<Limits> limits;
+  SampleSpec samples;
+};
+
+// ---- parsing ---------------------------------------------------------------------------------
+
+Waypoint parse_waypoint(const JsonField& field, std::size_t index) {
+  field.expect_object({"id", "position", "velocity", "acceleration", "jerk"});
+  Waypoint w;
+  w.id = static_cast<WaypointId>(index);  // default id: the index in the list
+  if (auto id = field.find("id")) w.id = id->integer();
+  w.position = field.at("position").vector3();
+  if (auto v = field.find("velocity")) w.velocity = v->vector3();
+  if (auto a = field.find("acceleration")) w.acceleration = a->vector3();
+  if (auto j = field.find("jerk")) w.jerk = j->vector3();
+  return w;
+}
+
+Limits parse_limits(const JsonField& field) {
+  field.expect_object({"velocity", "acceleration", "jerk"});
+  Limits limits;
+  limits.velocity = field.at("velocity").positive_number();
+  limits.acceleration = field.at("acceleration").positive_number();
+  if (auto jerk = field.find("jerk")) limits.jerk = jerk->positive_number();
+  return limits;
+}
+
+SampleSpec parse_samples(const JsonField& field) {
+  field.expect_object({"per_segment", "dt", "times"});
+  if (field.value().size() != 1)
+    field.fail("must have exactly one of per_segment, dt, times, got " +
+               std::to_string(field.value().size()));
+  if (auto k = field.find("per_segment")) {
+    const std::int64_t count = k->integer();
+    if (count < 2)
+      k->fail("must be >= 2 (both ends of each segment), got " + std::to_string(count));
+    if (count > kMaxSamples)
+      k->fail("is absurdly large (more than " + std::to_string(kMaxSamples) + " samples)");
+    return PerSegmentSamples{count};
+  }
+  if (auto dt = field.find("dt")) return PeriodicSamples{dt->positive_number()};
+  const JsonField times = field.at("times");
+  if (static_cast<std::int64_t>(times.array_size()) > kMaxSamples)
+    times.fail("is absurdly long (more than " + std::to_string(kMaxSamples) + " samples)");
+  return ListedSamples{times.numbers()};
+}
+
+SolveRequest parse_solve_request(const Json& document) {
+  const JsonField root(document, "");
+  root.expect_object({"minimize", "waypoints", "segment_times", "limits", "samples"});
+  SolveRequest request;
+  if (auto minimize = root.find("minimize")) {
+    const auto m = minimize_from_string(minimize->string());
+    if (!m)
+      minimize->fail("must be \"acceleration\", \"jerk\" or \"snap\", got " +
+                     describe(minimize->value()));
+    request.minimize = *m;
+  }
+  const JsonField waypoints = root.at("waypoints");
+  const std::size_t n = waypoints.array_size();
+  request.waypoints.reserve(n);
+  for (std::size_t i = 0; i < n; ++i)
+    request.waypoints.push_back(parse_waypoint(waypoints.element(i), i));
+  if (auto times = root.find("segment_times")) request.segment_times = times->numbers();
+  if (auto limits = root.find("limits")) request.limits = parse_limits(*limits);
+  if (!request.segment_times && !request.limits)
+    throw InvalidInput(
+        "segment_times is required when limits is not given (give segment_times, or "
+        "limits to allocate the times)");
+  if (auto samples = root.find("samples")) request.samples = parse_samples(*samples);
+  return request;
+}
+
+// ---- solving ---------------------------------------------------------------------------------
+
+struct Solution {
+  std::vector<double> segment_times;  ///< the times used, exactly as given or allocated [s]
+  PiecewisePolynomial trajectory;
+  double cost = 0.0;  ///< J of the trajectory
+};
+
+/// The path without segment_times: allocate them from the limits. Ends stay as the input gives
+/// them (the contract: anything not given is free, at the ends too), so rest_to_rest is off.
+Solution solve_with_time_allocation(const SolveRequest& request) {
+  TimeAllocationOptions options;
+  options.limits = *request.limits;
+  options.minimize = request.minimize;
+  options.rest_to_rest = false;
+  TimeAllocationResult result = allocate_times(request.waypoints, options);
+  if (!result.ok()) throw InvalidInput("limits: " + result.message);
+  return {std::move(result.segment_times), std::move(result.trajectory), result.cost};
+}
+
+Solution solve(const SolveRequest& request) {
+  if (!request.segment_times) return solve_with_time_allocation(request);
+  MinimumDerivativeResult result =
+      solve_minimum_derivative(request.waypoints, *request.segment_times, request.minimize);
+  return {*request.segment_times, std::move(result.trajectory), result.cost};
+}
+
+/// State on segment `segment` at local time τ. Samples at a segment's end use that segment's own
+/// polynomial, so a sample's values always belong to the segment it is tagged with.
+State evaluate_on_segment(const PiecewisePolynomial& trajectory, int segment, double tau) {
+  State s;
+  for (int axis = 0; axis < 3; ++axis) {
+    const double* c = trajectory.coefficients(segment, axis);
+    for (int order = 0; order <= 4; ++order)
+      s.derivative(order)[axis] = detail::horner(c, trajectory.coefficient_count(), tau, order);
+  }
+  return s;
+}
+
+struct Extrema {
+  double max_speed = 0.0;         ///< [m/s]
+  double max_acceleration = 0.0;  ///< [m/s²]
+};
+
+/// Exact maxima (real roots of d/dt‖·‖², feasibility.hpp).
+Extrema exact_extrema(const PiecewisePolynomial& trajectory) {
+  return {max_norm(trajectory, 1).value, max_norm(trajectory, 2).value};
+}
+
+// ---- sampling --------------------------------------------------------------------------------
+
+struct SamplePoint {
+  double t = 0.0;    ///< reported global time [s]
+  int segment = 0;   ///< segment the sample is tagged with
+  double tau = 0.0;  ///< local time on that segment, inside [0, T_segment] [s]
+};
+
+/// Tags a global time in [0, duration] (up to the tolerance) with its segment and local time.
+SamplePoint locate(const PiecewisePolynomial& trajectory, double t) {
+  const double clamped = std::clamp(t, 0.0, trajectory.duration());
+  const int i = trajectory.segment_index(clamped);
+  const double tau =
+      std::clamp(clamped - trajectory.segment_start(i), 0.0, trajectory.segment_duration(i));
+  return {t, i, tau};
+}
+
+std::vector<SamplePoint> plan_samples(const SampleSpec& spec,
+                                      const PiecewisePolynomial& trajectory) {
+  std::vector<SamplePoint> points;
+  const double duration = trajectory.duration();
+  const int segments = trajectory.segment_count();
+  if (const auto* per = std::get_if<PerSegmentSamples>(&spec)) {
+    if (per->count > kMaxSamples / segments)
+      throw InvalidInput("samples.per_segment: " + std::to_string(per->count) + " on " +
+                         std::to_string(segments) + " segments is more than " +
+                         std::to_string(kMaxSamples) + " samples");
+    points.reserve(per->count * segments);
+    for (int i = 0; i < segments; ++i) {
+      const double T = trajectory.segment_duration(i);
+      for (std::int64_t k = 0; k < per->count; ++k) {
+        // The last local time is exactly T, not T·(K−1)/(K−1) with rounding.
+        const double tau = k + 1 == per->count ? T : T * static_cast<double>(k) / (per->count - 1);
+        points.push_back({trajectory.segment_start(i) + tau, i, tau});
+      }
+    }
+  } else if (const auto* periodic = std::get_if<PeriodicSamples>(&spec)) {
+    const double count = std::floor((duration + kTimeTolerance) / periodic->dt) + 1.0;
+    if (!(count + 1.0 <= static_cast<double>(kMaxSamples)))
+      throw InvalidInput("samples.dt: " + describe(periodic->dt) + " on a " + describe(duration) +
+                         " s trajectory is more than " + std::to_string(kMaxSamples) + " samples");
+    const auto n = static_cast<std::int64_t>(count);
+    points.reserve(n + 1);
+    for (std::int64_t k = 0; k < n; ++k) points.push_back(locate(trajectory, k * periodic->dt));
+    if (duration - points.back().t > kTimeTolerance) points.push_back(locate(trajectory, duration));
+  } else if (const auto* listed = std::get_if<ListedSamples>(&spec)) {
+    points.reserve(listed->times.size());
+    for (std::size_t k = 0; k < listed->times.size(); ++k) {
+      const double t = listed->times[k];
+      if (t < -kTimeTolerance || t > duration + kTimeTolerance)
+        throw InvalidInput("samples.times[" + std::to_string(k) +
+                           "] must be within [0, duration = " + describe(duration) + "], got " +
+                           describe(t));
+      points.push_back(locate(trajectory, t));
+    }
+  }
+  return points;
+}
+
+// ---- output ----------------------------------------------------------------------------------
+
+OrderedJson to_json(const Eigen::Vector3d& v) { return OrderedJson::array({v[0], v[1], v[2]}); }
+
+OrderedJson coefficients_json(const PiecewisePolynomial& trajectory) {
+  OrderedJson segments = OrderedJson::array();
+  for (int i = 0; i < trajectory.segment_count(); ++i) {
+    OrderedJson axes = OrderedJson::array();
+    for (int axis = 0; axis < 3; ++axis) {
+      const double* c = trajectory.coefficients(i, axis);
+      axes.push_back(std::vector<double>(c, c + trajectory.coefficient_count()));
+    }
+    segments.push_back(std::move(axes));
+  }
+  return segments;
+}
+
+/// Samples are streamed one by one: a large request should not build a DOM of gigabytes.
+void write_samples(std::ostream& out, const PiecewisePolynomial& trajectory,
+                   const std::vector<SamplePoint>& points) {
+  out << '[';
+  for (std::size_t k = 0; k < points.size(); ++k) {
+    const SamplePoint& p = points[k];
+    const State s = evaluate_on_segment(trajectory, p.segment, p.tau);
+    OrderedJson sample;
+    sample["t"] = p.t;
+    sample["segment"] = p.segment;
+    sample["position"] = to_json(s.position);
+    sample["velocity"] = to_json(s.velocity);
+    sample["acceleration"] = to_json(s.acceleration);
+    sample["jerk"] = to_json(s.jerk);
+    sample["snap"] = to_json(s.snap);
+    out << (k == 0 ? "" : ",") << sample.dump();
+  }
+  out << ']';
+}
+
+}  // namespace
+
+int run_solve(std::span<const std::string_view> args, std::ostream& out) {
+  constexpr std::string_view kUsage = "usage: dyntraj solve [FILE|-]";
+  if (args.size() > 1) throw InvalidInput(std::string(kUsage) + " (too many arguments)");
+  const std::string_view source = args.empty() ? "-" : args[0];
+  if (source == "--help" || source == "-h") {
+    out << kUsage
+        << "\n  reads a waypoint problem as JSON (FILE, or stdin for - or none) and prints "
+           "the minimum-derivative trajectory as JSON; see DESIGN.md\n";
+    return 0;
+  }
+  if (source.size() > 1 && source.starts_with('-'))
+    throw InvalidInput(std::string(kUsage) + " (unknown option " + std::string(source) + ")");
+
+  const SolveRequest request = parse_solve_request(read_json_input(source));
+
+  const auto start = std::chrono::steady_clock::now();
+  const Solution solution = solve(request);
+  const auto stop = std::chrono::steady_clock::now();
+
+  const PiecewisePolynomial& trajectory = solution.trajectory;
+  const std::vector<SamplePoint> points = plan_samples(request.samples, trajectory);
+  const Extrema extrema = exact_extrema(trajectory);
+
+  OrderedJson head;
+  head["status"] = "ok";
+  head["segment_times"] = solution.segment_times;
+  head["duration"] = trajectory.duration();
+  head["cost"] = solution.cost;
+  head["max_speed"] = extrema.max_speed;
+  head["max_acceleration"] = extrema.max_acceleration;
+  head["coefficients"] = coefficients_json(trajectory);
+  head["samples"] = nullptr;  // placeholder: streamed below, in its place in the key order
+  head["solve_time_us"] = std::chrono::duration<double, std::micro>(stop - start).count();
+
+  // Everything that can fail has run: from here on only output is written.
+  out << '{';
+  bool first = true;
+  for (const auto& [key, value] : head.items()) {
+    out << (first ? "" : ",") << OrderedJson(key).dump() << ':';
+    first = false;
+    if (key == "samples")
+      write_samples(out, trajectory, points);
+    else
+      out << value.dump();
+  }
+  out << "}\n";
+  return 0;
+}
+
+}  // namespace dyntraj::cli
