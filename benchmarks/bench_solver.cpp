@@ -93,3 +93,27 @@ void BM_MaxNorm(benchmark::State& state) {
 BENCHMARK(BM_MaxNorm)->ArgName("order")->Arg(1)->Arg(2)->Arg(3)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
+
+namespace {
+
+// The same solve through a MinimumDerivativeSolver kept across calls: its workspace is reused, so
+// this is the arithmetic alone, without the fresh-page faults a one-shot solve pays at large n
+// (glibc serves allocations above 128 KiB with mmap and returns them on free).
+void BM_SolveMinimumSnapReusedSolver(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const std::vector<Waypoint> waypoints = random_walk(n);
+  const std::vector<double> times(n - 1, 1.0);
+  dyntraj::MinimumDerivativeSolver solver(Minimize::snap);
+  for (auto _ : state) {
+    dyntraj::MinimumDerivativeResult result = solver.solve(waypoints, times);
+    benchmark::DoNotOptimize(result);
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(state.iterations() * n);
+  state.SetLabel("item = waypoint");
+}
+BENCHMARK(BM_SolveMinimumSnapReusedSolver)
+    ->Arg(6)->Arg(26)->Arg(100)->Arg(1000)->Arg(10000)
+    ->Unit(benchmark::kMicrosecond);
+
+}  // namespace

@@ -14,7 +14,7 @@ targets=()
 for source in "$root"/benchmarks/bench_*.cpp; do
   targets+=("$(basename "$source" .cpp)")
 done
-cmake --build "$build" -j "${JOBS:-2}" --target "${targets[@]}"
+cmake --build "$build" -j "${JOBS:-2}" --target "${targets[@]}" >&2  # stdout carries only the table
 
 executables=()
 for target in "${targets[@]}"; do

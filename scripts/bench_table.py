@@ -91,10 +91,10 @@ def run(executable, repetitions, pattern, real_time):
     completed = subprocess.run(command, capture_output=True, text=True, check=False)
     if completed.returncode != 0:
         sys.exit(f"{executable} failed with status {completed.returncode}:\n{completed.stderr}")
-    report = json.loads(completed.stdout)
+    report = json.loads(completed.stdout or "{}")  # empty when --filter matches nothing here
     field = "real_time" if real_time else "cpu_time"
     rows = {}  # name → {"times": [...], "per_item": [...], "label": str}, in first-seen order
-    for entry in report["benchmarks"]:
+    for entry in report.get("benchmarks", []):
         if entry.get("run_type", "iteration") != "iteration" or entry.get("error_occurred"):
             continue
         name = entry.get("run_name", entry["name"])

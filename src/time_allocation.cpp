@@ -9,6 +9,7 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <optional>
 
 #include "dyntraj/detail/minimum_derivative_system.hpp"
 
@@ -74,12 +75,20 @@ class Allocator {
 
   /// f(x) with x = log T of the free segments; gradient if requested.
   double objective(const double* x, double* gradient) {
+    // NLopt's L-BFGS tests maxeval and maxtime once per iteration, after a whole line search (up
+    // to ~10 evaluations): enforce both budgets here, answering without evaluating.
+    const bool out_of_evaluations = evaluations_ >= options_.max_evaluations;
+    if (out_of_evaluations || (options_.max_wall_time > 0.0 && Clock::now() >= deadline_)) {
+      stopped_ = out_of_evaluations ? AllocationStatus::evaluation_limit : AllocationStatus::time_limit;
+      nlopt_force_stop(opt_);
+      return rejected(gradient);
+    }
     ++evaluations_;
     fill_times(x);
     try {
       system_.solve(T_);
     } catch (const InvalidInput&) {
-      return std::numeric_limits<double>::max();  // a degenerate time vector: steer away
+      return rejected(gradient);  // a degenerate time vector: steer away
     }
     const int segments = static_cast<int>(T_.size());
     double f = system_.cost() / cost_scale_ + time_weight_ * free_duration() / time_scale_;
@@ -89,11 +98,16 @@ class Allocator {
     f += kPenaltyWeight * limit_penalty(gradient != nullptr);
     if (gradient != nullptr)
       for (std::size_t v = 0; v < free_.size(); ++v) gradient[v] = gradient_[free_[v]] * T_[free_[v]];
+    if (f < best_value_) {
+      best_value_ = f;
+      best_times_ = T_;
+    }
     return f;
   }
 
   TimeAllocationResult run() {
     const auto start = Clock::now();
+    deadline_ = start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(options_.max_wall_time));
     TimeAllocationResult result;
     initial_guess();
     if (!enforce_limits(result)) return finish(result, start);  // infeasible even when slowed down
@@ -105,13 +119,29 @@ class Allocator {
     // J/J₀ + ρ·ΣT/ΣT₀ is normalised at the current point, and a poor first guess would make the
     // trade-off depend on the guess. So re-normalise at each pass's result: with ρ > 2s − 1 every
     // pass speeds the trajectory up until the limits bind; passes stop when one gains < 0.5 %.
+    result.status = AllocationStatus::evaluation_limit;  // max_evaluations <= 0: the scaled guess
+    result.message = "no evaluations allowed: the initial guess, stretched to the limits";
+    std::vector<double> feasible = T_;
+    double feasible_scale = result.time_scale;
     for (int pass = 0; pass < 4 && evaluations_ < options_.max_evaluations; ++pass) {
       const double before = free_duration();
       cost_scale_ = std::max(system_.cost(), 1e-300);
       time_scale_ = std::max(before, 1e-300);
       result.time_scale = 1.0;  // only the stretch after the last pass is reported
       optimise(result);
-      if (!enforce_limits(result)) return finish(result, start);
+      if (!enforce_limits(result)) {
+        // Fixed derivatives or segments can make the maxima non-monotone in the stretch, so the
+        // optimiser's times may be beyond repair while the previous ones were feasible: keep those.
+        T_ = feasible;
+        system_.solve(T_);
+        result.status = AllocationStatus::optimizer_failed;
+        result.message = "the optimised times could not be stretched to meet the limits; returned "
+                         "the last feasible times";
+        result.time_scale = feasible_scale;
+        break;
+      }
+      feasible = T_;
+      feasible_scale = result.time_scale;
       if (result.status != AllocationStatus::converged || time_weight_ <= 2 * S - 1 ||
           free_duration() > 0.995 * before)
         break;
@@ -120,6 +150,11 @@ class Allocator {
   }
 
  private:
+  /// The answer to a point not evaluated: no better than any evaluated one, no slope.
+  double rejected(double* gradient) const {
+    if (gradient != nullptr) std::fill(gradient, gradient + free_.size(), 0.0);
+    return std::numeric_limits<double>::max();
+  }
   void fill_times(const double* x) {
     for (std::size_t v = 0; v < free_.size(); ++v) T_[free_[v]] = std::exp(x[v]);
   }
@@ -245,13 +280,16 @@ class Allocator {
   void optimise(TimeAllocationResult& result) {
     const unsigned dimension = static_cast<unsigned>(free_.size());
     nlopt_opt opt = nlopt_create(NLOPT_LD_LBFGS, dimension);
+    opt_ = opt;
+    stopped_.reset();
+    best_value_ = std::numeric_limits<double>::infinity();
+    best_times_ = T_;
     std::vector<double> x(dimension), lower(dimension), upper(dimension);
     for (unsigned v = 0; v < dimension; ++v) {
       x[v] = std::log(T_[free_[v]]);
       lower[v] = x[v] - std::log(1e3);  // a thousandfold either way is far beyond any useful move
       upper[v] = x[v] + std::log(1e3);
     }
-    const std::vector<double> start_times = T_;
     nlopt_set_min_objective(
         opt,
         [](unsigned, const double* x, double* g, void* self) {
@@ -263,21 +301,22 @@ class Allocator {
     nlopt_set_ftol_rel(opt, 1e-4);
     nlopt_set_xtol_abs1(opt, 1e-5);
     nlopt_set_maxeval(opt, std::max(1, options_.max_evaluations - evaluations_));
-    if (options_.max_wall_time > 0.0) nlopt_set_maxtime(opt, options_.max_wall_time);
-    double best = 0.0;
-    const nlopt_result code = nlopt_optimize(opt, x.data(), &best);
+    if (options_.max_wall_time > 0.0)  // the whole call's budget: what earlier passes left
+      nlopt_set_maxtime(opt, std::max(1e-9, std::chrono::duration<double>(deadline_ - Clock::now()).count()));
+    double value = 0.0;
+    const nlopt_result code = nlopt_optimize(opt, x.data(), &value);
     nlopt_destroy(opt);
+    opt_ = nullptr;
     switch (code) {
       case NLOPT_MAXEVAL_REACHED: result.status = AllocationStatus::evaluation_limit; break;
       case NLOPT_MAXTIME_REACHED: result.status = AllocationStatus::time_limit; break;
       default: result.status = code > 0 ? AllocationStatus::converged : AllocationStatus::optimizer_failed;
     }
+    if (stopped_) result.status = *stopped_;
     result.message = "NLopt L-BFGS returned " + std::string(nlopt_result_to_string(code));
-    if (code > 0 || code == NLOPT_ROUNDOFF_LIMITED) {
-      fill_times(x.data());  // NLopt leaves its best point in x
-    } else {
-      T_ = start_times;      // a failure may leave x anywhere: keep the feasible start
-    }
+    // The best point evaluated (the start if none was better): after a failure or a forced stop
+    // NLopt's x may be a rejected trial point.
+    T_ = best_times_;
   }
 
   /// Stretches the free segments until the exact maxima meet every limit. With rest-to-rest ends the
@@ -330,6 +369,11 @@ class Allocator {
   std::vector<typename System::Rhs> adjoint_;
   double cost_scale_ = 1.0, time_scale_ = 1.0, time_weight_ = 0.0;
   int evaluations_ = 0;
+  nlopt_opt opt_ = nullptr;                  ///< the running optimiser, for nlopt_force_stop
+  Clock::time_point deadline_;               ///< start + max_wall_time (when > 0)
+  std::optional<AllocationStatus> stopped_;  ///< a budget the objective enforced
+  double best_value_ = 0.0;                  ///< lowest objective of the running pass
+  std::vector<double> best_times_;           ///< and its times
 };
 
 void validate(std::span<const Waypoint> waypoints, const TimeAllocationOptions& options) {
@@ -378,21 +422,38 @@ template <int S>
 TimeAllocationResult allocate(std::span<const Waypoint> waypoints, const TimeAllocationOptions& options) {
   // Few conditions (c < s) leave a zero-cost family that the banded system cannot factor; rest-to-rest
   // ends always give enough, and without them the low-degree solution only needs its times stretched.
-  int conditions = 0;
-  for (const Waypoint& w : waypoints) {
-    ++conditions;
-    for (int k = 1; k < S; ++k) conditions += w.fixed_derivative(k) != nullptr;
-  }
-  if (conditions >= S) return Allocator<S>(waypoints, options).run();
+  if (detail::condition_count<S>(waypoints) >= S) return Allocator<S>(waypoints, options).run();
   const auto start = Clock::now();
   TimeAllocationResult result;
+  const int segments = static_cast<int>(waypoints.size()) - 1;
   const double path = (waypoints.back().position - waypoints.front().position).norm();
-  std::vector<double> T(waypoints.size() - 1, std::max(path / options.limits.velocity, 1e-3) /
-                                                   static_cast<double>(waypoints.size() - 1));
-  MinimumDerivativeResult solved = solve_minimum_derivative(waypoints, T, options.minimize);
-  const double k = std::max(1.0, limit_time_scale(solved.trajectory, options.limits)) * (1.0 + 1e-12);
-  for (double& t : T) t *= k;
-  solved = solve_minimum_derivative(waypoints, T, options.minimize);
+  std::vector<double> T(segments, std::max(path / options.limits.velocity, 1e-3) / segments);
+  std::vector<int> free;
+  for (int i = 0; i < segments; ++i) {
+    const double fixed = options.fixed_segment_times.empty() ? 0.0 : options.fixed_segment_times[i];
+    if (fixed > 0.0) T[i] = fixed;
+    else free.push_back(i);
+  }
+  // A fixed derivative makes the maxima non-homogeneous in T (one stretch by limit_time_scale is
+  // not exact), and fixed segments do not stretch: iterate as Allocator::enforce_limits does.
+  MinimumDerivativeResult solved;
+  double total_scale = 1.0;
+  for (int iteration = 0;; ++iteration) {
+    solved = solve_minimum_derivative(waypoints, T, options.minimize);
+    const double needed = limit_time_scale(solved.trajectory, options.limits);
+    if (needed <= 1.0 + 1e-12) break;
+    if (free.empty() || !std::isfinite(needed) || total_scale > 1e6 || iteration >= 60) {
+      result.status = AllocationStatus::infeasible;
+      result.message = free.empty() ? "the fixed segment times violate the limits"
+                                    : "no stretch of the segment times meets the limits (a fixed "
+                                      "derivative or fixed segment exceeds them)";
+      result.wall_time = std::chrono::duration<double>(Clock::now() - start).count();
+      return result;
+    }
+    const double step = iteration < 20 ? needed * (1.0 + 1e-12) : std::max(needed, 1.5);
+    for (int i : free) T[i] *= step;
+    total_scale *= step;
+  }
   result.status = AllocationStatus::converged;
   result.message = "fewer conditions than s: the lowest-degree interpolant, stretched to the limits";
   result.trajectory = solved.trajectory;
@@ -402,7 +463,7 @@ TimeAllocationResult allocate(std::span<const Waypoint> waypoints, const TimeAll
   result.max_speed = max_norm(solved.trajectory, 1).value;
   result.max_acceleration = max_norm(solved.trajectory, 2).value;
   result.max_jerk = max_norm(solved.trajectory, 3).value;
-  result.time_scale = k;
+  result.time_scale = total_scale;
   result.wall_time = std::chrono::duration<double>(Clock::now() - start).count();
   return result;
 }

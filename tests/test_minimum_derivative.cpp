@@ -5,7 +5,8 @@
 //
 // Scales used for "relative" tolerances (one definition for every test):
 //   extent_i            = max over axes and j ≥ 1 of |c_j| T_i^j: the size of segment i's motion in
-//                         its own normalised time u = τ/T_i (≥ |Δp|/(2s−1), independent of offsets);
+//                         its own normalised time u = τ/T_i (≥ |Δp|/(2s−1), independent of
+//                         offsets);
 //   derivative_scale    = extent_i / T_i^k for derivative k on segment i, plus |c_0| for positions:
 //                         the natural size of p^(k) there, and what round-off in the coefficients
 //                         is proportional to. At a joint the larger of the two segments' is used.
@@ -17,6 +18,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <ostream>
 #include <random>
 #include <stdexcept>
@@ -29,6 +31,10 @@
 #include "dyntraj/minimum_derivative.hpp"
 
 namespace dyntraj {
+
+// Found by argument-dependent lookup, so parameterised tests print "snap" rather than bytes.
+static void PrintTo(Minimize m, std::ostream* os) { *os << to_string(m); }
+
 namespace {
 
 using test::Problem;
@@ -56,7 +62,8 @@ double segment_extent(const PiecewisePolynomial& p, int i) {
 double derivative_scale(const PiecewisePolynomial& p, int i, int k) {
   double offset = 0.0;
   if (k == 0)
-    for (int axis = 0; axis < 3; ++axis) offset = std::max(offset, std::abs(p.coefficients(i, axis)[0]));
+    for (int axis = 0; axis < 3; ++axis)
+      offset = std::max(offset, std::abs(p.coefficients(i, axis)[0]));
   return offset + segment_extent(p, i) / std::pow(p.segment_duration(i), k);
 }
 
@@ -88,8 +95,8 @@ double interpolation_error(const Problem& p, const PiecewisePolynomial& traj) {
         const int segment = side == 0 ? i - 1 : i;
         if (segment < 0 || segment >= n - 1) continue;
         const Eigen::Vector3d value = derivative_at(traj, segment, k, side == 0);
-        worst = std::max(worst, (value - *target).cwiseAbs().maxCoeff() /
-                                    derivative_scale(traj, segment, k));
+        worst = std::max(
+            worst, (value - *target).cwiseAbs().maxCoeff() / derivative_scale(traj, segment, k));
       }
     }
   return worst;
@@ -116,8 +123,9 @@ ContinuityError continuity_error(const Problem& p, const PiecewisePolynomial& tr
   ContinuityError worst;
   for (int i = 1; i + 1 < static_cast<int>(p.waypoints.size()); ++i)
     for (int k : continuous_orders(p, i)) {
-      const double jump =
-          (derivative_at(traj, i - 1, k, true) - derivative_at(traj, i, k, false)).cwiseAbs().maxCoeff();
+      const double jump = (derivative_at(traj, i - 1, k, true) - derivative_at(traj, i, k, false))
+                              .cwiseAbs()
+                              .maxCoeff();
       const double scale = std::max(derivative_scale(traj, i - 1, k), derivative_scale(traj, i, k));
       double& slot = k < p.s() ? worst.low : worst.high;
       slot = std::max(slot, jump / scale);
@@ -199,14 +207,16 @@ TEST_P(RestToRest, IsTheSmoothstepWithClosedFormCostAndGradient) {
   const int s = order_of(param.minimize);
   const Eigen::Vector3d start(100.0, -50.0, 20.0), d(3.0, -1.0, 2.0);
   for (double T : {0.5, 1.7, 4.0}) {
-    const std::vector<Waypoint> w = {at_rest(start, param.minimize), at_rest(start + d, param.minimize)};
+    const std::vector<Waypoint> w = {at_rest(start, param.minimize),
+                                     at_rest(start + d, param.minimize)};
     const std::vector<double> times = {T};
     const MinimumDerivativeResult r = solve_minimum_derivative(w, times, param.minimize);
     ASSERT_EQ(r.trajectory.segment_count(), 1);
     ASSERT_EQ(r.trajectory.coefficient_count(), 2 * s);
     for (int axis = 0; axis < 3; ++axis)
       for (int j = 0; j < 2 * s; ++j) {
-        const double expected = (j == 0 ? start[axis] : 0.0) + d[axis] * param.shape[j] / std::pow(T, j);
+        const double expected =
+            (j == 0 ? start[axis] : 0.0) + d[axis] * param.shape[j] / std::pow(T, j);
         EXPECT_NEAR(r.trajectory.coefficients(0, axis)[j], expected,
                     1e-12 * (std::abs(start[axis]) + 100.0 / std::pow(T, j)))
             << "T=" << T << " axis " << axis << " j " << j;
@@ -329,7 +339,8 @@ TEST(MinimumDerivative, ConstraintsWithoutUniqueMinimiserAreRefused) {
   b.jerk = Eigen::Vector3d(0, 1, 0);
   std::vector<Waypoint> w = {a, b};
   const std::vector<double> times = {1.0};
-  expect_invalid_input([&] { (void)solve_minimum_derivative(w, times, Minimize::snap); }, "waypoints");
+  expect_invalid_input([&] { (void)solve_minimum_derivative(w, times, Minimize::snap); },
+                       "waypoints");
   w[0].acceleration = Eigen::Vector3d::Zero();
   EXPECT_NO_THROW((void)solve_minimum_derivative(w, times, Minimize::snap));
 }
@@ -353,7 +364,8 @@ class RandomProblems : public ::testing::TestWithParam<RandomCase> {
   std::vector<Problem> problems() const {
     std::mt19937 rng(GetParam().seed);
     std::vector<Problem> list;
-    for (int k = 0; k < GetParam().problems; ++k) list.push_back(test::random_problem(rng, GetParam().minimize));
+    for (int k = 0; k < GetParam().problems; ++k)
+      list.push_back(test::random_problem(rng, GetParam().minimize));
     return list;
   }
 };
@@ -364,7 +376,9 @@ TEST_P(RandomProblems, MeetEveryWaypointAndFixedDerivative) {
     ASSERT_TRUE(all_finite(r)) << p;
     ASSERT_EQ(r.trajectory.segment_count(), p.segment_count()) << p;
     for (int i = 0; i < p.segment_count(); ++i)  // breakpoint differences: round-off of the sums
-      EXPECT_NEAR(r.trajectory.segment_duration(i), p.segment_times[i], 1e-14 * r.trajectory.duration()) << p;
+      EXPECT_NEAR(r.trajectory.segment_duration(i), p.segment_times[i],
+                  1e-14 * r.trajectory.duration())
+          << p;
     EXPECT_LE(interpolation_error(p, r.trajectory), 1e-9) << p;
   }
 }
@@ -392,7 +406,8 @@ TEST_P(RandomProblems, EqualTheDenseKktReference) {
     for (int i = 0; i < p.segment_count(); ++i) {
       double extent = 0.0;  // of the reference, j ≥ 1
       for (int axis = 0; axis < 3; ++axis)
-        for (int j = 1; j < count; ++j) extent = std::max(extent, std::abs((*reference)[(i * 3 + axis) * count + j]));
+        for (int j = 1; j < count; ++j)
+          extent = std::max(extent, std::abs((*reference)[(i * 3 + axis) * count + j]));
       for (int axis = 0; axis < 3; ++axis)
         for (int j = 0; j < count; ++j) {
           const int q = (i * 3 + axis) * count + j;
@@ -433,14 +448,15 @@ TEST_P(RandomProblems, PerturbingFreeDerivativesNeverLowersTheCost) {
         if (test::condition(p, i, k) != nullptr) continue;
         any_free = true;
         const int segment = std::min(i, n - 2);
-        const double size = segment_extent(r.trajectory, segment) / std::pow(p.segment_times[segment], k);
+        const double size =
+            segment_extent(r.trajectory, segment) / std::pow(p.segment_times[segment], k);
         for (int axis = 0; axis < 3; ++axis) direction(i * s + k, axis) = normal(rng) * size;
       }
     if (!any_free) continue;
     for (double step : {1e-1, 1e-3, 1e-5})
       for (double sign : {-1.0, 1.0}) {
-        const double perturbed =
-            test::integrated_cost(test::hermite_trajectory(p.segment_times, x + sign * step * direction, s), s);
+        const double perturbed = test::integrated_cost(
+            test::hermite_trajectory(p.segment_times, x + sign * step * direction, s), s);
         EXPECT_GE(perturbed, base * (1.0 - 1e-12)) << "step " << sign * step << " for " << p;
       }
   }
@@ -471,7 +487,9 @@ TEST_P(RandomProblems, CostGradientMatchesFiniteDifferences) {
     ASSERT_EQ(r.cost_gradient.size(), p.segment_times.size()) << p;
     if (test::condition_count(p) == p.s()) {  // J ≡ 0 near these times: the gradient is 0 too
       for (int i = 0; i < p.segment_count(); ++i)
-        EXPECT_LE(std::abs(r.cost_gradient[i]), 1e-11 * cost_scale(r.trajectory, p.s()) / p.segment_times[i]) << p;
+        EXPECT_LE(std::abs(r.cost_gradient[i]),
+                  1e-11 * cost_scale(r.trajectory, p.s()) / p.segment_times[i])
+            << p;
       continue;
     }
     for (int i = 0; i < p.segment_count(); ++i) {
@@ -483,7 +501,8 @@ TEST_P(RandomProblems, CostGradientMatchesFiniteDifferences) {
       };
       const double difference =
           (8.0 * (cost_at(h) - cost_at(-h)) - (cost_at(2.0 * h) - cost_at(-2.0 * h))) / (12.0 * h);
-      const double scale = std::max(std::abs(r.cost_gradient[i]), 1e-2 * r.cost / p.segment_times[i]);
+      const double scale =
+          std::max(std::abs(r.cost_gradient[i]), 1e-2 * r.cost / p.segment_times[i]);
       EXPECT_NEAR(r.cost_gradient[i], difference, 1e-5 * scale) << "segment " << i << " of " << p;
     }
   }
@@ -491,11 +510,12 @@ TEST_P(RandomProblems, CostGradientMatchesFiniteDifferences) {
 
 INSTANTIATE_TEST_SUITE_P(
     Seeded, RandomProblems,
-    ::testing::Values(RandomCase{Minimize::acceleration, 1u, 25}, RandomCase{Minimize::acceleration, 2u, 25},
-                      RandomCase{Minimize::acceleration, 3u, 25}, RandomCase{Minimize::jerk, 4u, 25},
-                      RandomCase{Minimize::jerk, 5u, 25}, RandomCase{Minimize::jerk, 6u, 25},
-                      RandomCase{Minimize::snap, 7u, 25}, RandomCase{Minimize::snap, 8u, 25},
-                      RandomCase{Minimize::snap, 9u, 25}));
+    ::testing::Values(RandomCase{Minimize::acceleration, 1u, 25},
+                      RandomCase{Minimize::acceleration, 2u, 25},
+                      RandomCase{Minimize::acceleration, 3u, 25},
+                      RandomCase{Minimize::jerk, 4u, 25}, RandomCase{Minimize::jerk, 5u, 25},
+                      RandomCase{Minimize::jerk, 6u, 25}, RandomCase{Minimize::snap, 7u, 25},
+                      RandomCase{Minimize::snap, 8u, 25}, RandomCase{Minimize::snap, 9u, 25}));
 
 // ---------------------------------------------------------------------------------------------
 // Exact scaling laws.
@@ -525,7 +545,8 @@ TEST_P(ScalingLaws, StretchingTimeStretchesTheTrajectory) {
       for (int i = 0; i < p.segment_count(); ++i) {
         const double tolerance = 1e-9 * (segment_extent(r.trajectory, i) + 10.0);
         for (int j = 0; j < 3 * count; ++j)
-          ASSERT_NEAR(a[i * 3 * count + j], b[i * 3 * count + j], tolerance) << "λ=" << lambda << " " << p;
+          ASSERT_NEAR(a[i * 3 * count + j], b[i * 3 * count + j], tolerance)
+              << "λ=" << lambda << " " << p;
       }
       const double expected = r.cost * std::pow(lambda, 1 - 2 * p.s());
       EXPECT_NEAR(stretched.cost, expected, 1e-9 * expected) << "λ=" << lambda << " " << p;
@@ -568,7 +589,8 @@ TEST_P(ScalingLaws, TranslationChangesOnlyTheOffset) {
         const double* d = moved.trajectory.coefficients(i, axis);
         EXPECT_NEAR(d[0], c[0] + offset[axis], 1e-12 * 1e4) << p;
         for (int j = 1; j < count; ++j)
-          EXPECT_NEAR(d[j] * std::pow(p.segment_times[i], j), c[j] * std::pow(p.segment_times[i], j), tolerance)
+          EXPECT_NEAR(d[j] * std::pow(p.segment_times[i], j),
+                      c[j] * std::pow(p.segment_times[i], j), tolerance)
               << "segment " << i << " j " << j << " " << p;
       }
     }
@@ -593,7 +615,8 @@ struct MixedCase {
   bool abrupt;  ///< neighbours may differ by 1e4 in duration; otherwise by at most 10×
 };
 void PrintTo(const MixedCase& c, std::ostream* os) {
-  *os << "{" << to_string(c.minimize) << ", seed=" << c.seed << (c.abrupt ? ", abrupt}" : ", graded}");
+  *os << "{" << to_string(c.minimize) << ", seed=" << c.seed
+      << (c.abrupt ? ", abrupt}" : ", graded}");
 }
 
 Problem mixed_problem(std::mt19937& rng, const MixedCase& param) {
@@ -626,7 +649,8 @@ Problem mixed_problem(std::mt19937& rng, const MixedCase& param) {
     const double T = p.segment_times[std::min(i, segments - 1)];
     for (int k = 1; k < s; ++k)
       if (uniform01(rng) < 0.2) {
-        const Eigen::Vector3d v = 5.0 / std::pow(T, k - 1) * Eigen::Vector3d(unit(rng), unit(rng), unit(rng));
+        const Eigen::Vector3d v =
+            5.0 / std::pow(T, k - 1) * Eigen::Vector3d(unit(rng), unit(rng), unit(rng));
         (k == 1 ? w.velocity : k == 2 ? w.acceleration : w.jerk) = v;
       }
     p.waypoints.push_back(w);
@@ -649,7 +673,8 @@ TEST_P(MixedTimeScales, InterpolateShareLowOrdersAndStayFinite) {
     ASSERT_TRUE(all_finite(r)) << p;
     for (double t = -1.0; t < r.trajectory.duration() + 1.0; t += r.trajectory.duration() / 97.0) {
       const State state = r.trajectory.evaluate(t);
-      for (int order = 0; order < 5; ++order) ASSERT_TRUE(state.derivative(order).allFinite()) << t << " " << p;
+      for (int order = 0; order < 5; ++order)
+        ASSERT_TRUE(state.derivative(order).allFinite()) << t << " " << p;
     }
     EXPECT_LE(interpolation_error(p, r.trajectory), 1e-9) << p;
     EXPECT_LE(continuity_error(p, r.trajectory).low, 1e-8) << p;
@@ -674,16 +699,19 @@ TEST_P(MixedTimeScalesOptimality, AreContinuousUpTo2sMinus2AndNaturalAtFreeEnds)
 }
 
 const MixedCase kMixedCases[] = {
-    {Minimize::acceleration, 21u, false}, {Minimize::jerk, 22u, false}, {Minimize::snap, 23u, false},
-    {Minimize::acceleration, 24u, true},  {Minimize::jerk, 25u, true},  {Minimize::snap, 26u, true}};
+    {Minimize::acceleration, 21u, false}, {Minimize::jerk, 22u, false},
+    {Minimize::snap, 23u, false},         {Minimize::acceleration, 24u, true},
+    {Minimize::jerk, 25u, true},          {Minimize::snap, 26u, true}};
 
 INSTANTIATE_TEST_SUITE_P(Seeded, MixedTimeScales, ::testing::ValuesIn(kMixedCases));
-INSTANTIATE_TEST_SUITE_P(Seeded, MixedTimeScalesOptimality, ::testing::ValuesIn(kMixedCases, kMixedCases + 5));
+INSTANTIATE_TEST_SUITE_P(Seeded, MixedTimeScalesOptimality,
+                         ::testing::ValuesIn(kMixedCases, kMixedCases + 5));
 // Known limitation, kept as the target: minimum snap with a 10 ms segment next to a 100 s one.
-// Velocity entries of the two segments' cost matrices differ by (1e4)^5 = 1e20, so forming the
+// The velocity entries of the two segments' cost matrices differ by (1e4)^5 = 1e20, so forming the
 // Schur complement cancels the long segment's contribution below round-off; the derivatives at
-// such a waypoint then carry errors that show as jumps of orders 4..6 up to ~1e−3 and natural
-// boundary conditions off by O(1), relative to derivative_scale. Run with
+// such a waypoint then carry errors that show as jumps of orders 4..6 up to ~2e−3 and natural
+// boundary conditions off by O(1) (at the far end of a 100 s last segment), relative to
+// derivative_scale. Jerk (ratio 1e12) and acceleration (1e4) stay within 1e−8. Run it with
 // --gtest_also_run_disabled_tests.
 INSTANTIATE_TEST_SUITE_P(DISABLED_AbruptSnap, MixedTimeScalesOptimality,
                          ::testing::Values(kMixedCases[5]));
@@ -699,8 +727,10 @@ const std::vector<double> kThreeTimes = {1.0, 1.0, 1.0};
 TEST(MinimumDerivativeInput, FewerThanTwoWaypoints) {
   const std::vector<Waypoint> none, one = {at({0, 0, 0})};
   const std::vector<double> no_times;
-  expect_invalid_input([&] { (void)solve_minimum_derivative(none, no_times, Minimize::snap); }, "waypoints");
-  expect_invalid_input([&] { (void)solve_minimum_derivative(one, no_times, Minimize::snap); }, "waypoints");
+  expect_invalid_input([&] { (void)solve_minimum_derivative(none, no_times, Minimize::snap); },
+                       "waypoints");
+  expect_invalid_input([&] { (void)solve_minimum_derivative(one, no_times, Minimize::snap); },
+                       "waypoints");
 }
 
 TEST(MinimumDerivativeInput, NonFinitePosition) {
@@ -715,8 +745,9 @@ TEST(MinimumDerivativeInput, NonFinitePosition) {
 TEST(MinimumDerivativeInput, NonFiniteFixedDerivative) {
   std::vector<Waypoint> w = four_waypoints();
   w[1].velocity = Eigen::Vector3d(0.0, kNaN, 0.0);
-  expect_invalid_input([&] { (void)solve_minimum_derivative(w, kThreeTimes, Minimize::acceleration); },
-                       "waypoints[1].velocity");
+  expect_invalid_input(
+      [&] { (void)solve_minimum_derivative(w, kThreeTimes, Minimize::acceleration); },
+      "waypoints[1].velocity");
   w = four_waypoints();
   w[0].acceleration = Eigen::Vector3d(kInf, 0.0, 0.0);
   expect_invalid_input([&] { (void)solve_minimum_derivative(w, kThreeTimes, Minimize::jerk); },
@@ -732,15 +763,17 @@ TEST(MinimumDerivativeInput, BadSegmentTime) {
     std::vector<double> times = kThreeTimes;
     times[1] = bad;
     expect_invalid_input(
-        [&] { (void)solve_minimum_derivative(four_waypoints(), times, Minimize::snap); }, "segment_times[1]");
+        [&] { (void)solve_minimum_derivative(four_waypoints(), times, Minimize::snap); },
+        "segment_times[1]");
   }
 }
 
 TEST(MinimumDerivativeInput, WrongNumberOfSegmentTimes) {
-  for (std::vector<double> times : {std::vector<double>{1.0, 1.0}, std::vector<double>{1.0, 1.0, 1.0, 1.0},
-                                    std::vector<double>{}})
-    expect_invalid_input([&] { (void)solve_minimum_derivative(four_waypoints(), times, Minimize::snap); },
-                         "segment_times");
+  for (std::vector<double> times : {std::vector<double>{1.0, 1.0},
+                                    std::vector<double>{1.0, 1.0, 1.0, 1.0}, std::vector<double>{}})
+    expect_invalid_input(
+        [&] { (void)solve_minimum_derivative(four_waypoints(), times, Minimize::snap); },
+        "segment_times");
 }
 
 TEST(MinimumDerivativeInput, FixedDerivativeOfOrderAtLeastS) {
@@ -750,8 +783,9 @@ TEST(MinimumDerivativeInput, FixedDerivativeOfOrderAtLeastS) {
                        "waypoints[1].jerk");
   w = four_waypoints();
   w[2].acceleration = Eigen::Vector3d::Zero();
-  expect_invalid_input([&] { (void)solve_minimum_derivative(w, kThreeTimes, Minimize::acceleration); },
-                       "waypoints[2].acceleration");
+  expect_invalid_input(
+      [&] { (void)solve_minimum_derivative(w, kThreeTimes, Minimize::acceleration); },
+      "waypoints[2].acceleration");
   // The same derivatives are accepted one order up.
   EXPECT_NO_THROW((void)solve_minimum_derivative(w, kThreeTimes, Minimize::jerk));
 }

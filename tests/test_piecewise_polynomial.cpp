@@ -25,10 +25,9 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // Three segments of durations 1, 2 and 0.5 s, quartics (5 coefficients). The x axis holds the
 // coefficients below; y = 2x and z = −x, so one set of hand-computed values checks all axes.
 const std::vector<double> kDurations = {1.0, 2.0, 0.5};
-const std::vector<std::vector<double>> kX = {
-    {1.0, 2.0, 3.0, 4.0, 5.0},     // segment 0
-    {-1.0, 0.5, 0.0, 0.0, 0.25},   // segment 1
-    {4.0, -1.0, 0.5, 2.0, -1.0}};  // segment 2
+const std::vector<std::vector<double>> kX = {{1.0, 2.0, 3.0, 4.0, 5.0},     // segment 0
+                                             {-1.0, 0.5, 0.0, 0.0, 0.25},   // segment 1
+                                             {4.0, -1.0, 0.5, 2.0, -1.0}};  // segment 2
 const Eigen::Vector3d kAxisFactor(1.0, 2.0, -1.0);
 
 PiecewisePolynomial three_segments() {

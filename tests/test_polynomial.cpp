@@ -41,9 +41,9 @@ TEST(Polynomial, EvaluatesEveryDerivativeAtHandComputedValues) {
   EXPECT_DOUBLE_EQ(p.evaluate(2.0, 9), 0.0);
   // τ = −1.5 (negative argument: every odd power changes sign)
   EXPECT_DOUBLE_EQ(p.evaluate(-1.5), -5.375);
-  EXPECT_DOUBLE_EQ(p.evaluate(-1.5, 1), 0.875);    // 2 + 9 + 3.375 − 13.5
-  EXPECT_DOUBLE_EQ(p.evaluate(-1.5, 2), 16.5);     // −6 − 4.5 + 27
-  EXPECT_DOUBLE_EQ(p.evaluate(-1.5, 3), -33.0);    // 3 − 36
+  EXPECT_DOUBLE_EQ(p.evaluate(-1.5, 1), 0.875);  // 2 + 9 + 3.375 − 13.5
+  EXPECT_DOUBLE_EQ(p.evaluate(-1.5, 2), 16.5);   // −6 − 4.5 + 27
+  EXPECT_DOUBLE_EQ(p.evaluate(-1.5, 3), -33.0);  // 3 − 36
   EXPECT_DOUBLE_EQ(p.evaluate(-1.5, 4), 24.0);
   // τ = 0 returns k!·c_k.
   EXPECT_DOUBLE_EQ(p.evaluate(0.0, 0), 1.0);
@@ -141,8 +141,10 @@ TEST_P(PolynomialProperty, EvaluateDerivativeAndHornerAgree) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Sizes, PolynomialProperty,
-                         ::testing::Values(RandomPolynomialCase{1, 11u}, RandomPolynomialCase{4, 12u},
-                                           RandomPolynomialCase{6, 13u}, RandomPolynomialCase{8, 14u},
+                         ::testing::Values(RandomPolynomialCase{1, 11u},
+                                           RandomPolynomialCase{4, 12u},
+                                           RandomPolynomialCase{6, 13u},
+                                           RandomPolynomialCase{8, 14u},
                                            RandomPolynomialCase{16, 15u}));
 
 }  // namespace

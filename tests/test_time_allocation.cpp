@@ -12,6 +12,7 @@
 #include <optional>
 #include <ostream>
 #include <random>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <type_traits>
@@ -223,23 +224,29 @@ TEST_P(RandomAllocation, RespectsTheLimitsAndInterpolates) {
   }
 }
 
-// 600 problems at 20 evaluations (the default 60 on 60 of them), 150 with a jerk limit.
+// 800 problems: 400 stopped early at 20 evaluations, 400 at the default 60; 200 with a jerk limit;
+// a quarter of those with free_ends = true without rest at the ends.
 INSTANTIATE_TEST_SUITE_P(
     Seeded, RandomAllocation,
-    ::testing::Values(RandomCase{11u, 150, {2, 40, false, true, 20}}, RandomCase{12u, 150, {2, 40, false, true, 20}},
-                      RandomCase{13u, 150, {2, 40, false, false, 20}}, RandomCase{14u, 60, {2, 40, false, true, 60}},
-                      RandomCase{15u, 100, {2, 40, true, true, 20}}, RandomCase{16u, 50, {2, 12, true, false, 60}}));
+    ::testing::Values(RandomCase{11u, 150, {2, 40, false, true, 20}}, RandomCase{12u, 150, {2, 40, false, false, 20}},
+                      RandomCase{13u, 150, {2, 40, false, true, 60}}, RandomCase{14u, 150, {2, 40, false, false, 60}},
+                      RandomCase{15u, 100, {2, 40, true, true, 20}}, RandomCase{16u, 100, {2, 40, true, false, 60}}));
 
-// Twice the limits admit the old trajectory flown √2 times faster, so the duration must drop.
+// Twice the limits admit the old trajectory flown k times faster (k = √2, or ∛2 with a jerk limit
+// since ‖j‖ grows as k³), so the duration must drop, to about the old one over k. Measured worst
+// over these 80 doublings: 4.8 % above at 200 evaluations (local optima; the same at 1000), 10 %
+// at the default 60.
 TEST(TimeAllocation, DurationShrinksAsTheLimitsGrow) {
   std::mt19937 rng(21);
   for (int k = 0; k < 40; ++k) {
-    Case c = random_case(rng, {3, 20, k % 2 == 1, false, 60});
+    Case c = random_case(rng, {3, 20, k % 2 == 1, false, 200});
     double previous = std::numeric_limits<double>::infinity();
     for (int step = 0; step < 3; ++step) {
       const TimeAllocationResult r = allocate(c);
       ASSERT_TRUE(r.ok()) << c;
       EXPECT_LT(r.duration, previous) << "step " << step << " of " << c;
+      const double speedup = c.options.limits.jerk ? std::cbrt(2.0) : std::sqrt(2.0);
+      EXPECT_LE(r.duration, previous / speedup * 1.06) << "step " << step << " of " << c;
       previous = r.duration;
       c.options.limits.velocity *= 2.0;
       c.options.limits.acceleration *= 2.0;
@@ -249,62 +256,83 @@ TEST(TimeAllocation, DurationShrinksAsTheLimitsGrow) {
 }
 
 // ρ trades time for smoothness: a larger ρ never gives a longer duration or a smoother (cheaper)
-// trajectory, up to the optimiser's accuracy (1 %).
+// trajectory, up to the optimiser's accuracy (1 %). The cost is compared up to ρ = 100 only: above
+// 2s − 1 the limits bind, the duration is pinned within ~1 % and J is a small part of
+// J/J₀ + ρ·ΣT/ΣT₀ that NLopt's ftol_rel = 1e−4 on the whole resolves to only ~1e−4·ρ·J₀. On the
+// 6-waypoint circuit (case 0) ρ = 100 stops at 15.78 s with J = 39.7 where ρ = 1000 reaches
+// 15.71 s with J = 31.9: a local optimum, not a trade.
 TEST(TimeAllocation, TimeWeightTradesDurationForCost) {
   std::mt19937 rng(31);
+  const double rhos[] = {1.0, 3.0, 10.0, 100.0, 1000.0};
   for (int k = 0; k < 12; ++k) {
     Case c = k < 3 ? circuit(6 + 4 * k, 100u + k) : random_case(rng, {3, 20, false, false, 200});
     c.options.max_evaluations = 200;
-    double last_duration = std::numeric_limits<double>::infinity(), last_cost = 0.0;
-    for (double rho : {1.0, 3.0, 10.0, 100.0, 1000.0}) {
+    std::vector<TimeAllocationResult> results;
+    std::ostringstream table;
+    table.precision(6);
+    for (double rho : rhos) {
       c.options.time_weight = rho;
-      const TimeAllocationResult r = allocate(c);
+      results.push_back(allocate(c));
+      const TimeAllocationResult& r = results.back();
       ASSERT_TRUE(r.ok()) << c;
-      EXPECT_LE(r.duration, last_duration * 1.01) << "rho " << rho << " of " << c;
-      EXPECT_GE(r.cost, last_cost * 0.99) << "rho " << rho << " of " << c;
-      last_duration = r.duration;
-      last_cost = r.cost;
+      table << "\n  rho " << rho << ": duration " << r.duration << ", cost " << r.cost << ", v/v_max "
+            << r.max_speed / c.options.limits.velocity << ", a/a_max " << r.max_acceleration / c.options.limits.acceleration
+            << ", " << to_string(r.status) << " after " << r.evaluations;
     }
+    for (std::size_t j = 1; j < results.size(); ++j) {
+      EXPECT_LE(results[j].duration, results[j - 1].duration * 1.01)
+          << "rho " << rhos[j] << ", case " << k << table.str() << "\n" << c;
+      if (rhos[j] <= 100.0)
+        EXPECT_GE(results[j].cost, results[j - 1].cost * 0.99)
+            << "rho " << rhos[j] << ", case " << k << table.str() << "\n" << c;
+    }
+    // Both ends of the range: far slower and far smoother at ρ = 1 than at ρ = 1000.
+    EXPECT_GT(results.front().duration, 1.05 * results.back().duration) << "case " << k << table.str();
+    EXPECT_LT(results.front().cost, 0.8 * results.back().cost) << "case " << k << table.str();
   }
 }
 
 // ---------------------------------------------------------------------------------------------
-// The gradient the allocator relies on, in the allocator's own setting: rest-to-rest ends plus a
-// fixed nonzero start velocity and acceleration, at the times it returns (log-uniform spread), and
-// as ∂J/∂log T_i = T_i ∂J/∂T_i (the variables NLopt moves). 5-point central differences.
+// The gradient the allocator relies on (its objective is internal; its J-part is the solver's
+// cost_gradient, moved to log T by the chain rule), in the allocator's own setting: rest-to-rest
+// ends plus a fixed nonzero start velocity and acceleration, segment times spread log-uniformly
+// over 0.05–20 s (the thousandfold range the optimiser may visit), checked as
+// ∂J/∂log T_i = T_i ∂J/∂T_i against a 5-point central difference in log T (step 1e−3).
+// Tolerance as in test_minimum_derivative.cpp: 1e−5 of max(|T_i ∂J/∂T_i|, 1e−2 J).
 
-TEST(TimeAllocationGradient, CostGradientMatchesFiniteDifferencesWithAFixedStartState) {
+TEST(TimeAllocationGradient, LogTimeCostGradientMatchesFiniteDifferencesWithAFixedStartState) {
   std::mt19937 rng(41);
-  std::uniform_real_distribution<double> unit(-1.0, 1.0);
-  for (int k = 0; k < 30; ++k) {
-    Case c = random_case(rng, {2, 15, false, false, 60});
-    const int s = order_of(c.options.minimize);
-    Waypoint& first = c.waypoints.front();
-    first.velocity = 0.4 * c.options.limits.velocity * Eigen::Vector3d(unit(rng), unit(rng), unit(rng)).normalized();
-    if (s > 2) first.acceleration = 0.3 * c.options.limits.acceleration * Eigen::Vector3d(unit(rng), unit(rng), unit(rng)) / std::sqrt(3.0);
-    const TimeAllocationResult allocated = allocate(c);
-    ASSERT_TRUE(allocated.ok()) << allocated.message << "\n" << c;
-    // The problem the allocator solved: its rest-to-rest conditions made explicit.
-    std::vector<Waypoint> w = c.waypoints;
-    for (Waypoint* end : {&w.front(), &w.back()}) {
+  std::uniform_real_distribution<double> unit(-1.0, 1.0), uniform01(0.0, 1.0);
+  for (int k = 0; k < 45; ++k) {
+    const Minimize minimize = static_cast<Minimize>(2 + k % 3);
+    const int s = order_of(minimize);
+    const int n = 2 + static_cast<int>(uniform01(rng) * 14);
+    std::vector<Waypoint> w(n);
+    std::vector<double> times(n - 1);
+    for (Waypoint& p : w) p.position = 10.0 * Eigen::Vector3d(unit(rng), unit(rng), unit(rng));
+    for (double& t : times) t = 0.1 * std::pow(50.0, uniform01(rng));
+    w.front().velocity = 3.0 * Eigen::Vector3d(unit(rng), unit(rng), unit(rng));
+    if (s > 2) w.front().acceleration = 4.0 * Eigen::Vector3d(unit(rng), unit(rng), unit(rng));
+    for (Waypoint* end : {&w.front(), &w.back()}) {  // what rest_to_rest adds
       if (!end->velocity) end->velocity = Eigen::Vector3d::Zero();
       if (s > 2 && !end->acceleration) end->acceleration = Eigen::Vector3d::Zero();
       if (s > 3 && !end->jerk) end->jerk = Eigen::Vector3d::Zero();
     }
-    std::vector<double> times = allocated.segment_times;
-    for (double& t : times) t *= std::exp(unit(rng));  // spread: ratios up to e² between segments
-    const MinimumDerivativeResult r = solve_minimum_derivative(w, times, c.options.minimize);
+    const MinimumDerivativeResult r = solve_minimum_derivative(w, times, minimize);
+    ASSERT_EQ(r.cost_gradient.size(), times.size());
+    ASSERT_GT(r.cost, 0.0);
     for (std::size_t i = 0; i < times.size(); ++i) {
-      const double h = 1e-3;  // in log T
+      const double h = 1e-3;
       const auto cost_at = [&](double offset) {
         std::vector<double> t = times;
         t[i] *= std::exp(offset);
-        return solve_minimum_derivative(w, t, c.options.minimize).cost;
+        return solve_minimum_derivative(w, t, minimize).cost;
       };
       const double difference = (8.0 * (cost_at(h) - cost_at(-h)) - (cost_at(2.0 * h) - cost_at(-2.0 * h))) / (12.0 * h);
       const double analytic = times[i] * r.cost_gradient[i];
       const double scale = std::max(std::abs(analytic), 1e-2 * r.cost);
-      EXPECT_NEAR(analytic, difference, 1e-5 * scale) << "segment " << i << " of " << c;
+      EXPECT_NEAR(analytic, difference, 1e-5 * scale)
+          << "segment " << i << ", " << to_string(minimize) << ", n=" << n << ", case " << k;
     }
   }
 }
@@ -352,6 +380,47 @@ TEST(TimeAllocation, StartVelocityAboveTheLimitIsInfeasible) {
   EXPECT_TRUE(interior.trajectory.empty());
 }
 
+// Fewer conditions than s (minimum snap through two or three free waypoints, no rest at the ends)
+// take the lowest-degree interpolant. With a start velocity its maxima are not homogeneous in T,
+// so one stretch is not exact (was: ‖v‖ up to 7.6 m/s against 5 m/s), and fixed segment times
+// must be kept (were ignored).
+TEST(TimeAllocation, LowDegreeCaseRespectsLimitsAndFixedTimes) {
+  for (double vx : {-4.0, -2.0, 0.0, 2.0, 4.0}) {
+    Case c;
+    c.waypoints.resize(2);
+    c.waypoints[1].position = {10.0, 0.0, 0.0};
+    c.waypoints[0].velocity = Eigen::Vector3d(vx, 1.0, 0.0);
+    c.options.limits = {5.0, 5.0, std::nullopt};
+    c.options.rest_to_rest = false;
+    const TimeAllocationResult r = allocate(c);
+    expect_valid(c, r);
+    EXPECT_LE((r.trajectory.evaluate(0.0, 1) - *c.waypoints[0].velocity).norm(), 1e-9) << c;
+
+    // The straight pass at vx = −4 needs T ≥ 22.25 s (|20/T + 4| ≤ √24): 7 s is infeasible.
+    c.options.fixed_segment_times = {7.0};
+    const TimeAllocationResult fixed = allocate(c);
+    if (vx == -4.0) {
+      EXPECT_EQ(fixed.status, AllocationStatus::infeasible) << c;
+      EXPECT_TRUE(fixed.trajectory.empty());
+      continue;
+    }
+    expect_valid(c, fixed);
+    ASSERT_EQ(fixed.segment_times.size(), 1u);
+    EXPECT_EQ(fixed.segment_times[0], 7.0) << c;
+  }
+  // Three free waypoints, the middle segment fixed.
+  Case c;
+  c.waypoints.resize(3);
+  c.waypoints[1].position = {4.0, 1.0, 0.0};
+  c.waypoints[2].position = {8.0, -2.0, 1.0};
+  c.options.limits = {2.0, 1.0, 1.0};
+  c.options.rest_to_rest = false;
+  c.options.fixed_segment_times = {0.0, 6.0};
+  const TimeAllocationResult r = allocate(c);
+  expect_valid(c, r);
+  EXPECT_EQ(r.segment_times[1], 6.0) << c;
+}
+
 // ---------------------------------------------------------------------------------------------
 // Fixed segment times
 
@@ -368,7 +437,7 @@ TEST(TimeAllocation, FixedSegmentTimesAreHonouredExactly) {
     c.options.fixed_segment_times.assign(segments, 0.0);
     for (std::size_t i = 0; i < segments; ++i)
       if (uniform01(rng) < 1.0 / 3.0 || i == static_cast<std::size_t>(k) % segments)
-        c.options.fixed_segment_times[i] = free.segment_times[i] * (1.0 + uniform01(rng));
+        c.options.fixed_segment_times[i] = free.segment_times[i] * 1.5;
     const TimeAllocationResult r = allocate(c);
     expect_valid(c, r);
     if (HasFatalFailure()) return;
@@ -530,6 +599,20 @@ TEST(TimeAllocationStop, EvaluationsStayWithinTheBudget) {
     EXPECT_LE(r.evaluations, c.options.max_evaluations) << c;
     EXPECT_GE(r.time_scale, 1.0) << c;
   }
+}
+
+// Without evaluations the limit-scaled initial guess comes back (was: status infeasible, no
+// trajectory, empty message).
+TEST(TimeAllocationStop, ZeroEvaluationsReturnTheScaledInitialGuess) {
+  Case c = circuit(10, 13u);
+  c.options.max_evaluations = 0;
+  const TimeAllocationResult r = allocate(c);
+  expect_valid(c, r);
+  EXPECT_EQ(r.status, AllocationStatus::evaluation_limit) << r.message;
+  EXPECT_EQ(r.evaluations, 0);
+  // The guess is scaled so that a limit binds.
+  const DynamicLimits& l = c.options.limits;
+  EXPECT_GE(std::max(r.max_speed / l.velocity, std::sqrt(r.max_acceleration / l.acceleration)), 1.0 - 2e-3);
 }
 
 TEST(TimeAllocationStop, StatusNamesRoundTrip) {

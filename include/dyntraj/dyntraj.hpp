@@ -2,9 +2,13 @@
 /// Umbrella header: everything a flight stack needs from dyntraj.
 
 #include "dyntraj/error.hpp"
+#include "dyntraj/feasibility.hpp"
+#include "dyntraj/gaussian_modifier.hpp"
 #include "dyntraj/minimum_derivative.hpp"
+#include "dyntraj/modifier_set.hpp"
 #include "dyntraj/piecewise_polynomial.hpp"
 #include "dyntraj/polynomial.hpp"
 #include "dyntraj/state.hpp"
+#include "dyntraj/time_allocation.hpp"
 #include "dyntraj/version.hpp"
 #include "dyntraj/waypoint.hpp"

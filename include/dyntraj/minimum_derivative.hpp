@@ -78,6 +78,17 @@ inline void validate_minimum_derivative_input(std::span<const Waypoint> waypoint
 
 namespace detail {
 
+/// Number of conditions c: positions plus fixed derivative vectors (below s).
+template <int S>
+int condition_count(std::span<const Waypoint> waypoints) {
+  int conditions = 0;
+  for (const Waypoint& w : waypoints) {
+    ++conditions;
+    for (int k = 1; k < S; ++k) conditions += w.fixed_derivative(k) != nullptr;
+  }
+  return conditions;
+}
+
 /// The few-constraint case: with fewer conditions c (positions plus fixed derivatives) than s, the
 /// minimum cost 0 is reached by a whole family of polynomials of degree < s. We return the unique
 /// one of lowest degree c − 1 (minimum snap, then minimum jerk, … lexicographically: two free
@@ -88,11 +99,7 @@ MinimumDerivativeResult solve_low_degree(std::span<const Waypoint> waypoints, st
   std::vector<double> t(n, 0.0);
   for (int i = 1; i < n; ++i) t[i] = t[i - 1] + T[i - 1];
   const double total = t.back();
-  int c = 0;
-  for (const Waypoint& w : waypoints) {
-    ++c;
-    for (int k = 1; k < S; ++k) c += w.fixed_derivative(k) != nullptr;
-  }
+  const int c = condition_count<S>(waypoints);
   // Conditions on g (coefficients in u = t/total, positions relative to the first waypoint).
   Eigen::MatrixXd m = Eigen::MatrixXd::Zero(c, c);
   Eigen::MatrixXd rhs(c, 3);
@@ -129,10 +136,10 @@ MinimumDerivativeResult solve_low_degree(std::span<const Waypoint> waypoints, st
           0.0, std::vector<double>(n - 1, 0.0)};
 }
 
-/// The banded O(n) solve (see MinimumDerivativeSystem).
+/// The banded O(n) solve (see MinimumDerivativeSystem), in a caller-owned workspace.
 template <int S>
-MinimumDerivativeResult solve_banded(std::span<const Waypoint> waypoints, std::span<const double> T) {
-  MinimumDerivativeSystem<S> system;
+MinimumDerivativeResult solve_banded(MinimumDerivativeSystem<S>& system, std::span<const Waypoint> waypoints,
+                                     std::span<const double> T) {
   system.set_waypoints(waypoints);
   system.solve(T);
   MinimumDerivativeResult result;
@@ -143,35 +150,58 @@ MinimumDerivativeResult solve_banded(std::span<const Waypoint> waypoints, std::s
   return result;
 }
 
-template <int S>
-MinimumDerivativeResult solve(std::span<const Waypoint> waypoints, std::span<const double> T) {
-  int conditions = 0;
-  for (const Waypoint& w : waypoints) {
-    ++conditions;
-    for (int k = 1; k < S; ++k) conditions += w.fixed_derivative(k) != nullptr;
-  }
-  return conditions < S ? solve_low_degree<S>(waypoints, T) : solve_banded<S>(waypoints, T);
-}
-
 }  // namespace detail
+
+/// The solver of `solve_minimum_derivative` as an object that keeps its O(n) workspace between calls,
+/// so repeated solves (an optimiser loop, a replanner) do not allocate and fault in fresh pages
+/// each time. Not thread-safe: one solver per thread.
+class MinimumDerivativeSolver {
+ public:
+  explicit MinimumDerivativeSolver(Minimize minimize = Minimize::snap) : minimize_(minimize) {}
+
+  [[nodiscard]] Minimize minimize() const noexcept { return minimize_; }
+
+  /// See solve_minimum_derivative.
+  [[nodiscard]] MinimumDerivativeResult solve(std::span<const Waypoint> waypoints,
+                                              std::span<const double> segment_times) {
+    validate_minimum_derivative_input(waypoints, segment_times, minimize_);
+    switch (minimize_) {
+      case Minimize::acceleration: return solve_with<2>(acceleration_, waypoints, segment_times);
+      case Minimize::jerk: return solve_with<3>(jerk_, waypoints, segment_times);
+      case Minimize::snap: break;
+    }
+    return solve_with<4>(snap_, waypoints, segment_times);
+  }
+
+ private:
+  template <int S>
+  static MinimumDerivativeResult solve_with(detail::MinimumDerivativeSystem<S>& system,
+                                            std::span<const Waypoint> waypoints, std::span<const double> T) {
+    return detail::condition_count<S>(waypoints) < S ? detail::solve_low_degree<S>(waypoints, T)
+                                                     : detail::solve_banded<S>(system, waypoints, T);
+  }
+
+  Minimize minimize_;
+  detail::MinimumDerivativeSystem<2> acceleration_;
+  detail::MinimumDerivativeSystem<3> jerk_;
+  detail::MinimumDerivativeSystem<4> snap_;
+};
 
 /// Minimises J = Σ_axes ∫_0^{ΣT} (p^(s)(t))² dt over piecewise polynomials of degree 2s − 1 that pass
 /// every waypoint's position at t_i = T_0 + … + T_{i−1} and meet every fixed derivative there.
 /// Free derivatives (the two ends included) take their natural, optimal values, which makes the
 /// result C^{2s−2} at every waypoint where only the position is fixed. O(n) time and memory.
 ///
+/// When the conditions (positions plus fixed derivatives) number fewer than s, zero cost is reached
+/// by a family of polynomials; the result is then the unique one of lowest degree (e.g. the
+/// straight line at constant speed through two free waypoints).
+///
 /// Throws InvalidInput naming the field for bad input (see validate_minimum_derivative_input) and
 /// when the constraints do not determine a unique optimum.
 [[nodiscard]] inline MinimumDerivativeResult solve_minimum_derivative(std::span<const Waypoint> waypoints,
                                                                       std::span<const double> segment_times,
                                                                       Minimize minimize = Minimize::snap) {
-  validate_minimum_derivative_input(waypoints, segment_times, minimize);
-  switch (minimize) {
-    case Minimize::acceleration: return detail::solve<2>(waypoints, segment_times);
-    case Minimize::jerk: return detail::solve<3>(waypoints, segment_times);
-    case Minimize::snap: break;
-  }
-  return detail::solve<4>(waypoints, segment_times);
+  return MinimumDerivativeSolver(minimize).solve(waypoints, segment_times);
 }
 
 }  // namespace dyntraj

@@ -56,6 +56,9 @@ class PiecewisePolynomial {
         throw InvalidInput("segment_durations[" + std::to_string(i) +
                            "] must be finite and > 0, got " + std::to_string(T));
       breakpoints_[i + 1] = breakpoints_[i] + T;
+      if (!(breakpoints_[i + 1] > breakpoints_[i]) || !std::isfinite(breakpoints_[i + 1]))
+        throw InvalidInput("segment_durations[" + std::to_string(i) +
+                           "] is lost in round-off or overflows the total duration");
     }
     for (std::size_t k = 0; k < coefficients_.size(); ++k)
       if (!std::isfinite(coefficients_[k]))
@@ -108,15 +111,23 @@ class PiecewisePolynomial {
   }
 
   /// Position, velocity, acceleration, jerk and snap at global time t, clamped as described above.
+  /// One Horner pass carries all five derivatives at once (r_k ← r_k·τ + r_{k−1}, then r_k·k!), the
+  /// three axes side by side: no table lookups on the control loop's path.
   [[nodiscard]] State evaluate(double t) const noexcept {
     State s;
     if (empty()) return s;
     const auto [i, tau] = locate(t);
+    double r[5][3] = {};
+    const double* c = coefficients(i, 0);
+    for (int j = coefficient_count_ - 1; j >= 0; --j)
+      for (int axis = 0; axis < 3; ++axis) {
+        for (int k = 4; k > 0; --k) r[k][axis] = r[k][axis] * tau + r[k - 1][axis];
+        r[0][axis] = r[0][axis] * tau + c[axis * coefficient_count_ + j];
+      }
+    static constexpr double kFactorial[5] = {1.0, 1.0, 2.0, 6.0, 24.0};
     const int orders = t > duration() ? 1 : 5;
-    for (int axis = 0; axis < 3; ++axis) {
-      const double* c = coefficients(i, axis);
-      for (int k = 0; k < orders; ++k) s.derivative(k)[axis] = detail::horner(c, coefficient_count_, tau, k);
-    }
+    for (int k = 0; k < orders; ++k)
+      s.derivative(k) = kFactorial[k] * Eigen::Vector3d(r[k][0], r[k][1], r[k][2]);
     return s;
   }
 

@@ -174,8 +174,7 @@ inline int real_roots_in(const double* c_in, int count, double lo, double hi, do
   bernstein_from_power(q, n, bernstein);
   int depth = 0, top_changes = 0;
   int length = n + 1;
-  for (; length > 1; --length, ++depth) {
-    const double tolerance = 2.0 * error * std::ldexp(1.0, depth);
+  for (double tolerance = 2.0 * error; length > 1; --length, ++depth, tolerance *= 2.0) {
     bool clear = true;
     top_changes = 0;
     for (int i = 0; i < length && clear; ++i) {

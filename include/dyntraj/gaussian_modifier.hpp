@@ -1,0 +1,135 @@
+#pragma once
+/// One Local Gaussian Modifier (LGM): LGM(t) = A·exp(−(t−µ)²/(2σ²)), the paper's correction that
+/// moves a trajectory onto a waypoint that moved too late to regenerate the base trajectory.
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "dyntraj/error.hpp"
+#include "dyntraj/state.hpp"
+
+namespace dyntraj {
+
+/// Plain data: A, µ, σ of one modifier. `evaluate` is the full (untruncated) Gaussian;
+/// ModifierSet sums modifiers only inside their window [µ − kWindowSigmas·σ, µ + kWindowSigmas·σ].
+/// A valid modifier has finite A and µ and finite σ > 0 (ModifierSet::add checks this).
+struct GaussianModifier {
+  Eigen::Vector3d amplitude = Eigen::Vector3d::Zero();  ///< A [m]
+  double mu = 0.0;                                      ///< µ [s]
+  double sigma = 1.0;                                   ///< σ [s]
+
+  /// Half-width of the window in σ. With x = (t−µ)/σ the k-th derivative is
+  /// A·(−1)^k He_k(x)·exp(−x²/2)/σ^k, so outside |x| ≥ W every derivative up to snap is below
+  /// 1e-12·|A|/σ^k iff |He_k(x)|·exp(−x²/2) < 1e-12 for k = 0..4 and all |x| ≥ W. These
+  /// functions decrease monotonically for |x| > 3; the largest crossing of 1e-12 is snap's
+  /// (k = 4) at |x| ≈ 8.4975 (k = 0..3 cross at 7.43, 7.70, 7.97, 8.24). At 8.5:
+  /// He_4 = 4789.56, exp(−36.125) = 2.05e-16, product 9.8e-13 < 1e-12.
+  static constexpr double kWindowSigmas = 8.5;
+  /// The paper's factor: σ = |t_mod − µ|/3.5, so LGM(t_mod) = A·exp(−3.5²/2) ≈ 0.22 %·A.
+  static constexpr double kModificationSigmas = 3.5;
+
+  /// The contribution A·g(t) and its derivatives up to snap, g = exp(−x²/2), x = (t−µ)/σ:
+  /// d^k g/dt^k = (−1)^k He_k(x)·g/σ^k with the probabilists' Hermite polynomials
+  /// He_0..He_4 = 1, x, x²−1, x³−3x, x⁴−6x²+3. The acceleration keeps the −1/σ² term
+  /// (He_2 = x²−1) that the paper's code dropped: at t = µ it is −A/σ², not 0.
+  [[nodiscard]] State evaluate(double t) const noexcept {
+    const double inverse_sigma = 1.0 / sigma;
+    const double x = (t - mu) * inverse_sigma;
+    const double x2 = x * x;
+    const double g = std::exp(-0.5 * x2);
+    // Scalar factors (−1)^k He_k(x)·g/σ^k.
+    const double s1 = inverse_sigma;
+    const double s2 = s1 * inverse_sigma;
+    const double s3 = s2 * inverse_sigma;
+    const double s4 = s3 * inverse_sigma;
+    State s;
+    s.position = amplitude * g;
+    s.velocity = amplitude * (-x * g * s1);
+    s.acceleration = amplitude * ((x2 - 1.0) * g * s2);
+    s.jerk = amplitude * (-(x2 - 3.0) * x * g * s3);
+    s.snap = amplitude * (((x2 - 6.0) * x2 + 3.0) * g * s4);
+    return s;
+  }
+
+  /// µ − kWindowSigmas·σ [s]: before it every derivative up to snap is below 1e-12·|A|/σ^k.
+  [[nodiscard]] double window_start() const noexcept { return mu - kWindowSigmas * sigma; }
+  /// µ + kWindowSigmas·σ [s].
+  [[nodiscard]] double window_end() const noexcept { return mu + kWindowSigmas * sigma; }
+
+  /// The paper's rule for waypoint w (trajectory time t_w) moved to w̃ at time t_mod:
+  /// A = w̃ − F(t_w), µ = t_w, σ = |t_mod − µ|/3.5. `current_position_at_waypoint` is F(t_w)
+  /// *including* the modifiers already applied, so base + existing + new passes w̃ exactly at t_w
+  /// (g(µ) = 1) and several modifiers stack on one waypoint. Throws InvalidInput naming the field
+  /// if an input is not finite, if t_mod == t_w (σ would be 0), or if t_mod is so close to t_w
+  /// that |A|/σ⁴ would exceed detail::kMaxModifierPeak.
+  [[nodiscard]] static GaussianModifier from_modification(
+      const Eigen::Vector3d& current_position_at_waypoint, const Eigen::Vector3d& new_position,
+      double waypoint_time, double modification_time);
+};
+
+namespace detail {
+
+/// Largest peak magnitude of any derivative up to snap a modifier may have. max|He_k·g| ≤ 3, so a
+/// valid modifier's contributions stay below 3e100 and sums of any practical count stay finite.
+inline constexpr double kMaxModifierPeak = 1e100;
+
+inline void check_finite(const Eigen::Vector3d& v, const std::string& name) {
+  for (int axis = 0; axis < 3; ++axis)
+    if (!std::isfinite(v[axis]))
+      throw InvalidInput(name + "[" + std::to_string(axis) + "] is not finite");
+}
+
+inline void check_finite(double v, const std::string& name) {
+  if (!std::isfinite(v)) throw InvalidInput(name + " is not finite");
+}
+
+/// Throws InvalidInput naming `name`.field unless A and µ are finite, σ is finite and > 0, the
+/// window ends are finite, and |A|_∞·max(1, σ⁻⁴) ≤ kMaxModifierPeak (so evaluation never overflows).
+/// Builds no string unless it throws, so a valid add() into reserved storage does not allocate.
+inline void check_modifier(const GaussianModifier& m, const char* name) {
+  const bool amplitude_ok = m.amplitude.allFinite();
+  const bool sigma_ok = std::isfinite(m.sigma) && m.sigma > 0.0;
+  if (amplitude_ok && std::isfinite(m.mu) && sigma_ok && std::isfinite(m.window_start()) &&
+      std::isfinite(m.window_end())) {
+    const double inverse_sigma = 1.0 / m.sigma;
+    const double scale = std::max(1.0, inverse_sigma * inverse_sigma * inverse_sigma * inverse_sigma);
+    if (m.amplitude.cwiseAbs().maxCoeff() * scale <= kMaxModifierPeak) return;
+    throw InvalidInput(std::string(name) + ".sigma is too small for the amplitude (|A|/sigma^4 > 1e100)");
+  }
+  const std::string prefix(name);
+  check_finite(m.amplitude, prefix + ".amplitude");
+  check_finite(m.mu, prefix + ".mu");
+  if (!sigma_ok)
+    throw InvalidInput(prefix + ".sigma must be finite and > 0, got " + std::to_string(m.sigma));
+  throw InvalidInput(prefix + ".mu ± window is not finite");
+}
+
+}  // namespace detail
+
+inline GaussianModifier GaussianModifier::from_modification(
+    const Eigen::Vector3d& current_position_at_waypoint, const Eigen::Vector3d& new_position,
+    double waypoint_time, double modification_time) {
+  detail::check_finite(current_position_at_waypoint, "current_position_at_waypoint");
+  detail::check_finite(new_position, "new_position");
+  detail::check_finite(waypoint_time, "waypoint_time");
+  detail::check_finite(modification_time, "modification_time");
+  if (modification_time == waypoint_time)
+    throw InvalidInput("modification_time equals waypoint_time (sigma would be 0)");
+  GaussianModifier m;
+  m.amplitude = new_position - current_position_at_waypoint;
+  m.mu = waypoint_time;
+  m.sigma = std::abs(modification_time - waypoint_time) / kModificationSigmas;
+  if (!m.amplitude.allFinite())
+    throw InvalidInput("new_position - current_position_at_waypoint is not finite (overflow)");
+  const double inverse_sigma = 1.0 / m.sigma;
+  const double scale = std::max(1.0, inverse_sigma * inverse_sigma * inverse_sigma * inverse_sigma);
+  if (!(m.amplitude.cwiseAbs().maxCoeff() * scale <= detail::kMaxModifierPeak))
+    throw InvalidInput("modification_time is too close to waypoint_time for this amplitude (sigma = " +
+                       std::to_string(m.sigma) + " s gives |A|/sigma^4 > 1e100)");
+  detail::check_modifier(m, "modifier");  // backstop: the window ends µ ± Wσ must be finite too
+  return m;
+}
+
+}  // namespace dyntraj

@@ -1,0 +1,148 @@
+#pragma once
+/// The sum Σ_i Σ_j LGM_ij(t) of the paper's F(t) = P(t) + Σ LGM(t), evaluated in O(log n + k).
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <limits>
+#include <span>
+#include <vector>
+
+#include "dyntraj/error.hpp"
+#include "dyntraj/gaussian_modifier.hpp"
+#include "dyntraj/state.hpp"
+
+namespace dyntraj {
+
+/// A collection of Gaussian modifiers, built at setup time and then evaluated on the real-time path.
+///
+/// Each modifier contributes only inside its window [µ − Wσ, µ + Wσ], W =
+/// GaussianModifier::kWindowSigmas; outside it every derivative up to snap is below 1e-12·|A|/σ^k
+/// and is dropped. `evaluate(t)` binary-searches the window starts for the candidates whose start
+/// lies in [t − widest window, t] and sums those whose window still contains t: O(log n + k) for k
+/// candidates, instead of the paper's O(n) sum over every modifier.
+///
+/// Invariant: every modifier is valid (detail::check_modifier); `modifiers_` is sorted by window
+/// start (ties in insertion order); `starts_[i]` is modifiers_[i].window_start() and `terms_[i]`
+/// is make_term(modifiers_[i]);
+/// `widest_window_` ≥ the width of every window held.
+/// Thread-safety: const calls (evaluate, size, modifiers) may run concurrently; add, remove_expired,
+/// reserve and clear must not run concurrently with anything else on the same set. The usual
+/// pattern is to build a new set (or copy and add) off the real-time thread and publish it whole.
+/// `evaluate` is noexcept, does not allocate and always returns finite values.
+class ModifierSet {
+ public:
+  ModifierSet() = default;
+
+  /// Adds a modifier, keeping the set sorted (O(n) worst case, O(1) when modifiers arrive in
+  /// window-start order). Throws InvalidInput naming the bad field ("modifier.sigma ...") if the
+  /// modifier is invalid; the set is then unchanged (also on std::bad_alloc).
+  void add(const GaussianModifier& modifier) {
+    detail::check_modifier(modifier, "modifier");
+    if (modifiers_.size() == modifiers_.capacity()) reserve(std::max<std::size_t>(8, 2 * modifiers_.size()));
+    const double start = modifier.window_start();
+    const auto position = std::upper_bound(starts_.begin(), starts_.end(), start);
+    const auto index = position - starts_.begin();
+    // Capacity is in place for both vectors, so neither insert can throw: the set stays consistent.
+    starts_.insert(position, start);
+    modifiers_.insert(modifiers_.begin() + index, modifier);
+    terms_.insert(terms_.begin() + index, make_term(modifier));
+    widest_window_ = std::max(widest_window_, width(modifier));
+  }
+
+  /// Reserves storage for n modifiers so the next adds up to n do not allocate.
+  void reserve(std::size_t n) {
+    starts_.reserve(n);
+    modifiers_.reserve(n);
+    terms_.reserve(n);
+  }
+
+  /// Drops every modifier whose window ended before t (window_end() < t). Evaluation at any
+  /// time ≥ t is unchanged. Keeps capacity; does not allocate.
+  void remove_expired(double t) noexcept {
+    std::size_t kept = 0;
+    widest_window_ = 0.0;
+    for (std::size_t i = 0; i < modifiers_.size(); ++i) {
+      if (modifiers_[i].window_end() < t) continue;
+      modifiers_[kept] = modifiers_[i];
+      starts_[kept] = starts_[i];
+      terms_[kept] = terms_[i];
+      widest_window_ = std::max(widest_window_, width(modifiers_[kept]));
+      ++kept;
+    }
+    modifiers_.resize(kept);
+    starts_.resize(kept);
+    terms_.resize(kept);
+  }
+
+  /// Removes every modifier; keeps capacity.
+  void clear() noexcept {
+    modifiers_.clear();
+    starts_.clear();
+    terms_.clear();
+    widest_window_ = 0.0;
+  }
+
+  [[nodiscard]] std::size_t size() const noexcept { return modifiers_.size(); }
+  [[nodiscard]] bool empty() const noexcept { return modifiers_.empty(); }
+  /// The modifiers, sorted by window start.
+  [[nodiscard]] std::span<const GaussianModifier> modifiers() const noexcept { return modifiers_; }
+
+  /// Σ LGM(t) and its derivatives up to snap, over the modifiers whose window contains t
+  /// (window_start() ≤ t ≤ window_end()). A NaN or infinite t gives the zero state.
+  [[nodiscard]] State evaluate(double t) const noexcept {
+    State sum;
+    if (!std::isfinite(t) || starts_.empty()) return sum;
+    // Every window containing t starts in [t − widest, t]; the margin of a few ulps keeps rounding
+    // in the window ends and in this subtraction from skipping a window that contains t.
+    const double margin = 8.0 * std::numeric_limits<double>::epsilon() * (std::abs(t) + widest_window_);
+    const auto first = std::lower_bound(starts_.begin(), starts_.end(), t - widest_window_ - margin);
+    const auto last = std::upper_bound(first, starts_.end(), t);
+    for (auto i = static_cast<std::size_t>(first - starts_.begin()),
+              end = static_cast<std::size_t>(last - starts_.begin());
+         i < end; ++i) {
+      const Term& term = terms_[i];
+      if (t > term.window_end) continue;
+      // The Hermite form of GaussianModifier::evaluate, accumulated in place (no State temporary,
+      // 1/σ precomputed): same expressions, so the same values.
+      const double inverse_sigma = term.inverse_sigma;
+      const double x = (t - term.mu) * inverse_sigma;
+      const double x2 = x * x;
+      const double g = std::exp(-0.5 * x2);
+      const double s1 = inverse_sigma;
+      const double s2 = s1 * inverse_sigma;
+      const double s3 = s2 * inverse_sigma;
+      const double s4 = s3 * inverse_sigma;
+      sum.position += term.amplitude * g;
+      sum.velocity += term.amplitude * (-x * g * s1);
+      sum.acceleration += term.amplitude * ((x2 - 1.0) * g * s2);
+      sum.jerk += term.amplitude * (-(x2 - 3.0) * x * g * s3);
+      sum.snap += term.amplitude * (((x2 - 6.0) * x2 + 3.0) * g * s4);
+    }
+    return sum;
+  }
+
+ private:
+  /// What evaluate reads per candidate, packed (48 bytes) and with 1/σ precomputed.
+  struct Term {
+    Eigen::Vector3d amplitude;  ///< A [m]
+    double mu;                  ///< µ [s]
+    double inverse_sigma;       ///< 1/σ [1/s]
+    double window_end;          ///< µ + Wσ [s]
+  };
+  [[nodiscard]] static Term make_term(const GaussianModifier& m) noexcept {
+    return {m.amplitude, m.mu, 1.0 / m.sigma, m.window_end()};
+  }
+
+  [[nodiscard]] static double width(const GaussianModifier& m) noexcept {
+    return m.window_end() - m.window_start();
+  }
+
+  std::vector<double> starts_;               ///< window starts, ascending [s]
+  std::vector<GaussianModifier> modifiers_;  ///< same order as starts_
+  std::vector<Term> terms_;                  ///< terms_[i] = make_term(modifiers_[i])
+  double widest_window_ = 0.0;               ///< max window width [s]
+};
+
+}  // namespace dyntraj

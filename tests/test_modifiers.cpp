@@ -1,0 +1,380 @@
+// Local Gaussian Modifiers: closed-form values, Hermite derivatives against finite differences,
+// the paper's construction rule, and ModifierSet's windowed sum against the brute-force sum.
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdlib>
+#include <limits>
+#include <new>
+#include <ostream>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "dyntraj/dyntraj.hpp"
+
+// Allocation counter for the "evaluate does not allocate" test: every global operator new of this
+// program goes through here.
+namespace {
+std::atomic<long> g_allocations{0};
+}
+void* operator new(std::size_t size) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+namespace {
+
+using dyntraj::GaussianModifier;
+using dyntraj::InvalidInput;
+using dyntraj::ModifierSet;
+using dyntraj::State;
+using Eigen::Vector3d;
+
+constexpr double kEps = std::numeric_limits<double>::epsilon();
+constexpr double kW = GaussianModifier::kWindowSigmas;
+
+Vector3d random_vector(std::mt19937& rng, double half_range) {
+  std::uniform_real_distribution<double> u(-half_range, half_range);
+  return {u(rng), u(rng), u(rng)};
+}
+
+/// σ log-uniform in [lo, hi].
+double log_uniform(std::mt19937& rng, double lo, double hi) {
+  std::uniform_real_distribution<double> u(std::log(lo), std::log(hi));
+  return std::exp(u(rng));
+}
+
+GaussianModifier random_modifier(std::mt19937& rng, double sigma_lo, double sigma_hi) {
+  std::uniform_real_distribution<double> mu(0.0, 30.0);
+  GaussianModifier m;
+  m.amplitude = random_vector(rng, 2.0);
+  m.mu = mu(rng);
+  m.sigma = log_uniform(rng, sigma_lo, sigma_hi);
+  return m;
+}
+
+/// Σ m.evaluate(t) over every modifier, untruncated: the oracle for ModifierSet.
+State brute_force_sum(const std::vector<GaussianModifier>& modifiers, double t) {
+  State sum;
+  for (const GaussianModifier& m : modifiers) {
+    const State s = m.evaluate(t);
+    for (int k = 0; k < 5; ++k) sum.derivative(k) += s.derivative(k);
+  }
+  return sum;
+}
+
+/// A 3-segment cubic with seeded random coefficients: a simple base trajectory P(t).
+dyntraj::PiecewisePolynomial random_base(std::mt19937& rng) {
+  std::uniform_real_distribution<double> c(-3.0, 3.0);
+  std::vector<double> coefficients(3 * 3 * 4);
+  for (double& v : coefficients) v = c(rng);
+  return dyntraj::PiecewisePolynomial({2.0, 3.0, 4.0}, 4, coefficients);
+}
+
+TEST(GaussianModifier, ValueAtMuIsAmplitudeExactly) {
+  std::mt19937 rng(1);
+  for (int trial = 0; trial < 1000; ++trial) {
+    const GaussianModifier m = random_modifier(rng, 1e-3, 10.0);
+    const State s = m.evaluate(m.mu);
+    EXPECT_EQ(s.position, m.amplitude);
+    EXPECT_EQ(s.velocity, Vector3d::Zero());
+    EXPECT_EQ(s.jerk, Vector3d::Zero());
+  }
+}
+
+// He_2(0) = −1: the −1/σ² term the paper's code dropped. Snap at µ is He_4(0) = 3 → 3A/σ⁴.
+TEST(GaussianModifier, AccelerationAtMuIsMinusAmplitudeOverSigmaSquared) {
+  std::mt19937 rng(2);
+  for (int trial = 0; trial < 1000; ++trial) {
+    const GaussianModifier m = random_modifier(rng, 1e-3, 10.0);
+    const State s = m.evaluate(m.mu);
+    const Vector3d expected_acceleration = -m.amplitude / (m.sigma * m.sigma);
+    const Vector3d expected_snap = 3.0 * m.amplitude / std::pow(m.sigma, 4);
+    EXPECT_LE((s.acceleration - expected_acceleration).norm(), 8 * kEps * expected_acceleration.norm());
+    EXPECT_LE((s.snap - expected_snap).norm(), 16 * kEps * expected_snap.norm());
+  }
+}
+
+TEST(GaussianModifier, ValueAtModificationTimeBelowPointThreePercent) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> lead(1e-3, 5.0);
+  const double expected_ratio = std::exp(-0.5 * 3.5 * 3.5);  // e^−6.125 ≈ 0.22 %
+  for (int trial = 0; trial < 1000; ++trial) {
+    const double t_w = 10.0;
+    const double t_mod = t_w + (trial % 2 == 0 ? -lead(rng) : lead(rng));
+    const GaussianModifier m =
+        GaussianModifier::from_modification(random_vector(rng, 2.0), random_vector(rng, 2.0), t_w, t_mod);
+    const double ratio = m.evaluate(t_mod).position.norm() / m.amplitude.norm();
+    EXPECT_LT(ratio, 0.003);
+    EXPECT_NEAR(ratio, expected_ratio, 1e-12);
+  }
+}
+
+// Derivative k against the central difference of derivative k − 1, step 1e-4·σ. Truncation error
+// ≤ h²/6·max|He_{k+2}| ≈ 3e-8 and rounding ≈ 1e-11, both relative to |A|/σ^k.
+TEST(GaussianModifier, DerivativesMatchCentralFiniteDifferences) {
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<double> offset(-6.0, 6.0);
+  for (int trial = 0; trial < 2000; ++trial) {
+    const GaussianModifier m = random_modifier(rng, 1e-2, 5.0);
+    const double t = m.mu + offset(rng) * m.sigma;
+    const double h = 1e-4 * m.sigma;
+    const State plus = m.evaluate(t + h);
+    const State minus = m.evaluate(t - h);
+    const State s = m.evaluate(t);
+    for (int k = 1; k <= 4; ++k) {
+      const Vector3d difference = (plus.derivative(k - 1) - minus.derivative(k - 1)) / (2 * h);
+      const double scale = m.amplitude.norm() / std::pow(m.sigma, k);
+      EXPECT_LE((s.derivative(k) - difference).norm(), 1e-6 * scale)
+          << "order " << k << " sigma " << m.sigma << " x " << (t - m.mu) / m.sigma;
+    }
+  }
+}
+
+// Outside the window every derivative is below 1e-12·|A|/σ^k; just inside (8.4σ) snap is not, so
+// the window is no wider than it must be.
+TEST(GaussianModifier, NeglectedPartOutsideWindowBelowTolerance) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> beyond(0.0, 20.0);
+  for (int trial = 0; trial < 2000; ++trial) {
+    const GaussianModifier m = random_modifier(rng, 1e-3, 10.0);
+    const double x = (trial < 2 ? 0.0 : beyond(rng)) + kW;
+    for (const double t : {m.mu + x * m.sigma, m.mu - x * m.sigma}) {
+      const State s = m.evaluate(t);
+      for (int k = 0; k <= 4; ++k)
+        EXPECT_LT(s.derivative(k).norm() * std::pow(m.sigma, k), 1e-12 * m.amplitude.norm())
+            << "order " << k << " x " << x;
+    }
+    const State inside = m.evaluate(m.mu + 8.4 * m.sigma);
+    EXPECT_GT(inside.snap.norm() * std::pow(m.sigma, 4), 1e-12 * m.amplitude.norm());
+  }
+  const GaussianModifier m{Vector3d(1.0, -2.0, 0.5), 3.0, 0.25};
+  EXPECT_DOUBLE_EQ(m.window_start(), 3.0 - kW * 0.25);
+  EXPECT_DOUBLE_EQ(m.window_end(), 3.0 + kW * 0.25);
+}
+
+// A random sequence of modifications of one waypoint (several stacked on it, plus modifiers of
+// neighbouring waypoints that leak into it): after each, base + all modifiers hits w̃ at t_w.
+TEST(GaussianModifier, FromModificationStackedHitsNewPositionAtWaypointTime) {
+  std::mt19937 rng(6);
+  std::uniform_real_distribution<double> lead(0.05, 2.0);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  std::uniform_int_distribution<int> count(1, 12);
+  for (int trial = 0; trial < 300; ++trial) {
+    const bool constant_base = trial % 3 == 0;
+    const dyntraj::PiecewisePolynomial base = random_base(rng);
+    const Vector3d constant = random_vector(rng, 5.0);
+    auto base_position = [&](double t) -> Vector3d {
+      return constant_base ? constant : base.evaluate(t).position;
+    };
+    const std::vector<double> waypoint_times = {1.5, 3.0, 4.3, 6.0, 8.0};
+    const double t_w = waypoint_times[2];
+    ModifierSet set;
+    const int modifications = count(rng);
+    for (int j = 0; j < modifications; ++j) {
+      // Mostly the tracked waypoint, sometimes a neighbour whose modifier overlaps it.
+      const double waypoint = unit(rng) < 0.7 ? t_w : waypoint_times[rng() % waypoint_times.size()];
+      const double t_mod = waypoint - lead(rng);
+      const Vector3d current = base_position(waypoint) + set.evaluate(waypoint).position;
+      const Vector3d target = current + random_vector(rng, 1.5);
+      set.add(GaussianModifier::from_modification(current, target, waypoint, t_mod));
+      const Vector3d reached = base_position(waypoint) + set.evaluate(waypoint).position;
+      EXPECT_LE((reached - target).norm(), 1e-12 * std::max(1.0, target.norm())) << "trial " << trial << " step " << j;
+    }
+  }
+}
+
+struct SetCase {
+  int size;
+  unsigned seed;
+};
+void PrintTo(const SetCase& c, std::ostream* os) { *os << "size " << c.size << " seed " << c.seed; }
+
+class ModifierSetMatchesBruteForce : public testing::TestWithParam<SetCase> {};
+
+// Windowed sum vs the full sum: the difference is the truncated tails (each < 1e-12·|A|/σ^k) plus
+// rounding. σ spans 1e-3 .. 10 s so windows range from 0.017 s to 170 s.
+TEST_P(ModifierSetMatchesBruteForce, AtRandomTimes) {
+  const SetCase c = GetParam();
+  std::mt19937 rng(c.seed);
+  std::vector<GaussianModifier> modifiers;
+  ModifierSet set;
+  for (int i = 0; i < c.size; ++i) {
+    modifiers.push_back(random_modifier(rng, 1e-3, 10.0));
+    set.add(modifiers.back());
+  }
+  ASSERT_EQ(set.size(), modifiers.size());
+  for (std::size_t i = 1; i < set.size(); ++i)
+    EXPECT_LE(set.modifiers()[i - 1].window_start(), set.modifiers()[i].window_start());
+  double tolerance[5] = {};
+  for (const GaussianModifier& m : modifiers)
+    for (int k = 0; k < 5; ++k) tolerance[k] += m.amplitude.norm() / std::pow(m.sigma, k);
+  std::uniform_real_distribution<double> anywhere(-60.0, 90.0);
+  std::uniform_real_distribution<double> near(-10.0, 10.0);
+  for (int sample = 0; sample < 400; ++sample) {
+    // Half the times near a random modifier's window, so window edges are hit.
+    const GaussianModifier& pick = modifiers[rng() % modifiers.size()];
+    const double t = sample % 2 == 0 ? anywhere(rng) : pick.mu + near(rng) * pick.sigma;
+    const State fast = set.evaluate(t);
+    const State slow = brute_force_sum(modifiers, t);
+    for (int k = 0; k < 5; ++k) {
+      ASSERT_TRUE(fast.derivative(k).allFinite());
+      // 1e-12 per truncated tail, plus summation rounding (at most a few ulps of the sum of terms).
+      EXPECT_LE((fast.derivative(k) - slow.derivative(k)).norm(), (1e-12 + 64 * kEps) * tolerance[k])
+          << "order " << k << " t " << t;
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Sizes, ModifierSetMatchesBruteForce,
+                         testing::Values(SetCase{1, 11}, SetCase{2, 12}, SetCase{8, 13}, SetCase{33, 14},
+                                         SetCase{64, 15}, SetCase{200, 16}, SetCase{512, 17},
+                                         SetCase{512, 18}));
+
+TEST(ModifierSet, EmptyAndNonFiniteTimesGiveZero) {
+  ModifierSet set;
+  EXPECT_TRUE(set.empty());
+  EXPECT_EQ(set.evaluate(1.0).position, Vector3d::Zero());
+  set.add(GaussianModifier{Vector3d(1.0, 2.0, 3.0), 1.0, 0.5});
+  EXPECT_FALSE(set.empty());
+  EXPECT_EQ(set.evaluate(1.0).position, Vector3d(1.0, 2.0, 3.0));
+  for (const double t : {std::nan(""), std::numeric_limits<double>::infinity(),
+                         -std::numeric_limits<double>::infinity()}) {
+    const State s = set.evaluate(t);
+    for (int k = 0; k < 5; ++k) EXPECT_EQ(s.derivative(k), Vector3d::Zero());
+  }
+  set.clear();
+  EXPECT_TRUE(set.empty());
+}
+
+// The extremes add() accepts still evaluate to finite values everywhere.
+TEST(ModifierSet, ExtremeValidModifiersStayFinite) {
+  ModifierSet set;
+  // |A|/σ⁴ = 1e99, just inside the limit; t near µ = 0 so that x spans the whole window.
+  for (int i = 0; i < 512; ++i) set.add(GaussianModifier{Vector3d(1e3, -1e3, 1e3), 0.0, 1e-24});
+  set.add(GaussianModifier{Vector3d(1e100, 0.0, -1e100), 1.0, 1.0});
+  std::mt19937 rng(19);
+  std::uniform_real_distribution<double> near(-9e-24, 9e-24);
+  for (int sample = 0; sample < 200; ++sample) {
+    const State s = set.evaluate(near(rng));
+    for (int k = 0; k < 5; ++k) EXPECT_TRUE(s.derivative(k).allFinite());
+  }
+  const State at_mu = set.evaluate(0.0);
+  for (int k = 0; k < 5; ++k) EXPECT_TRUE(at_mu.derivative(k).allFinite());
+}
+
+TEST(ModifierSet, RemoveExpiredKeepsLaterEvaluationUnchanged) {
+  std::mt19937 rng(20);
+  std::uniform_real_distribution<double> cut(-5.0, 40.0);
+  std::uniform_real_distribution<double> later(0.0, 40.0);
+  for (int trial = 0; trial < 50; ++trial) {
+    ModifierSet set;
+    for (int i = 0; i < 200; ++i) set.add(random_modifier(rng, 1e-3, 3.0));
+    const double t_remove = cut(rng);
+    ModifierSet pruned = set;
+    pruned.remove_expired(t_remove);
+    std::size_t alive = 0;
+    for (const GaussianModifier& m : set.modifiers()) alive += m.window_end() >= t_remove ? 1 : 0;
+    EXPECT_EQ(pruned.size(), alive);
+    for (const GaussianModifier& m : pruned.modifiers()) EXPECT_GE(m.window_end(), t_remove);
+    for (int sample = 0; sample < 100; ++sample) {
+      const double t = t_remove + (sample == 0 ? 0.0 : later(rng));
+      const State a = set.evaluate(t);
+      const State b = pruned.evaluate(t);
+      for (int k = 0; k < 5; ++k) EXPECT_EQ(a.derivative(k), b.derivative(k)) << "t " << t;
+    }
+  }
+}
+
+TEST(ModifierSet, AddIntoReservedStorageDoesNotAllocate) {
+  std::mt19937 rng(22);
+  std::vector<GaussianModifier> modifiers;
+  for (int i = 0; i < 256; ++i) modifiers.push_back(random_modifier(rng, 1e-3, 10.0));
+  ModifierSet set;
+  set.reserve(modifiers.size());
+  const long before = g_allocations.load();
+  for (const GaussianModifier& m : modifiers) set.add(m);
+  EXPECT_EQ(g_allocations.load(), before);
+  EXPECT_EQ(set.size(), modifiers.size());
+}
+
+TEST(ModifierSet, EvaluateDoesNotAllocate) {
+  std::mt19937 rng(21);
+  ModifierSet set;
+  for (int i = 0; i < 512; ++i) set.add(random_modifier(rng, 1e-3, 10.0));
+  std::uniform_real_distribution<double> time(-10.0, 40.0);
+  std::vector<double> times(1000);
+  for (double& t : times) t = time(rng);
+  Vector3d checksum = Vector3d::Zero();
+  const long before = g_allocations.load();
+  for (const double t : times) checksum += set.evaluate(t).snap;
+  const long after = g_allocations.load();
+  EXPECT_EQ(after, before);
+  EXPECT_TRUE(checksum.allFinite());
+}
+
+TEST(GaussianModifierErrors, FromModificationNamesTheField) {
+  const double nan = std::nan("");
+  const double inf = std::numeric_limits<double>::infinity();
+  auto message = [](auto&& call) -> std::string {
+    try {
+      call();
+    } catch (const InvalidInput& e) {
+      return e.what();
+    }
+    return "<no throw>";
+  };
+  const Vector3d ok(1.0, 2.0, 3.0);
+  EXPECT_NE(message([&] { (void)GaussianModifier::from_modification(Vector3d(0, nan, 0), ok, 2.0, 1.0); })
+                .find("current_position_at_waypoint[1]"),
+            std::string::npos);
+  EXPECT_NE(message([&] { (void)GaussianModifier::from_modification(ok, Vector3d(0, 0, inf), 2.0, 1.0); })
+                .find("new_position[2]"),
+            std::string::npos);
+  EXPECT_NE(message([&] { (void)GaussianModifier::from_modification(ok, ok, nan, 1.0); }).find("waypoint_time"),
+            std::string::npos);
+  EXPECT_NE(message([&] { (void)GaussianModifier::from_modification(ok, ok, 2.0, -inf); })
+                .find("modification_time"),
+            std::string::npos);
+  EXPECT_NE(message([&] { (void)GaussianModifier::from_modification(ok, ok, 2.0, 2.0); })
+                .find("modification_time equals waypoint_time"),
+            std::string::npos);
+  // σ ≈ 3e-301: |A|/σ⁴ would overflow.
+  EXPECT_NE(message([&] { (void)GaussianModifier::from_modification(ok, Vector3d::Zero(), 0.0, 1e-300); })
+                .find("modification_time is too close"),
+            std::string::npos);
+  EXPECT_THROW((void)GaussianModifier::from_modification(ok, ok, 2.0, 2.0), std::invalid_argument);
+}
+
+TEST(GaussianModifierErrors, AddNamesTheFieldAndLeavesSetUnchanged) {
+  ModifierSet set;
+  set.add(GaussianModifier{Vector3d(1.0, 0.0, 0.0), 1.0, 0.1});
+  const double nan = std::nan("");
+  const double inf = std::numeric_limits<double>::infinity();
+  const std::vector<std::pair<GaussianModifier, std::string>> cases = {
+      {{Vector3d(0.0, 0.0, nan), 1.0, 0.1}, "modifier.amplitude[2]"},
+      {{Vector3d(1.0, 0.0, 0.0), inf, 0.1}, "modifier.mu"},
+      {{Vector3d(1.0, 0.0, 0.0), 1.0, 0.0}, "modifier.sigma"},
+      {{Vector3d(1.0, 0.0, 0.0), 1.0, -0.1}, "modifier.sigma"},
+      {{Vector3d(1.0, 0.0, 0.0), 1.0, nan}, "modifier.sigma"},
+      {{Vector3d(1.0, 0.0, 0.0), 1.0, 1e-40}, "modifier.sigma"},
+      {{Vector3d(1.0, 0.0, 0.0), 1e308, 1e307}, "modifier.mu"},
+  };
+  for (const auto& [modifier, field] : cases) {
+    try {
+      set.add(modifier);
+      ADD_FAILURE() << "no throw for " << field;
+    } catch (const InvalidInput& e) {
+      EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
+    }
+    EXPECT_EQ(set.size(), 1u);
+  }
+}
+
+}  // namespace
