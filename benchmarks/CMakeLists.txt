@@ -15,3 +15,8 @@ foreach(source ${DYNTRAJ_BENCHMARK_SOURCES})
   endif()
   target_compile_definitions(${name} PRIVATE NDEBUG)
 endforeach()
+
+# Not a Google Benchmark (scripts/bench.sh runs every bench_*): prints duration and cost against ρ
+# as a Markdown table (README, time allocation).
+add_executable(rho_curve rho_curve.cpp)
+target_link_libraries(rho_curve PRIVATE dyntraj::dyntraj)

@@ -2,8 +2,6 @@
 // monotone in the limits and in ρ, start states, fixed segment times, bad input, degenerate
 // waypoints and the optimiser's stop conditions.
 
-#include "dyntraj/time_allocation.hpp"
-
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -21,6 +19,7 @@
 
 #include "dyntraj/feasibility.hpp"
 #include "dyntraj/minimum_derivative.hpp"
+#include "dyntraj/time_allocation.hpp"
 
 namespace dyntraj {
 namespace {
@@ -36,16 +35,21 @@ struct Case {
 
 std::ostream& operator<<(std::ostream& os, const Case& c) {
   const auto old_precision = os.precision(17);
-  const auto vec = [&](const Eigen::Vector3d& v) { os << "[" << v[0] << ", " << v[1] << ", " << v[2] << "]"; };
+  const auto vec = [&](const Eigen::Vector3d& v) {
+    os << "[" << v[0] << ", " << v[1] << ", " << v[2] << "]";
+  };
   const TimeAllocationOptions& o = c.options;
   os << "{\"minimize\": \"" << to_string(o.minimize) << "\", \"velocity\": " << o.limits.velocity
      << ", \"acceleration\": " << o.limits.acceleration;
   if (o.limits.jerk) os << ", \"jerk\": " << *o.limits.jerk;
-  os << ", \"time_weight\": " << o.time_weight << ", \"rest_to_rest\": " << (o.rest_to_rest ? "true" : "false")
-     << ", \"max_evaluations\": " << o.max_evaluations << ", \"max_wall_time\": " << o.max_wall_time;
+  os << ", \"time_weight\": " << o.time_weight
+     << ", \"rest_to_rest\": " << (o.rest_to_rest ? "true" : "false")
+     << ", \"max_evaluations\": " << o.max_evaluations
+     << ", \"max_wall_time\": " << o.max_wall_time;
   if (!o.fixed_segment_times.empty()) {
     os << ", \"fixed_segment_times\": [";
-    for (std::size_t i = 0; i < o.fixed_segment_times.size(); ++i) os << (i ? ", " : "") << o.fixed_segment_times[i];
+    for (std::size_t i = 0; i < o.fixed_segment_times.size(); ++i)
+      os << (i ? ", " : "") << o.fixed_segment_times[i];
     os << "]";
   }
   os << ", \"waypoints\": [";
@@ -70,8 +74,8 @@ TimeAllocationResult allocate(const Case& c) { return allocate_times(c.waypoints
 /// Shape of the random problems.
 struct RandomShape {
   int min_waypoints = 2, max_waypoints = 40;
-  bool jerk_limit = false;     ///< also draw j_max
-  bool free_ends = false;      ///< draw rest_to_rest = false for a quarter of the problems
+  bool jerk_limit = false;  ///< also draw j_max
+  bool free_ends = false;   ///< draw rest_to_rest = false for a quarter of the problems
   int max_evaluations = 60;
 };
 
@@ -111,7 +115,8 @@ double sampled_max(const PiecewisePolynomial& p, int order, int per_segment = 65
 }
 
 bool all_finite(const PiecewisePolynomial& p) {
-  return std::all_of(p.coefficients().begin(), p.coefficients().end(), [](double c) { return std::isfinite(c); }) &&
+  return std::all_of(p.coefficients().begin(), p.coefficients().end(),
+                     [](double c) { return std::isfinite(c); }) &&
          std::isfinite(p.duration());
 }
 
@@ -141,7 +146,8 @@ void expect_valid(const Case& c, const TimeAllocationResult& r) {
 
   const double tolerance = 1e-9 * position_scale(c);
   for (int i = 0; i < segments; ++i)
-    EXPECT_LE((p.evaluate(p.segment_start(i), 0) - c.waypoints[i].position).norm(), tolerance) << "waypoint " << i << " of " << c;
+    EXPECT_LE((p.evaluate(p.segment_start(i), 0) - c.waypoints[i].position).norm(), tolerance)
+        << "waypoint " << i << " of " << c;
   EXPECT_LE((p.evaluate(p.duration(), 0) - c.waypoints.back().position).norm(), tolerance) << c;
 
   const DynamicLimits& limits = c.options.limits;
@@ -161,8 +167,10 @@ void expect_valid(const Case& c, const TimeAllocationResult& r) {
   if (c.options.rest_to_rest) {
     // t = duration evaluates the last segment at its end (only later times report zero).
     const int s = order_of(c.options.minimize);
-    for (const auto& [w, t] : {std::pair{&c.waypoints.front(), 0.0}, std::pair{&c.waypoints.back(), p.duration()}}) {
-      if (!w->velocity) EXPECT_LE(p.evaluate(t, 1).norm(), 1e-9 * limits.velocity) << "t=" << t << " of " << c;
+    for (const auto& [w, t] :
+         {std::pair{&c.waypoints.front(), 0.0}, std::pair{&c.waypoints.back(), p.duration()}}) {
+      if (!w->velocity)
+        EXPECT_LE(p.evaluate(t, 1).norm(), 1e-9 * limits.velocity) << "t=" << t << " of " << c;
       if (s > 2 && !w->acceleration)
         EXPECT_LE(p.evaluate(t, 2).norm(), 1e-9 * limits.acceleration) << "t=" << t << " of " << c;
     }
@@ -192,7 +200,8 @@ Case circuit(int n, unsigned seed) {
     const double angle = 2.0 * 3.141592653589793 * i / (n - 1);
     Waypoint w;
     w.id = i;
-    w.position = {10.0 * std::cos(angle) + jitter(rng), 6.0 * std::sin(angle) + jitter(rng), 2.0 + jitter(rng)};
+    w.position = {10.0 * std::cos(angle) + jitter(rng), 6.0 * std::sin(angle) + jitter(rng),
+                  2.0 + jitter(rng)};
     c.waypoints.push_back(w);
   }
   c.options.limits = {5.0, 5.0, std::nullopt};
@@ -208,8 +217,9 @@ struct RandomCase {
   RandomShape shape;
 };
 void PrintTo(const RandomCase& c, std::ostream* os) {
-  *os << "{seed=" << c.seed << ", problems=" << c.problems << ", waypoints=" << c.shape.min_waypoints << ".."
-      << c.shape.max_waypoints << ", jerk_limit=" << c.shape.jerk_limit << ", free_ends=" << c.shape.free_ends
+  *os << "{seed=" << c.seed << ", problems=" << c.problems
+      << ", waypoints=" << c.shape.min_waypoints << ".." << c.shape.max_waypoints
+      << ", jerk_limit=" << c.shape.jerk_limit << ", free_ends=" << c.shape.free_ends
       << ", max_evaluations=" << c.shape.max_evaluations << "}";
 }
 
@@ -226,11 +236,13 @@ TEST_P(RandomAllocation, RespectsTheLimitsAndInterpolates) {
 
 // 800 problems: 400 stopped early at 20 evaluations, 400 at the default 60; 200 with a jerk limit;
 // a quarter of those with free_ends = true without rest at the ends.
-INSTANTIATE_TEST_SUITE_P(
-    Seeded, RandomAllocation,
-    ::testing::Values(RandomCase{11u, 150, {2, 40, false, true, 20}}, RandomCase{12u, 150, {2, 40, false, false, 20}},
-                      RandomCase{13u, 150, {2, 40, false, true, 60}}, RandomCase{14u, 150, {2, 40, false, false, 60}},
-                      RandomCase{15u, 100, {2, 40, true, true, 20}}, RandomCase{16u, 100, {2, 40, true, false, 60}}));
+INSTANTIATE_TEST_SUITE_P(Seeded, RandomAllocation,
+                         ::testing::Values(RandomCase{11u, 150, {2, 40, false, true, 20}},
+                                           RandomCase{12u, 150, {2, 40, false, false, 20}},
+                                           RandomCase{13u, 150, {2, 40, false, true, 60}},
+                                           RandomCase{14u, 150, {2, 40, false, false, 60}},
+                                           RandomCase{15u, 100, {2, 40, true, true, 20}},
+                                           RandomCase{16u, 100, {2, 40, true, false, 60}}));
 
 // Twice the limits admit the old trajectory flown k times faster (k = √2, or ∛2 with a jerk limit
 // since ‖j‖ grows as k³), so the duration must drop, to about the old one over k. Measured worst
@@ -275,19 +287,23 @@ TEST(TimeAllocation, TimeWeightTradesDurationForCost) {
       results.push_back(allocate(c));
       const TimeAllocationResult& r = results.back();
       ASSERT_TRUE(r.ok()) << c;
-      table << "\n  rho " << rho << ": duration " << r.duration << ", cost " << r.cost << ", v/v_max "
-            << r.max_speed / c.options.limits.velocity << ", a/a_max " << r.max_acceleration / c.options.limits.acceleration
-            << ", " << to_string(r.status) << " after " << r.evaluations;
+      table << "\n  rho " << rho << ": duration " << r.duration << ", cost " << r.cost
+            << ", v/v_max " << r.max_speed / c.options.limits.velocity << ", a/a_max "
+            << r.max_acceleration / c.options.limits.acceleration << ", " << to_string(r.status)
+            << " after " << r.evaluations;
     }
     for (std::size_t j = 1; j < results.size(); ++j) {
       EXPECT_LE(results[j].duration, results[j - 1].duration * 1.01)
-          << "rho " << rhos[j] << ", case " << k << table.str() << "\n" << c;
+          << "rho " << rhos[j] << ", case " << k << table.str() << "\n"
+          << c;
       if (rhos[j] <= 100.0)
         EXPECT_GE(results[j].cost, results[j - 1].cost * 0.99)
-            << "rho " << rhos[j] << ", case " << k << table.str() << "\n" << c;
+            << "rho " << rhos[j] << ", case " << k << table.str() << "\n"
+            << c;
     }
     // Both ends of the range: far slower and far smoother at ρ = 1 than at ρ = 1000.
-    EXPECT_GT(results.front().duration, 1.05 * results.back().duration) << "case " << k << table.str();
+    EXPECT_GT(results.front().duration, 1.05 * results.back().duration)
+        << "case " << k << table.str();
     EXPECT_LT(results.front().cost, 0.8 * results.back().cost) << "case " << k << table.str();
   }
 }
@@ -328,7 +344,8 @@ TEST(TimeAllocationGradient, LogTimeCostGradientMatchesFiniteDifferencesWithAFix
         t[i] *= std::exp(offset);
         return solve_minimum_derivative(w, t, minimize).cost;
       };
-      const double difference = (8.0 * (cost_at(h) - cost_at(-h)) - (cost_at(2.0 * h) - cost_at(-2.0 * h))) / (12.0 * h);
+      const double difference =
+          (8.0 * (cost_at(h) - cost_at(-h)) - (cost_at(2.0 * h) - cost_at(-2.0 * h))) / (12.0 * h);
       const double analytic = times[i] * r.cost_gradient[i];
       const double scale = std::max(std::abs(analytic), 1e-2 * r.cost);
       EXPECT_NEAR(analytic, difference, 1e-5 * scale)
@@ -347,15 +364,17 @@ TEST(TimeAllocation, StartVelocityIsKeptAndTheEndIsAtRest) {
     Case c = random_case(rng, {2, 20, k % 3 == 0, false, 60});
     const int s = order_of(c.options.minimize);
     // Within the limit, towards the next waypoint or in a random direction.
-    const Eigen::Vector3d direction = k % 2 == 0 ? Eigen::Vector3d(c.waypoints[1].position - c.waypoints[0].position)
-                                                 : Eigen::Vector3d(unit(rng), unit(rng), unit(rng));
+    const Eigen::Vector3d direction =
+        k % 2 == 0 ? Eigen::Vector3d(c.waypoints[1].position - c.waypoints[0].position)
+                   : Eigen::Vector3d(unit(rng), unit(rng), unit(rng));
     const Eigen::Vector3d v0 = 0.5 * c.options.limits.velocity * direction.normalized();
     c.waypoints.front().velocity = v0;
     const TimeAllocationResult r = allocate(c);
     expect_valid(c, r);
     if (HasFatalFailure()) return;
     EXPECT_LE((r.trajectory.evaluate(0.0, 1) - v0).norm(), 1e-9 * v0.norm()) << c;
-    if (s > 2) EXPECT_LE(r.trajectory.evaluate(0.0, 2).norm(), 1e-9 * c.options.limits.acceleration) << c;
+    if (s > 2)
+      EXPECT_LE(r.trajectory.evaluate(0.0, 2).norm(), 1e-9 * c.options.limits.acceleration) << c;
   }
 }
 
@@ -445,7 +464,8 @@ TEST(TimeAllocation, FixedSegmentTimesAreHonouredExactly) {
       const double fixed = c.options.fixed_segment_times[i];
       if (fixed <= 0.0) continue;
       EXPECT_NEAR(r.segment_times[i], fixed, 1e-12 * fixed) << "segment " << i << " of " << c;
-      EXPECT_NEAR(r.trajectory.segment_duration(i), fixed, 1e-12 * r.duration) << "segment " << i << " of " << c;
+      EXPECT_NEAR(r.trajectory.segment_duration(i), fixed, 1e-12 * r.duration)
+          << "segment " << i << " of " << c;
     }
   }
 }
@@ -459,7 +479,8 @@ TEST(TimeAllocation, AllSegmentsFixed) {
   EXPECT_EQ(r.evaluations, 0);
   for (double t : r.segment_times) EXPECT_EQ(t, 4.0);
 
-  c.options.fixed_segment_times = {0.1, 0.1, 0.1, 0.1, 0.1};  // far too fast, and nothing to stretch
+  c.options.fixed_segment_times = {0.1, 0.1, 0.1, 0.1,
+                                   0.1};  // far too fast, and nothing to stretch
   const TimeAllocationResult fast = allocate(c);
   EXPECT_EQ(fast.status, AllocationStatus::infeasible);
   EXPECT_TRUE(fast.trajectory.empty());
@@ -583,9 +604,12 @@ TEST(TimeAllocationStop, ATinyWallTimeStillGivesAFeasibleTrajectory) {
     c.options.max_wall_time = 1e-9;
     const TimeAllocationResult r = allocate(c);
     expect_valid(c, r);
-    EXPECT_TRUE(r.status == AllocationStatus::time_limit || r.status == AllocationStatus::evaluation_limit)
+    EXPECT_TRUE(r.status == AllocationStatus::time_limit ||
+                r.status == AllocationStatus::evaluation_limit)
         << to_string(r.status) << ": " << r.message;
-    EXPECT_LE(r.evaluations, c.options.max_evaluations);
+    // The budget covers the whole call: 1 ns is gone once the initial guess has been solved, so the
+    // optimiser may not evaluate at all (NLopt alone checks it only after an iteration).
+    EXPECT_EQ(r.evaluations, 0);
   }
 }
 
@@ -612,7 +636,8 @@ TEST(TimeAllocationStop, ZeroEvaluationsReturnTheScaledInitialGuess) {
   EXPECT_EQ(r.evaluations, 0);
   // The guess is scaled so that a limit binds.
   const DynamicLimits& l = c.options.limits;
-  EXPECT_GE(std::max(r.max_speed / l.velocity, std::sqrt(r.max_acceleration / l.acceleration)), 1.0 - 2e-3);
+  EXPECT_GE(std::max(r.max_speed / l.velocity, std::sqrt(r.max_acceleration / l.acceleration)),
+            1.0 - 2e-3);
 }
 
 TEST(TimeAllocationStop, StatusNamesRoundTrip) {

@@ -26,9 +26,10 @@ struct TimeAllocationOptions {
   /// Empty: every segment is free.
   std::vector<double> fixed_segment_times;
   /// Objective evaluations allowed to the optimiser (each O(n)). 60 keeps 26 waypoints near a
-  /// millisecond; the duration then lies within ~10 % of the converged optimum (README).
+  /// millisecond; the duration then lies within ~10 % of the converged optimum (README). A hard
+  /// cap over all passes; 0 returns the limit-scaled initial guess.
   int max_evaluations = 60;
-  double max_wall_time = 0.0;  ///< [s] time budget of the optimiser, 0 = none
+  double max_wall_time = 0.0;  ///< [s] time budget of the optimiser over the whole call, 0 = none
 };
 
 enum class AllocationStatus {
