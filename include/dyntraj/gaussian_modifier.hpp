@@ -12,6 +12,28 @@
 
 namespace dyntraj {
 
+namespace detail {
+
+/// Adds A·d^k/dt^k exp(−x²/2), x = (t − µ)/σ, for k = 0..4 to `out`: the Hermite form
+/// (−1)^k He_k(x)·g/σ^k shared by GaussianModifier and ModifierSet (one place for the math).
+inline void add_gaussian(const Eigen::Vector3d& amplitude, double mu, double inverse_sigma, double t,
+                         State& out) noexcept {
+  const double x = (t - mu) * inverse_sigma;
+  const double x2 = x * x;
+  const double g = std::exp(-0.5 * x2);
+  const double s1 = inverse_sigma;
+  const double s2 = s1 * inverse_sigma;
+  const double s3 = s2 * inverse_sigma;
+  const double s4 = s3 * inverse_sigma;
+  out.position += amplitude * g;
+  out.velocity += amplitude * (-x * g * s1);
+  out.acceleration += amplitude * ((x2 - 1.0) * g * s2);
+  out.jerk += amplitude * (-(x2 - 3.0) * x * g * s3);
+  out.snap += amplitude * (((x2 - 6.0) * x2 + 3.0) * g * s4);
+}
+
+}  // namespace detail
+
 /// Plain data: A, µ, σ of one modifier. `evaluate` is the full (untruncated) Gaussian;
 /// ModifierSet sums modifiers only inside their window [µ − kWindowSigmas·σ, µ + kWindowSigmas·σ].
 /// A valid modifier has finite A and µ and finite σ > 0 (ModifierSet::add checks this).
@@ -35,21 +57,8 @@ struct GaussianModifier {
   /// He_0..He_4 = 1, x, x²−1, x³−3x, x⁴−6x²+3. The acceleration keeps the −1/σ² term
   /// (He_2 = x²−1) that the paper's code dropped: at t = µ it is −A/σ², not 0.
   [[nodiscard]] State evaluate(double t) const noexcept {
-    const double inverse_sigma = 1.0 / sigma;
-    const double x = (t - mu) * inverse_sigma;
-    const double x2 = x * x;
-    const double g = std::exp(-0.5 * x2);
-    // Scalar factors (−1)^k He_k(x)·g/σ^k.
-    const double s1 = inverse_sigma;
-    const double s2 = s1 * inverse_sigma;
-    const double s3 = s2 * inverse_sigma;
-    const double s4 = s3 * inverse_sigma;
     State s;
-    s.position = amplitude * g;
-    s.velocity = amplitude * (-x * g * s1);
-    s.acceleration = amplitude * ((x2 - 1.0) * g * s2);
-    s.jerk = amplitude * (-(x2 - 3.0) * x * g * s3);
-    s.snap = amplitude * (((x2 - 6.0) * x2 + 3.0) * g * s4);
+    detail::add_gaussian(amplitude, mu, 1.0 / sigma, t, s);
     return s;
   }
 

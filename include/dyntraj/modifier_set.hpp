@@ -104,21 +104,8 @@ class ModifierSet {
          i < end; ++i) {
       const Term& term = terms_[i];
       if (t > term.window_end) continue;
-      // The Hermite form of GaussianModifier::evaluate, accumulated in place (no State temporary,
-      // 1/σ precomputed): same expressions, so the same values.
-      const double inverse_sigma = term.inverse_sigma;
-      const double x = (t - term.mu) * inverse_sigma;
-      const double x2 = x * x;
-      const double g = std::exp(-0.5 * x2);
-      const double s1 = inverse_sigma;
-      const double s2 = s1 * inverse_sigma;
-      const double s3 = s2 * inverse_sigma;
-      const double s4 = s3 * inverse_sigma;
-      sum.position += term.amplitude * g;
-      sum.velocity += term.amplitude * (-x * g * s1);
-      sum.acceleration += term.amplitude * ((x2 - 1.0) * g * s2);
-      sum.jerk += term.amplitude * (-(x2 - 3.0) * x * g * s3);
-      sum.snap += term.amplitude * (((x2 - 6.0) * x2 + 3.0) * g * s4);
+      // Same expressions as GaussianModifier::evaluate, accumulated in place with 1/σ precomputed.
+      detail::add_gaussian(term.amplitude, term.mu, term.inverse_sigma, t, sum);
     }
     return sum;
   }
