@@ -8,7 +8,12 @@ foreach(source ${DYNTRAJ_TEST_SOURCES})
   add_executable(${name} ${source})
   target_link_libraries(${name} PRIVATE dyntraj::dyntraj GTest::gtest GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+  # test_concurrency also carries the label CI's ThreadSanitizer stage selects.
+  set(labels unit)
+  if(name STREQUAL "test_concurrency")
+    list(APPEND labels concurrency)
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${labels}")
 endforeach()
 
 # Extra tests that are not plain GoogleTest files live in their own listfiles.

@@ -15,18 +15,9 @@
 
 #include "dyntraj/dyntraj.hpp"
 
-// Allocation counter for the "evaluate does not allocate" test: every global operator new of this
-// program goes through here.
-namespace {
-std::atomic<long> g_allocations{0};
-}
-void* operator new(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#include "allocation_counter.hpp"
+
+using dyntraj_test::g_allocations;
 
 namespace {
 

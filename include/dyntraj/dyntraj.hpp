@@ -1,6 +1,8 @@
 #pragma once
 /// Umbrella header: everything a flight stack needs from dyntraj.
 
+#include "dyntraj/computation_time_estimator.hpp"
+#include "dyntraj/dynamic_trajectory.hpp"
 #include "dyntraj/error.hpp"
 #include "dyntraj/feasibility.hpp"
 #include "dyntraj/gaussian_modifier.hpp"

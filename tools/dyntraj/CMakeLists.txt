@@ -2,7 +2,7 @@
 # the tool's own dependency: the library target never links nlohmann_json.
 find_package(nlohmann_json 3 REQUIRED)
 
-add_executable(dyntraj_cli main.cpp json_input.cpp solve_command.cpp)
+add_executable(dyntraj_cli main.cpp json_input.cpp solve_command.cpp replay_command.cpp)
 set_target_properties(dyntraj_cli PROPERTIES OUTPUT_NAME dyntraj)
 target_link_libraries(dyntraj_cli PRIVATE dyntraj::dyntraj nlohmann_json::nlohmann_json)
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
@@ -25,7 +25,7 @@ if(DYNTRAJ_BUILD_TESTS)
                          ABSOLUTE)
   if(EXISTS "${dyntraj_contract_checker}")
     add_test(NAME cli_contract
-             COMMAND Python3::Interpreter ${dyntraj_contract_checker} $<TARGET_FILE:dyntraj_cli> --solve-only)
+             COMMAND Python3::Interpreter ${dyntraj_contract_checker} $<TARGET_FILE:dyntraj_cli>)
     set_tests_properties(cli_contract PROPERTIES LABELS cli TIMEOUT 300)
   else()
     message(STATUS "dyntraj: ${dyntraj_contract_checker} not found, skipping the cli_contract test "

@@ -12,4 +12,9 @@ namespace dyntraj::cli {
 /// `dyntraj solve [FILE|-]`: minimum-derivative trajectory through waypoints (DESIGN.md).
 int run_solve(std::span<const std::string_view> args, std::ostream& out);
 
+/// `dyntraj replay [FILE|-]`: a DynamicTrajectory on a simulated clock through timed events.
+int run_replay(std::span<const std::string_view> args, std::ostream& out);
+/// The `replay` path on JSON text already in memory (for the fuzz target).
+int replay_json_text(std::string_view json_text, std::ostream& out);
+
 }  // namespace dyntraj::cli

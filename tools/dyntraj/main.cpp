@@ -11,6 +11,7 @@
 
 namespace {
 
+using dyntraj::cli::run_replay;
 using dyntraj::cli::run_solve;
 
 struct Subcommand {
@@ -19,9 +20,10 @@ struct Subcommand {
   int (*run)(std::span<const std::string_view> args, std::ostream& out);
 };
 
-// New subcommands (replay, race) plug in here.
+// New subcommands plug in here.
 constexpr Subcommand kSubcommands[] = {
-    {"solve", "solve [FILE|-]   minimum-derivative trajectory through waypoints", run_solve},
+    {"solve", "solve [FILE|-]    minimum-derivative trajectory through waypoints", run_solve},
+    {"replay", "replay [FILE|-]   a dynamic trajectory on a simulated clock through timed events", run_replay},
 };
 
 constexpr int kExitBadInput = 2;

@@ -1,0 +1,826 @@
+#include "dyntraj/dynamic_trajectory.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <exception>
+#include <limits>
+#include <sstream>
+#include <unordered_set>
+#include <utility>
+
+namespace dyntraj {
+
+std::string_view to_string(RegenerationMode mode) noexcept {
+  return mode == RegenerationMode::worker_thread ? "worker_thread" : "simulated_clock";
+}
+
+std::string_view to_string(ModificationPolicy policy) noexcept {
+  switch (policy) {
+    case ModificationPolicy::full: return "full";
+    case ModificationPolicy::regenerate_only: return "regenerate_only";
+    case ModificationPolicy::modifiers_only: return "modifiers_only";
+  }
+  return "unknown";
+}
+
+std::string_view to_string(ModificationOutcome outcome) noexcept {
+  switch (outcome) {
+    case ModificationOutcome::modifier: return "modifier";
+    case ModificationOutcome::regenerate: return "regenerate";
+    case ModificationOutcome::rejected: return "rejected";
+  }
+  return "unknown";
+}
+
+namespace {
+
+void add_to(State& sum, const State& term) noexcept {
+  sum.position += term.position;
+  sum.velocity += term.velocity;
+  sum.acceleration += term.acceleration;
+  sum.jerk += term.jerk;
+  sum.snap += term.snap;
+}
+
+bool all_finite(const State& s) noexcept {
+  return s.position.allFinite() && s.velocity.allFinite() && s.acceleration.allFinite() &&
+         s.jerk.allFinite() && s.snap.allFinite();
+}
+
+std::string format_number(double value) {
+  std::ostringstream out;
+  out.precision(6);
+  out << value;
+  return out.str();
+}
+
+std::string waypoint_field(std::size_t index, const char* field) {
+  return "waypoints[" + std::to_string(index) + "]." + field;
+}
+
+/// The waypoint every (re)generation starts from: the state `s`, fixed in every derivative the
+/// minimised order allows (velocity; acceleration from s = 3; jerk from s = 4).
+Waypoint fixed_state_waypoint(WaypointId id, const State& s, Minimize minimize) {
+  Waypoint w;
+  w.id = id;
+  w.position = s.position;
+  const int order = order_of(minimize);
+  if (order > 1) w.velocity = s.velocity;
+  if (order > 2) w.acceleration = s.acceleration;
+  if (order > 3) w.jerk = s.jerk;
+  return w;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// Snapshot: what evaluate reads.
+
+State DynamicTrajectory::Composition::evaluate(double t) const noexcept {
+  if (t >= end_time) {  // after the last waypoint: hold F(end) (including its modifiers), at rest
+    State s;
+    s.position = end_position;
+    return s;
+  }
+  State s = base->evaluate(t - base_start);  // before base_start: the base's start state
+  add_to(s, modifiers.evaluate(t));
+  return s;
+}
+
+State DynamicTrajectory::Snapshot::evaluate(double t) const noexcept {
+  if (compositions.empty()) return hold;
+  std::size_t live = 0;
+  for (std::size_t i = compositions.size(); i-- > 1;) {
+    if (compositions[i].switch_time <= t) {
+      live = i;
+      break;
+    }
+  }
+  State s = compositions[live].evaluate(t);
+  return all_finite(s) ? s : hold;  // backstop: a controller is never handed a NaN
+}
+
+// ---------------------------------------------------------------------------------------------
+// Writer-side records.
+
+struct DynamicTrajectory::Plan {
+  Composition composition;
+  std::vector<WaypointTime> times;    ///< the waypoints this base passes, absolute times
+  std::vector<WaypointTime> dropped;  ///< waypoints inside its stitching window: passed on swap
+  std::uint64_t covers = 0;           ///< regeneration requests it answers (up to this number)
+  bool live = false;                  ///< has become the live plan
+};
+
+struct DynamicTrajectory::Job {
+  // Input, fixed when the job starts.
+  std::vector<Waypoint> input;  ///< swapping points, then the remaining waypoints
+  TimeAllocationOptions allocation;
+  std::vector<double> swap_points;  ///< [s] candidate switch times (N = 0: empty)
+  double base_start = 0.0;          ///< [s] trajectory time of input[0]
+  std::size_t swap_count = 0;       ///< leading entries of `input` that are swapping points
+  std::vector<WaypointTime> dropped;
+  /// The segment times of the reference being replaced, for the same waypoints (empty: unknown).
+  /// A feasible fallback when the allocation finds nothing: the old F met the limits on them.
+  std::vector<double> previous_times;
+  std::uint64_t epoch = 0;
+  std::uint64_t covers = 0;
+  double start_time = 0.0;
+  // Output.
+  std::optional<TimeAllocationResult> result;
+  std::string error;
+  double charged = 0.0;     ///< [s] computation time as the security zone sees it
+  double ready_time = 0.0;  ///< [s] simulated mode: when the result becomes available
+};
+
+// ---------------------------------------------------------------------------------------------
+
+DynamicTrajectory::DynamicTrajectory(const State& start, DynamicTrajectoryOptions options)
+    : options_(std::move(options)),
+      start_(start),
+      published_(Snapshot{}),
+      estimator_(std::isfinite(options_.initial_computation_time) && options_.initial_computation_time > 0
+                     ? options_.initial_computation_time
+                     : 0.01) {
+  const auto require = [](bool ok, const std::string& message) {
+    if (!ok) throw InvalidInput(message);
+  };
+  const DynamicTrajectoryOptions& o = options_;
+  require(std::isfinite(o.security_factor) && o.security_factor >= 0.0,
+          "options.security_factor must be finite and >= 0, got " + format_number(o.security_factor));
+  require(o.n_smooth >= 0 && o.n_smooth <= 3,
+          "options.n_smooth must be in 0..3, got " + std::to_string(o.n_smooth));
+  require(std::isfinite(o.alpha) && o.alpha > 0.0,
+          "options.alpha must be finite and > 0, got " + format_number(o.alpha));
+  require(std::isfinite(o.added_delay) && o.added_delay >= 0.0,
+          "options.added_delay must be finite and >= 0, got " + format_number(o.added_delay));
+  require(!o.simulated_computation_time ||
+              (std::isfinite(*o.simulated_computation_time) && *o.simulated_computation_time > 0.0),
+          "options.simulated_computation_time must be finite and > 0");
+  require(std::isfinite(o.initial_computation_time) && o.initial_computation_time > 0.0,
+          "options.initial_computation_time must be finite and > 0, got " +
+              format_number(o.initial_computation_time));
+  require(std::isfinite(o.limit_margin) && o.limit_margin >= 0.0 && o.limit_margin < 1.0,
+          "options.limit_margin must be in [0, 1), got " + format_number(o.limit_margin));
+  require(!std::isnan(o.modifier_limit_factor) && o.modifier_limit_factor > 0.0,
+          "options.modifier_limit_factor must be > 0 (+inf disables the check)");
+  require(std::isfinite(o.allocation.limits.velocity) && o.allocation.limits.velocity > 0.0,
+          "options.allocation.limits.velocity must be finite and > 0");
+  require(std::isfinite(o.allocation.limits.acceleration) && o.allocation.limits.acceleration > 0.0,
+          "options.allocation.limits.acceleration must be finite and > 0");
+  detail::check_finite(start.position, "start.position");
+  detail::check_finite(start.velocity, "start.velocity");
+  detail::check_finite(start.acceleration, "start.acceleration");
+  start_.jerk.setZero();
+  start_.snap.setZero();
+  Snapshot initial;
+  initial.hold = start_;
+  published_.publish(initial);
+  if (options_.mode == RegenerationMode::worker_thread) worker_ = std::thread([this] { worker_loop(); });
+}
+
+DynamicTrajectory::~DynamicTrajectory() {
+  {
+    std::lock_guard lock(mutex_);
+    stopping_ = true;
+  }
+  changed_.notify_all();
+  if (worker_.joinable()) worker_.join();
+}
+
+// ---- the control loop ------------------------------------------------------------------------
+
+void DynamicTrajectory::advance_time(double t) noexcept {
+  double current = now_.load(std::memory_order_relaxed);
+  while (t > current && !now_.compare_exchange_weak(current, t, std::memory_order_relaxed)) {
+  }
+}
+
+State DynamicTrajectory::evaluate(double t) noexcept {
+  if (std::isfinite(t)) advance_time(t);
+  return preview(t);
+}
+
+State DynamicTrajectory::preview(double t) const noexcept {
+  if (std::isnan(t)) t = now();
+  return published_.read([t](const Snapshot& s) noexcept { return s.evaluate(t); });
+}
+
+// ---- helpers (writer lock held) --------------------------------------------------------------
+
+const DynamicTrajectory::Plan* DynamicTrajectory::live_plan(double now) const {
+  if (plans_.empty()) return nullptr;
+  std::size_t live = 0;
+  for (std::size_t i = 1; i < plans_.size(); ++i)
+    if (plans_[i].composition.switch_time <= now) live = i;
+  return &plans_[live];
+}
+
+DynamicTrajectory::Plan* DynamicTrajectory::live_plan(double now) {
+  return const_cast<Plan*>(static_cast<const DynamicTrajectory*>(this)->live_plan(now));
+}
+
+std::optional<double> DynamicTrajectory::time_of(WaypointId id, double now) const {
+  const Plan* plan = live_plan(now);
+  if (plan == nullptr) return std::nullopt;
+  for (const WaypointTime& w : plan->times)
+    if (w.id == id) return w.time;
+  return std::nullopt;
+}
+
+std::size_t DynamicTrajectory::regeneration_size() const {
+  return active_.size() + static_cast<std::size_t>(std::max(options_.n_smooth, 1));
+}
+
+double DynamicTrajectory::security_time_locked(double /*now*/) const {
+  return options_.security_factor * estimator_.estimate(regeneration_size());
+}
+
+State DynamicTrajectory::effective_state(double t) const { return published_.latest().evaluate(t); }
+
+void DynamicTrajectory::publish() {
+  Snapshot snapshot;
+  snapshot.hold = start_;
+  if (!plans_.empty()) {
+    // The finite fallback: where the live reference is now, at rest.
+    snapshot.hold = State{};
+    snapshot.hold.position = published_.latest().evaluate(now()).position;
+    if (!snapshot.hold.position.allFinite()) snapshot.hold.position = start_.position;
+  }
+  snapshot.compositions.reserve(plans_.size());
+  for (const Plan& p : plans_) snapshot.compositions.push_back(p.composition);
+  published_.publish(snapshot);
+}
+
+ModificationResult DynamicTrajectory::make_result(ModificationOutcome outcome, double now) const {
+  ModificationResult r;
+  r.outcome = outcome;
+  r.time = now;
+  r.security_time = security_time_locked(now);
+  return r;
+}
+
+ModificationResult DynamicTrajectory::reject(std::string reason, double now) {
+  ModificationResult r = make_result(ModificationOutcome::rejected, now);
+  r.reason = std::move(reason);
+  ++stats_.rejected;
+  return r;
+}
+
+void DynamicTrajectory::check_new_waypoints(std::span<const Waypoint> waypoints, bool against_active) const {
+  if (waypoints.empty()) throw InvalidInput("waypoints is empty");
+  std::unordered_set<WaypointId> seen;
+  if (against_active)
+    for (const Waypoint& w : active_) seen.insert(w.id);
+  const int order = order_of(options_.allocation.minimize);
+  for (std::size_t i = 0; i < waypoints.size(); ++i) {
+    const Waypoint& w = waypoints[i];
+    if (!seen.insert(w.id).second)
+      throw InvalidInput(waypoint_field(i, "id") + " " + std::to_string(w.id) + " is used twice");
+    detail::check_finite(w.position, waypoint_field(i, "position"));
+    static constexpr const char* kNames[] = {"", "velocity", "acceleration", "jerk"};
+    for (int k = 1; k <= 3; ++k) {
+      const Eigen::Vector3d* d = w.fixed_derivative(k);
+      if (d == nullptr) continue;
+      detail::check_finite(*d, waypoint_field(i, kNames[k]));
+      if (k >= order)
+        throw InvalidInput(waypoint_field(i, kNames[k]) + " cannot be fixed while minimising " +
+                           std::string(to_string(options_.allocation.minimize)));
+    }
+  }
+}
+
+// ---- time, pruning, jobs ---------------------------------------------------------------------
+
+void DynamicTrajectory::prune(double now) {
+  if (plans_.empty()) return;
+  bool changed = false;
+  std::size_t live = 0;
+  for (std::size_t i = 1; i < plans_.size(); ++i)
+    if (plans_[i].composition.switch_time <= now) live = i;
+  if (live > 0) {
+    plans_.erase(plans_.begin(), plans_.begin() + static_cast<std::ptrdiff_t>(live));
+    changed = true;
+  }
+  Plan& plan = plans_.front();
+  if (!plan.live) {
+    plan.live = true;
+    ++stats_.swaps;
+    for (const WaypointTime& d : plan.dropped) {
+      const auto it = std::find_if(active_.begin(), active_.end(), [&](const Waypoint& w) { return w.id == d.id; });
+      if (it == active_.end()) continue;
+      passed_.push_back(d);
+      active_.erase(it);
+    }
+  }
+  for (auto it = active_.begin(); it != active_.end();) {
+    const auto t = time_of(it->id, now);
+    if (t && *t <= now) {
+      passed_.push_back({it->id, *t});
+      it = active_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  const std::size_t before = plan.composition.modifiers.size();
+  plan.composition.modifiers.remove_expired(now);
+  if (plan.composition.modifiers.size() != before) changed = true;
+  if (changed) publish();
+}
+
+void DynamicTrajectory::process(double now) {
+  prune(now);
+  if (options_.mode == RegenerationMode::simulated_clock && job_ && now >= job_->ready_time) {
+    job_.reset();
+    changed_.notify_all();
+  }
+  if (!job_ && regeneration_wanted_) start_job(now);
+}
+
+void DynamicTrajectory::discard_pending(double now) {
+  const auto pending = std::find_if(plans_.begin(), plans_.end(),
+                                    [&](const Plan& p) { return p.composition.switch_time > now && !p.live; });
+  if (pending != plans_.begin() && pending != plans_.end()) {
+    for (auto it = pending; it != plans_.end(); ++it) {
+      std::erase_if(swaps_, [&](const SwapRecord& r) { return r.covers == it->covers; });
+      ++stats_.discarded;
+    }
+    plans_.erase(pending, plans_.end());
+    regeneration_wanted_ = true;
+    publish();
+  }
+  if (job_) regeneration_wanted_ = true;  // the running job is stale (epoch_) and will be discarded
+}
+
+void DynamicTrajectory::request_regeneration(double now) {
+  regeneration_wanted_ = true;
+  ++requests_;
+  if (!job_) start_job(now);
+}
+
+void DynamicTrajectory::start_job(double now) {
+  regeneration_wanted_ = false;
+  if (plans_.empty()) return;
+  auto job = std::make_unique<Job>();
+  const int n_smooth = options_.n_smooth;
+  const double computation = estimator_.estimate(regeneration_size());
+  if (n_smooth == 0) {
+    job->base_start = now;
+    job->swap_count = 1;
+  } else {
+    const double offset = options_.alpha * computation / n_smooth;
+    for (int i = 1; i <= n_smooth; ++i) job->swap_points.push_back(now + i * offset);
+    job->base_start = job->swap_points.front();
+    job->swap_count = job->swap_points.size();
+  }
+  const double window_end = n_smooth == 0 ? now : job->swap_points.back();
+  const Minimize minimize = options_.allocation.minimize;
+  for (std::size_t i = 0; i < job->swap_count; ++i) {
+    const double t = n_smooth == 0 ? now : job->swap_points[i];
+    job->input.push_back(fixed_state_waypoint(-1 - static_cast<WaypointId>(i), effective_state(t), minimize));
+  }
+  // The waypoints still ahead after the stitching window, timed on the plan flown at its end.
+  const Plan* at_window_end = live_plan(window_end);
+  std::vector<double> previous_arrivals;  // old arrival times of input[swap_count..], NaN unknown
+  for (const Waypoint& w : active_) {
+    std::optional<double> t;
+    for (const WaypointTime& wt : at_window_end->times)
+      if (wt.id == w.id) t = wt.time;
+    if (t && *t <= window_end) {
+      job->dropped.push_back({w.id, *t});
+      continue;
+    }
+    job->input.push_back(w);
+    previous_arrivals.push_back(t.value_or(std::numeric_limits<double>::quiet_NaN()));
+  }
+  if (job->input.size() <= job->swap_count) return;  // nothing left ahead: nothing to regenerate
+  job->allocation = options_.allocation;
+  job->allocation.rest_to_rest = true;
+  job->allocation.fixed_segment_times.assign(job->input.size() - 1, 0.0);
+  for (std::size_t i = 0; i + 1 < job->swap_count; ++i)
+    job->allocation.fixed_segment_times[i] = job->swap_points[i + 1] - job->swap_points[i];
+  job->previous_times = job->allocation.fixed_segment_times;
+  double previous = window_end;
+  for (std::size_t k = 0; k < previous_arrivals.size(); ++k) {
+    const double T = previous_arrivals[k] - previous;
+    if (!(T > 0.0)) {  // NaN (appended) or not increasing: no old timing to fall back on
+      job->previous_times.clear();
+      break;
+    }
+    job->previous_times[job->swap_count - 1 + k] = T;
+    previous = previous_arrivals[k];
+  }
+  job->epoch = epoch_;
+  job->covers = requests_;
+  job->start_time = now;
+  job_ = std::move(job);
+  if (options_.mode == RegenerationMode::worker_thread) {
+    job_queued_ = true;
+    changed_.notify_all();
+    return;
+  }
+  // Simulated clock: compute now, make the result due `charged` seconds later. Its swap is known
+  // already, so it is published at once and readers switch exactly at the swapping point.
+  run_job(*job_);
+  job_->ready_time = now + job_->charged;
+  finish_job(*job_, job_->ready_time);
+}
+
+void DynamicTrajectory::run_job(Job& job) const {
+  const auto started = std::chrono::steady_clock::now();
+  // Attempts, first success wins:
+  // 1. the limits less the margin (room for later regenerations and modifiers);
+  // 2. the full limits, raised to a swapping state's own level if modifiers pushed it above them
+  //    (a state cannot be undone at once; the regeneration never goes beyond it);
+  // 3. the old reference's timing, kept if its exact maxima stay within what modifiers may reach
+  //    (modifier_limit_factor·limits): inside a modifier's window the old F was no better.
+  TimeAllocationOptions full = job.allocation;
+  constexpr double kAbove = 1.0 + 1e-6;
+  for (std::size_t i = 0; i < job.swap_count; ++i) {
+    const Waypoint& w = job.input[i];
+    if (w.velocity) full.limits.velocity = std::max(full.limits.velocity, w.velocity->norm() * kAbove);
+    if (w.acceleration) full.limits.acceleration = std::max(full.limits.acceleration, w.acceleration->norm() * kAbove);
+    if (w.jerk && full.limits.jerk) full.limits.jerk = std::max(*full.limits.jerk, w.jerk->norm() * kAbove);
+  }
+  TimeAllocationOptions aimed = job.allocation;
+  const double keep = 1.0 - options_.limit_margin;
+  aimed.limits.velocity *= keep;
+  aimed.limits.acceleration *= keep;
+  if (aimed.limits.jerk) *aimed.limits.jerk *= keep;
+  const auto attempt = [&](const TimeAllocationOptions& o) {
+    try {
+      job.result = allocate_times(job.input, o);
+      return job.result->ok();
+    } catch (const std::exception& e) {  // e.g. a swapping state above these limits
+      job.error = e.what();
+    } catch (...) {
+      job.error = "unknown exception";
+    }
+    job.result.reset();
+    return false;
+  };
+  if (!(options_.limit_margin > 0.0 && attempt(aimed)) && !attempt(full) && !job.previous_times.empty()) {
+    TimeAllocationOptions previous = full;
+    previous.fixed_segment_times = job.previous_times;
+    const double factor = std::max(1.0, options_.modifier_limit_factor);
+    const double v_bound = std::max(full.limits.velocity, factor * job.allocation.limits.velocity);
+    const double a_bound = std::max(full.limits.acceleration, factor * job.allocation.limits.acceleration);
+    if (attempt(previous) && !(max_norm(job.result->trajectory, 1).value <= v_bound &&
+                               max_norm(job.result->trajectory, 2).value <= a_bound)) {
+      job.error = "no segment times within the limits from this state (also not the previous ones)";
+      job.result.reset();
+    }
+  }
+  const double measured = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  const bool simulated = options_.mode == RegenerationMode::simulated_clock;
+  const double base = simulated ? options_.simulated_computation_time.value_or(measured) : measured;
+  job.charged = std::max(base, 1e-9) + options_.added_delay;
+}
+
+void DynamicTrajectory::finish_job(Job& job, double ready_time) {
+  ++stats_.regenerations;
+  estimator_.record(job.input.size(), job.charged);
+  if (!job.result || !job.result->ok()) {
+    ++stats_.failed;
+    stats_.last_failure = job.result ? job.result->message : job.error;
+    return;
+  }
+  if (job.epoch != epoch_) {  // a modifier, removal or new list arrived: its swap states are stale
+    ++stats_.discarded;
+    regeneration_wanted_ = true;
+    return;
+  }
+  double switch_time = ready_time;
+  if (!job.swap_points.empty()) {
+    const auto swap = std::lower_bound(job.swap_points.begin(), job.swap_points.end(), ready_time);
+    if (swap == job.swap_points.end()) {  // overran the stitching window: learn and try again
+      ++stats_.discarded;
+      regeneration_wanted_ = true;
+      return;
+    }
+    switch_time = *swap;
+  }
+  Plan plan;
+  const TimeAllocationResult& r = *job.result;
+  plan.composition.switch_time = switch_time;
+  plan.composition.base_start = job.base_start;
+  plan.composition.base = std::make_shared<const PiecewisePolynomial>(r.trajectory);
+  plan.composition.end_time = job.base_start + r.trajectory.duration();
+  plan.composition.end_position = r.trajectory.evaluate(r.trajectory.duration()).position;
+  double t = job.base_start;
+  for (std::size_t i = 0; i + 1 < job.input.size(); ++i) {
+    t += r.segment_times[i];
+    if (i + 1 >= job.swap_count) plan.times.push_back({job.input[i + 1].id, t});
+  }
+  plan.dropped = job.dropped;
+  plan.covers = job.covers;
+  // A plan switching earlier carries newer information than any pending one switching later.
+  std::erase_if(plans_, [&](const Plan& p) {
+    const bool superseded = !p.live && p.composition.switch_time >= switch_time;
+    if (superseded) std::erase_if(swaps_, [&](const SwapRecord& s) { return s.covers == p.covers; });
+    return superseded;
+  });
+  plans_.push_back(std::move(plan));
+  swaps_.push_back({job.covers, switch_time});
+  if (swaps_.size() > 4096) swaps_.erase(swaps_.begin());
+  publish();
+}
+
+void DynamicTrajectory::worker_loop() {
+  std::unique_lock lock(mutex_);
+  for (;;) {
+    changed_.wait(lock, [&] { return stopping_ || job_queued_; });
+    if (stopping_) return;
+    job_queued_ = false;
+    Job& job = *job_;
+    lock.unlock();
+    run_job(job);  // writers may run meanwhile; none touches *job_ while it is queued or running
+    lock.lock();
+    if (options_.added_delay > 0.0) {
+      changed_.wait_for(lock, std::chrono::duration<double>(options_.added_delay), [&] { return stopping_; });
+      if (stopping_) return;
+    }
+    const double ready = now();
+    prune(ready);
+    finish_job(job, ready);
+    job_.reset();
+    if (regeneration_wanted_) start_job(ready);
+    changed_.notify_all();
+  }
+}
+
+// ---- writers ---------------------------------------------------------------------------------
+
+ModificationResult DynamicTrajectory::set_waypoints(std::span<const Waypoint> waypoints) {
+  std::lock_guard lock(mutex_);
+  const double now = this->now();
+  check_new_waypoints(waypoints, false);
+  process(now);
+  if (!plans_.empty()) {  // mid-flight: a new list replaces the old, through a stitched regeneration
+    active_.assign(waypoints.begin(), waypoints.end());
+    ++epoch_;
+    discard_pending(now);
+    ModificationResult r = make_result(ModificationOutcome::regenerate, now);
+    request_regeneration(now);
+    r.request = requests_;
+    return r;
+  }
+  // The first trajectory, from the start state, synchronously (a setup call: failures throw).
+  Job job;
+  job.input.push_back(fixed_state_waypoint(-1, start_, options_.allocation.minimize));
+  job.input.insert(job.input.end(), waypoints.begin(), waypoints.end());
+  job.allocation = options_.allocation;
+  job.allocation.rest_to_rest = true;
+  job.allocation.fixed_segment_times.clear();
+  job.base_start = now;
+  job.swap_count = 1;
+  run_job(job);
+  if (!job.result) throw InvalidInput("first generation failed: " + job.error);
+  if (!job.result->ok()) throw InvalidInput("first generation found no trajectory: " + job.result->message);
+  active_.assign(waypoints.begin(), waypoints.end());
+  ++requests_;
+  job.covers = requests_;
+  job.epoch = epoch_;
+  finish_job(job, now);  // no swapping points: live at once
+  plans_.front().live = true;
+  ModificationResult r = make_result(ModificationOutcome::regenerate, now);
+  r.request = requests_;
+  return r;
+}
+
+ModificationResult DynamicTrajectory::append_waypoints(std::span<const Waypoint> waypoints) {
+  {
+    std::lock_guard lock(mutex_);
+    if (!plans_.empty()) {
+      const double now = this->now();
+      process(now);
+      check_new_waypoints(waypoints, true);
+      active_.insert(active_.end(), waypoints.begin(), waypoints.end());
+      ModificationResult r = make_result(ModificationOutcome::regenerate, now);
+      request_regeneration(now);
+      r.request = requests_;
+      return r;
+    }
+  }
+  return set_waypoints(waypoints);  // nothing flown yet: appending is setting
+}
+
+ModificationResult DynamicTrajectory::modify_waypoint(WaypointId id, const Eigen::Vector3d& position,
+                                                      const std::optional<Eigen::Vector3d>& velocity,
+                                                      const std::optional<Eigen::Vector3d>& acceleration) {
+  std::lock_guard lock(mutex_);
+  const double now = this->now();
+  process(now);
+  if (!position.allFinite()) return reject("position is not finite", now);
+  if (velocity && !velocity->allFinite()) return reject("velocity is not finite", now);
+  if (acceleration && !acceleration->allFinite()) return reject("acceleration is not finite", now);
+  const int order = order_of(options_.allocation.minimize);
+  if (velocity && order <= 1) return reject("velocity cannot be fixed while minimising acceleration", now);
+  if (acceleration && order <= 2)
+    return reject("acceleration cannot be fixed while minimising " +
+                      std::string(to_string(options_.allocation.minimize)), now);
+  const auto target = std::find_if(active_.begin(), active_.end(), [&](const Waypoint& w) { return w.id == id; });
+  if (target == active_.end()) {
+    const auto passed = std::find_if(passed_.begin(), passed_.end(), [&](const WaypointTime& w) { return w.id == id; });
+    if (passed != passed_.end())
+      return reject("waypoint " + std::to_string(id) + " was passed at t = " + format_number(passed->time) + " s", now);
+    return reject("unknown waypoint id " + std::to_string(id), now);
+  }
+  const auto commit_target = [&] {
+    target->position = position;
+    if (velocity) target->velocity = velocity;
+    if (acceleration) target->acceleration = acceleration;
+  };
+  const std::optional<double> waypoint_time = time_of(id, now);
+  const double security = security_time_locked(now);
+  const bool inside = waypoint_time && *waypoint_time - now < security;
+  const bool modifier = waypoint_time && (options_.policy == ModificationPolicy::modifiers_only ||
+                                          (options_.policy == ModificationPolicy::full && inside));
+  if (!modifier) {
+    commit_target();
+    ModificationResult r = make_result(ModificationOutcome::regenerate, now);
+    r.waypoint_time = waypoint_time;
+    request_regeneration(now);
+    r.request = requests_;
+    return r;
+  }
+  // Inside the security zone: the paper's modifier, A = w̃ − F(t_w), µ = t_w, σ = (t_w − t)/3.5.
+  Plan& plan = *live_plan(now);
+  const double t_w = *waypoint_time;
+  const Eigen::Vector3d current = plan.composition.evaluate(t_w).position;
+  GaussianModifier m;
+  try {
+    m = GaussianModifier::from_modification(current, position, t_w, now);
+  } catch (const std::exception& e) {
+    return reject(e.what(), now);
+  }
+  if (m.amplitude.isZero(0.0)) {  // already there: nothing to add
+    commit_target();
+    ModificationResult r = make_result(ModificationOutcome::modifier, now);
+    r.waypoint_time = t_w;
+    return r;
+  }
+  if (std::isfinite(options_.modifier_limit_factor)) {
+    // Sampled peaks of ‖v‖, ‖a‖ over the part of the window still ahead, with and without it.
+    const double from = std::max(now, m.window_start());
+    const double to = std::min(m.window_end(), plan.composition.end_time);
+    double v_with = 0.0, v_without = 0.0, a_with = 0.0, a_without = 0.0;
+    constexpr int kSamples = 64;
+    for (int k = 0; k <= kSamples; ++k) {
+      const double t = k == kSamples ? t_w : from + (to - from) * k / (kSamples - 1);
+      const State base = plan.composition.evaluate(t);
+      const State added = m.evaluate(t);
+      v_without = std::max(v_without, base.velocity.norm());
+      a_without = std::max(a_without, base.acceleration.norm());
+      v_with = std::max(v_with, (base.velocity + added.velocity).norm());
+      a_with = std::max(a_with, (base.acceleration + added.acceleration).norm());
+    }
+    const double f = options_.modifier_limit_factor;
+    const DynamicLimits& limits = options_.allocation.limits;
+    if (v_with > f * limits.velocity && v_with > v_without)
+      return reject("modifier would raise the peak speed to " + format_number(v_with) + " m/s (limit " +
+                        format_number(limits.velocity) + " m/s x factor " + format_number(f) + ")", now);
+    if (a_with > f * limits.acceleration && a_with > a_without)
+      return reject("modifier would raise the peak acceleration to " + format_number(a_with) + " m/s^2 (limit " +
+                        format_number(limits.acceleration) + " m/s^2 x factor " + format_number(f) + ")", now);
+  }
+  ModifierSet modifiers = plan.composition.modifiers;  // copy first: add may throw, state intact
+  modifiers.add(m);
+  plan.composition.modifiers = std::move(modifiers);
+  plan.composition.end_position = plan.composition.base->evaluate(plan.composition.base->duration()).position +
+                                  plan.composition.modifiers.evaluate(plan.composition.end_time).position;
+  commit_target();
+  ++stats_.modifiers_added;
+  ++epoch_;              // regenerations sampled their swap states from F before this modifier
+  discard_pending(now);  // ... so pending ones are discarded and redone
+  publish();
+  ModificationResult r = make_result(ModificationOutcome::modifier, now);
+  r.waypoint_time = t_w;
+  if (regeneration_wanted_ && !job_) start_job(now);
+  return r;
+}
+
+ModificationResult DynamicTrajectory::remove_waypoint(WaypointId id) {
+  std::lock_guard lock(mutex_);
+  const double now = this->now();
+  process(now);
+  const auto it = std::find_if(active_.begin(), active_.end(), [&](const Waypoint& w) { return w.id == id; });
+  if (it == active_.end()) {
+    const bool passed = std::any_of(passed_.begin(), passed_.end(), [&](const WaypointTime& w) { return w.id == id; });
+    return reject(passed ? "waypoint " + std::to_string(id) + " was already passed"
+                         : "unknown waypoint id " + std::to_string(id), now);
+  }
+  if (active_.size() == 1) return reject("cannot remove the last waypoint", now);
+  active_.erase(it);
+  ++epoch_;
+  discard_pending(now);
+  ModificationResult r = make_result(ModificationOutcome::regenerate, now);
+  request_regeneration(now);
+  r.request = requests_;
+  return r;
+}
+
+void DynamicTrajectory::set_time(double t) {
+  if (std::isfinite(t)) advance_time(t);
+  std::lock_guard lock(mutex_);
+  process(now());
+}
+
+void DynamicTrajectory::wait_idle() {
+  std::unique_lock lock(mutex_);
+  if (options_.mode == RegenerationMode::simulated_clock) return;
+  changed_.wait(lock, [&] { return stopping_ || (!job_ && !regeneration_wanted_); });
+}
+
+// ---- queries ---------------------------------------------------------------------------------
+
+std::vector<WaypointTime> DynamicTrajectory::waypoint_times() {
+  std::lock_guard lock(mutex_);
+  const double now = this->now();
+  process(now);
+  std::vector<WaypointTime> out;
+  for (const Waypoint& w : active_)
+    if (const auto t = time_of(w.id, now)) out.push_back({w.id, *t});
+  return out;
+}
+
+std::vector<WaypointTime> DynamicTrajectory::passed_waypoints() {
+  std::lock_guard lock(mutex_);
+  process(now());
+  return passed_;
+}
+
+std::vector<Waypoint> DynamicTrajectory::waypoints() {
+  std::lock_guard lock(mutex_);
+  process(now());
+  return active_;
+}
+
+std::optional<WaypointTime> DynamicTrajectory::next_waypoint() {
+  std::lock_guard lock(mutex_);
+  const double now = this->now();
+  process(now);
+  for (const Waypoint& w : active_)
+    if (const auto t = time_of(w.id, now); t && *t > now) return WaypointTime{w.id, *t};
+  return std::nullopt;
+}
+
+bool DynamicTrajectory::in_security_zone() {
+  const auto next = next_waypoint();
+  std::lock_guard lock(mutex_);
+  return next && next->time - now() < security_time_locked(now());
+}
+
+double DynamicTrajectory::security_time() {
+  std::lock_guard lock(mutex_);
+  return security_time_locked(now());
+}
+
+std::optional<double> DynamicTrajectory::swap_time(std::uint64_t request) {
+  std::lock_guard lock(mutex_);
+  process(now());
+  for (const SwapRecord& s : swaps_)
+    if (s.covers >= request) return s.time;
+  return std::nullopt;
+}
+
+DynamicTrajectoryStats DynamicTrajectory::stats() {
+  std::lock_guard lock(mutex_);
+  process(now());
+  return stats_;
+}
+
+bool DynamicTrajectory::has_trajectory() {
+  std::lock_guard lock(mutex_);
+  return !plans_.empty();
+}
+
+double DynamicTrajectory::computation_time(std::size_t waypoint_count) {
+  std::lock_guard lock(mutex_);
+  return estimator_.estimate(waypoint_count);
+}
+
+void DynamicTrajectory::set_computation_time(std::size_t waypoint_count, double seconds) {
+  std::lock_guard lock(mutex_);
+  estimator_.set(waypoint_count, seconds);
+}
+
+std::vector<double> DynamicTrajectory::swap_times() {
+  std::lock_guard lock(mutex_);
+  process(now());
+  std::vector<double> out;
+  for (const SwapRecord& s : swaps_) out.push_back(s.time);
+  return out;
+}
+
+std::vector<GaussianModifier> DynamicTrajectory::live_modifiers() {
+  std::lock_guard lock(mutex_);
+  const double now = this->now();
+  process(now);
+  const Plan* plan = live_plan(now);
+  if (plan == nullptr) return {};
+  const auto m = plan->composition.modifiers.modifiers();
+  return {m.begin(), m.end()};
+}
+
+}  // namespace dyntraj
