@@ -5,6 +5,7 @@
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -40,6 +41,14 @@ enum class ModificationPolicy {
 [[nodiscard]] std::string_view to_string(RegenerationMode mode) noexcept;
 [[nodiscard]] std::string_view to_string(ModificationPolicy policy) noexcept;
 
+/// Computes a base trajectory through `waypoints` (the first ones fully fixed: the start or the
+/// swapping points) under `options`. The default is allocate_times; a slower, better planner can
+/// take its place, with the modifiers bridging its computation time (paper-notes: "the base
+/// planner could be a much slower, better one"). It may throw or fail: the dynamic trajectory
+/// then keeps flying the old reference and counts the failure.
+using BaseGenerator =
+    std::function<TimeAllocationResult(std::span<const Waypoint> waypoints, const TimeAllocationOptions& options)>;
+
 struct DynamicTrajectoryOptions {
   /// Limits, minimised derivative, ρ and budgets of every (re)generation. `fixed_segment_times`
   /// and `rest_to_rest` are set by the dynamic trajectory itself (stitching segments, rest at the
@@ -69,6 +78,9 @@ struct DynamicTrajectoryOptions {
   /// A modifier whose sampled peak ‖v‖ or ‖a‖ over its window exceeds this factor times the limit
   /// (and the peak without it) is rejected. +∞ disables the check.
   double modifier_limit_factor = 2.0;
+  /// The base planner; empty = allocate_times. Its results are checked before use (status ok, one
+  /// finite segment per gap, passing every waypoint, leaving the fixed start state exactly).
+  BaseGenerator generator;
 };
 
 /// What a modification (or set / append / remove) did.
