@@ -20,3 +20,8 @@ endforeach()
 # as a Markdown table (README, time allocation).
 add_executable(rho_curve rho_curve.cpp)
 target_link_libraries(rho_curve PRIVATE dyntraj::dyntraj)
+
+# Not a Google Benchmark: allocate_times against an independent re-implementation of the time-only
+# nonlinear optimisation of mav_trajectory_generation on the same circuits (README, time allocation).
+add_executable(mav_comparison mav_comparison.cpp)
+target_link_libraries(mav_comparison PRIVATE dyntraj::dyntraj ${DYNTRAJ_NLOPT_TARGET})

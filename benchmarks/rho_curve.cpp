@@ -1,8 +1,9 @@
 // The trade-off between flight time and smoothness: duration and cost J against the time weight ρ
 // for one seeded 14-waypoint circuit (v_max = 5 m/s, a_max = 5 m/s², minimum snap), printed as a
-// Markdown table. Each ρ is run at the default budget (60 evaluations) and at 1000 evaluations,
-// where every run converges, to show how far the default stops from the optimum. "final stretch" is
-// time_scale: the factor by which the last step slowed the free segments to meet the limits.
+// Markdown table. Each ρ is run at the default budget (TimeAllocationOptions::max_evaluations) and
+// at 1000 evaluations, where every run converges, to show how far the default stops from the
+// optimum. "final stretch" is time_scale: the factor by which the last step slowed the free segments
+// to meet the limits.
 //   rho_curve [waypoints = 14] [seed = 2024]
 
 #include <cstdio>
@@ -35,7 +36,7 @@ int main(int argc, char** argv) {
   std::printf("|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|\n");
   for (double rho : {0.5, 1.0, 2.0, 3.0, 5.0, 7.0, 10.0, 30.0, 100.0, 300.0, 1000.0}) {
     options.time_weight = rho;
-    options.max_evaluations = 60;
+    options.max_evaluations = dyntraj::TimeAllocationOptions{}.max_evaluations;
     const dyntraj::TimeAllocationResult r = dyntraj::allocate_times(waypoints, options);
     options.max_evaluations = 1000;
     const dyntraj::TimeAllocationResult converged = dyntraj::allocate_times(waypoints, options);

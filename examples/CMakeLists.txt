@@ -16,7 +16,9 @@ foreach(source ${DYNTRAJ_EXAMPLE_SOURCES})
     target_compile_options(${target} PRIVATE -Wno-missing-field-initializers)
   endif()
   if(DYNTRAJ_BUILD_TESTS)
-    add_test(NAME ${target} COMMAND ${target} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+    # An example that writes files takes its output folder as argv[1] (the others ignore it).
+    add_test(NAME ${target} COMMAND ${target} ${CMAKE_CURRENT_BINARY_DIR}/output/${name}
+             WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
     set_tests_properties(${target} PROPERTIES LABELS example TIMEOUT 60)
   endif()
 endforeach()

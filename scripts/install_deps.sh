@@ -10,6 +10,7 @@ packages=(
   nlohmann-json3-dev                           # the dyntraj tool only
   libgtest-dev googletest libbenchmark-dev     # tests and benchmarks
   python3 python3-matplotlib python3-numpy     # demo summary and race plots
+  valgrind                                     # memcheck of the unit tests (.ci/run)
   "$@"
 )
 

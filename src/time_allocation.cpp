@@ -59,10 +59,53 @@ struct SampleWeights {
 inline double penalty(double x) { return x > 0.0 ? x * x : 0.0; }
 inline double penalty_slope(double x) { return x > 0.0 ? 2.0 * x : 0.0; }
 
+/// Exact max ‖p^(k)‖ of the free segments against the limits, as the uniform stretch they need:
+/// max over the free segments of max(v/v_max, √(a/a_max), ∛(j/j_max)); `per_segment` (one entry per
+/// segment, 0 for fixed ones) gets each free segment's own value when given.
+double free_limit_ratio(const PiecewisePolynomial& p, const DynamicLimits& limits,
+                        std::span<const char> is_free, std::vector<double>* per_segment) {
+  double worst = 0.0;
+  for (int i = 0; i < p.segment_count(); ++i) {
+    if (per_segment != nullptr) (*per_segment)[i] = 0.0;
+    if (!is_free[i]) continue;
+    const double t0 = p.segment_start(i), t1 = t0 + p.segment_duration(i);
+    double r = std::max(max_norm(p, 1, t0, t1).value / limits.velocity,
+                        std::sqrt(max_norm(p, 2, t0, t1).value / limits.acceleration));
+    if (limits.jerk) r = std::max(r, std::cbrt(max_norm(p, 3, t0, t1).value / *limits.jerk));
+    if (per_segment != nullptr) (*per_segment)[i] = r;
+    worst = std::max(worst, r);
+  }
+  return worst;
+}
+
+/// Fills the exact maxima of result.trajectory: over the whole trajectory and over the free
+/// segments (the same values when no segment is fixed).
+void report_maxima(TimeAllocationResult& result, std::span<const char> is_free) {
+  const PiecewisePolynomial& p = result.trajectory;
+  result.max_speed = max_norm(p, 1).value;
+  result.max_acceleration = max_norm(p, 2).value;
+  result.max_jerk = max_norm(p, 3).value;
+  if (std::all_of(is_free.begin(), is_free.end(), [](char f) { return f != 0; })) {
+    result.free_max_speed = result.max_speed;
+    result.free_max_acceleration = result.max_acceleration;
+    result.free_max_jerk = result.max_jerk;
+    return;
+  }
+  result.free_max_speed = result.free_max_acceleration = result.free_max_jerk = 0.0;
+  for (int i = 0; i < p.segment_count(); ++i) {
+    if (!is_free[i]) continue;
+    const double t0 = p.segment_start(i), t1 = t0 + p.segment_duration(i);
+    result.free_max_speed = std::max(result.free_max_speed, max_norm(p, 1, t0, t1).value);
+    result.free_max_acceleration = std::max(result.free_max_acceleration, max_norm(p, 2, t0, t1).value);
+    result.free_max_jerk = std::max(result.free_max_jerk, max_norm(p, 3, t0, t1).value);
+  }
+}
+
 template <int S>
 class Allocator {
  public:
   using System = detail::MinimumDerivativeSystem<S>;
+  using EndValues = typename System::EndValues;
   static constexpr int kCount = 2 * S;
 
   Allocator(std::span<const Waypoint> waypoints, const TimeAllocationOptions& options)
@@ -71,6 +114,19 @@ class Allocator {
     limit_[1] = options.limits.velocity;
     limit_[2] = options.limits.acceleration;
     limit_[3] = options.limits.jerk.value_or(0.0);
+    const int segments = static_cast<int>(waypoints.size()) - 1;
+    is_free_.assign(segments, 1);
+    for (int i = 0; i < segments; ++i)
+      if (!options.fixed_segment_times.empty() && options.fixed_segment_times[i] > 0.0) is_free_[i] = 0;
+    // Scale invariance: with every segment free and every fixed derivative zero, the solution for
+    // k·T is the solution for T flown k times slower, so one exact stretch meets the limits.
+    homogeneous_ = std::all_of(is_free_.begin(), is_free_.end(), [](char f) { return f != 0; });
+    for (const Waypoint& w : waypoints)
+      for (int k = 1; k < S; ++k)
+        if (const Eigen::Vector3d* d = w.fixed_derivative(k); d != nullptr && !d->isZero(0.0)) homogeneous_ = false;
+    // Without scale invariance a uniform stretch cannot repair the optimiser's result: aim the
+    // penalty 3 % inside the limits, so that the exact maxima usually need no repair at all.
+    for (int r = 1; r <= 3; ++r) penalty_limit_[r] = limit_[r] * (homogeneous_ ? 1.0 : 0.97);
   }
 
   /// f(x) with x = log T of the free segments; gradient if requested.
@@ -90,12 +146,7 @@ class Allocator {
     } catch (const InvalidInput&) {
       return rejected(gradient);  // a degenerate time vector: steer away
     }
-    const int segments = static_cast<int>(T_.size());
-    double f = system_.cost() / cost_scale_ + time_weight_ * free_duration() / time_scale_;
-    gradient_.assign(segments, 0.0);
-    system_.cost_gradient(gradient_);
-    for (double& g : gradient_) g = g / cost_scale_ + time_weight_ / time_scale_;
-    f += kPenaltyWeight * limit_penalty(gradient != nullptr);
+    const double f = evaluate(gradient != nullptr);
     if (gradient != nullptr)
       for (std::size_t v = 0; v < free_.size(); ++v) gradient[v] = gradient_[free_[v]] * T_[free_[v]];
     if (f < best_value_) {
@@ -110,11 +161,17 @@ class Allocator {
     deadline_ = start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(options_.max_wall_time));
     TimeAllocationResult result;
     initial_guess();
-    if (!enforce_limits(result)) return finish(result, start);  // infeasible even when slowed down
+    // A guess that no stretch repairs (a fixed start state pointing away from the path) is still a
+    // starting point: the penalty moves single segments, which a stretch does not.
+    // The exact repair waits for the optimiser's result: it is the one that counts, and a stretch
+    // cannot fix a guess from a fixed start state pointing away from the path, while the penalty,
+    // which moves single segments, usually gets within the limits by itself.
+    bool have_feasible = options_.max_evaluations <= 0 && enforce_limits(result);
+    const std::vector<double> guess = T_;
     if (free_.empty()) {
       result.status = AllocationStatus::converged;
       result.message = "all segment times fixed";
-      return finish(result, start);
+      return finish(result, start, true);
     }
     // J/J₀ + ρ·ΣT/ΣT₀ is normalised at the current point, and a poor first guess would make the
     // trade-off depend on the guess. So re-normalise at each pass's result: with ρ > 2s − 1 every
@@ -124,12 +181,15 @@ class Allocator {
     std::vector<double> feasible = T_;
     double feasible_scale = result.time_scale;
     for (int pass = 0; pass < 4 && evaluations_ < options_.max_evaluations; ++pass) {
+      system_.solve(T_);
       const double before = free_duration();
       cost_scale_ = std::max(system_.cost(), 1e-300);
       time_scale_ = std::max(before, 1e-300);
       result.time_scale = 1.0;  // only the stretch after the last pass is reported
       optimise(result);
+      const AllocationStatus pass_status = result.status;
       if (!enforce_limits(result)) {
+        if (!have_feasible) continue;  // not yet feasible: let the next pass try from here
         // Fixed derivatives or segments can make the maxima non-monotone in the stretch, so the
         // optimiser's times may be beyond repair while the previous ones were feasible: keep those.
         T_ = feasible;
@@ -140,13 +200,26 @@ class Allocator {
         result.time_scale = feasible_scale;
         break;
       }
+      have_feasible = true;
       feasible = T_;
       feasible_scale = result.time_scale;
-      if (result.status != AllocationStatus::converged || time_weight_ <= 2 * S - 1 ||
+      if (pass_status != AllocationStatus::converged || time_weight_ <= 2 * S - 1 ||
           free_duration() > 0.995 * before)
         break;
     }
-    return finish(result, start);
+    if (!have_feasible && options_.max_evaluations > 0) {
+      T_ = guess;
+      have_feasible = enforce_limits(result);
+      result.status = AllocationStatus::optimizer_failed;
+      result.message = "the optimised times could not be repaired to meet the limits; returned the "
+                       "initial guess, repaired";
+    }
+    if (!have_feasible) {
+      result.status = AllocationStatus::infeasible;
+      result.message = "no segment times found that keep the free segments within the limits (a "
+                       "fixed derivative leaves no room)";
+    }
+    return finish(result, start, have_feasible);
   }
 
  private:
@@ -162,6 +235,14 @@ class Allocator {
     double sum = 0.0;
     for (int i : free_) sum += T_[i];
     return sum;
+  }
+  /// Scaled end values z̃ of segment i (row of order k times T^k) and the powers T^k used.
+  EndValues scaled_end_values(int i, double* power) const {
+    power[0] = 1.0;
+    for (int k = 1; k < S; ++k) power[k] = power[k - 1] * T_[i];
+    EndValues scaled = system_.end_values(i);
+    for (int l = 0; l < kCount; ++l) scaled.row(l) *= power[l % S];
+    return scaled;
   }
 
   /// Two cheap shapes for the relative times, each scaled so the limits just bind; the faster one
@@ -180,18 +261,17 @@ class Allocator {
     // Coincident waypoints still get time: a floor from the mean segment.
     const double floor_length = 1e-2 * std::max(path / segments, 1e-6);
     free_.clear();
-    std::vector<double> fixed(segments, 0.0);
-    for (int i = 0; i < segments; ++i) {
-      fixed[i] = options_.fixed_segment_times.empty() ? 0.0 : options_.fixed_segment_times[i];
-      if (!(fixed[i] > 0.0)) free_.push_back(i);
-    }
+    for (int i = 0; i < segments; ++i)
+      if (is_free_[i]) free_.push_back(i);
     std::vector<double> best;
     double best_duration = std::numeric_limits<double>::infinity();
     for (int shape = 0; shape < 2; ++shape) {
       T_.resize(segments);
       for (int i = 0; i < segments; ++i) {
         const double d = std::max(length[i], floor_length);
-        T_[i] = fixed[i] > 0.0 ? fixed[i] : shape == 0 ? d / v + 2.0 * std::sqrt(d / a) : std::sqrt(d / a);
+        T_[i] = !is_free_[i] ? options_.fixed_segment_times[i]
+                : shape == 0 ? d / v + 2.0 * std::sqrt(d / a)
+                             : std::sqrt(d / a);
       }
       scale_to_limits();
       if (free_duration() < best_duration) {
@@ -203,40 +283,83 @@ class Allocator {
     time_weight_ = options_.time_weight;
   }
 
-  /// Scales the guess as a whole, up or down, so the optimiser starts where the limits just bind.
+  /// Scales the free segments of the guess, up or down, so the optimiser starts where the limits
+  /// just bind: once when the problem is scale invariant, else a few fixed-point steps. The maxima
+  /// are the penalty's samples, not exact ones: the guess only has to be close, the exact repair
+  /// comes after the optimiser (and costs as much as ten evaluations at six waypoints).
   void scale_to_limits() {
-    for (int iteration = 0; iteration < 3; ++iteration) {
+    for (int iteration = 0; iteration < (homogeneous_ ? 1 : 3); ++iteration) {
       system_.solve(T_);
-      const double needed = limit_time_scale(system_.trajectory(), options_.limits);
-      if (!std::isfinite(needed) || needed <= 0.0 || std::abs(needed - 1.0) < 1e-3) break;
+      const double needed = sampled_limit_ratio();
+      if (!std::isfinite(needed) || needed <= 0.0 || (!homogeneous_ && std::abs(needed - 1.0) < 1e-3)) break;
       for (int i : free_) T_[i] *= needed;
     }
   }
 
-  /// Σ over samples of φ(‖p^(r)‖²/limit_r² − 1); with `with_gradient`, adds ∂/∂T_i to gradient_:
-  /// the explicit part through the sample weights' powers of T, the implicit part −λᵀ ∂R/∂T_i through
-  /// the solved derivatives, with λ from one adjoint solve A λ = ∂P/∂x.
-  double limit_penalty(bool with_gradient) {
+  /// max over the free segments' samples of max(‖v‖/v_max, √(‖a‖/a_max), ∛(‖j‖/j_max)).
+  double sampled_limit_ratio() const {
+    const SampleWeights<S>& weights = sample_weights();
+    double worst = 0.0;
+    for (int i : free_) {
+      double power[S];
+      const EndValues scaled = scaled_end_values(i, power);
+      double inverse_T_r = 1.0;
+      for (int r = 1; r <= (limit_[3] > 0.0 ? 3 : 2); ++r) {
+        inverse_T_r /= T_[i];
+        const Eigen::Matrix<double, kSamples, 3> d = weights.w[r].lazyProduct(scaled);
+        const double peak = std::sqrt(d.rowwise().squaredNorm().maxCoeff()) * inverse_T_r;
+        worst = std::max(worst, std::pow(peak / limit_[r], 1.0 / r));
+      }
+    }
+    return worst;
+  }
+  static const SampleWeights<S>& sample_weights() {
     static const SampleWeights<S> weights;
-    using EndValues = typename System::EndValues;
+    return weights;
+  }
+
+  /// One evaluation at the solved times: J/J₀ + ρ·ΣT/ΣT₀ + w·Σ φ over the free segments' samples
+  /// of ‖p^(r)‖²/limit_r² − 1. With `with_gradient`, gradient_[i] = ∂f/∂T_i: ∂J/∂T_i by the
+  /// envelope theorem, the penalty's explicit part through the sample weights' powers of T and its
+  /// implicit part −λᵀ ∂R/∂T_i through the solved derivatives, λ from one adjoint solve A λ = ∂P/∂x.
+  /// Everything per segment works on the scaled end values z̃ (hermite.hpp): with y = Q z̃,
+  /// J_i = T^{1−2s} z̃ᵀy and ∂J_i/∂T = T^{−2s} ((1−2s) z̃ᵀy + 2 z̃ᵀK y), K = diag(k(l)).
+  double evaluate(bool with_gradient) {
+    const SampleWeights<S>& weights = sample_weights();
+    const auto& cost_matrix = detail::hermite_tables<S>().cost;
     const int n = system_.waypoint_count();
     const int top_order = limit_[3] > 0.0 ? 3 : 2;
-    double total = 0.0;
-    if (with_gradient) adjoint_.assign(n, System::Rhs::Zero());
+    double cost = 0.0, total = 0.0;
+    if (with_gradient) {
+      gradient_.assign(n - 1, 0.0);
+      adjoint_.assign(n, System::Rhs::Zero());
+    }
     bool any = false;
     for (int i = 0; i + 1 < n; ++i) {
       const double T = T_[i];
       double power[S];  // T^k
-      power[0] = 1.0;
-      for (int k = 1; k < S; ++k) power[k] = power[k - 1] * T;
-      EndValues scaled = system_.end_values(i);
-      for (int l = 0; l < kCount; ++l) scaled.row(l) *= power[l % S];
+      const EndValues scaled = scaled_end_values(i, power);
+      const EndValues y = cost_matrix * scaled;
+      double energy = 0.0, weighted = 0.0;  // z̃ᵀy, z̃ᵀK y
+      for (int l = 0; l < kCount; ++l) {
+        const double e = scaled.row(l).dot(y.row(l));
+        energy += e;
+        weighted += (l % S) * e;
+      }
+      double inverse_power = 1.0 / T;  // T^{1−2s}
+      for (int e = 1; e < 2 * S - 1; ++e) inverse_power /= T;
+      cost += inverse_power * energy;
+      if (!is_free_[i]) continue;  // limits and slopes only where times move
+      if (with_gradient)
+        gradient_[i] = inverse_power / T * ((1 - 2 * S) * energy + 2.0 * weighted) / cost_scale_ +
+                       time_weight_ / time_scale_;
       EndValues dz = EndValues::Zero();  // ∂P/∂z
       double explicit_slope = 0.0;
       double inverse_T_r = 1.0;  // T^{−r}
+      bool segment_violated = false;
       for (int r = 1; r <= top_order; ++r) {
         inverse_T_r /= T;
-        const double inverse_limit_squared = 1.0 / (limit_[r] * limit_[r]);
+        const double inverse_limit_squared = 1.0 / (penalty_limit_[r] * penalty_limit_[r]);
         const Eigen::Matrix<double, kSamples, 3> d = inverse_T_r * weights.w[r].lazyProduct(scaled);
         Eigen::Matrix<double, kSamples, 3> slope;
         bool violated = false;
@@ -251,30 +374,43 @@ class Allocator {
           }
         }
         if (!with_gradient || !violated) continue;
-        any = true;
+        segment_violated = any = true;
         const EndValues g = inverse_T_r * weights.w[r].transpose().lazyProduct(slope);  // ∂P/∂z̃
         for (int l = 0; l < kCount; ++l) {
           dz.row(l) += g.row(l) * power[l % S];
           explicit_slope += (l % S - r) * g.row(l).dot(scaled.row(l)) / T;
         }
       }
-      if (!with_gradient) continue;
+      if (!segment_violated) continue;
       gradient_[i] += kPenaltyWeight * explicit_slope;
       for (int k = 1; k < S; ++k) {
         if (!system_.is_fixed(i, k)) adjoint_[i].row(k - 1) += dz.row(k);
         if (!system_.is_fixed(i + 1, k)) adjoint_[i + 1].row(k - 1) += dz.row(S + k);
       }
     }
-    if (!any) return total;
+    const double f = std::max(cost, 0.0) / cost_scale_ + time_weight_ * free_duration() / time_scale_ +
+                     kPenaltyWeight * total;
+    if (!any) return f;
     system_.substitute(adjoint_);
-    for (int i = 0; i + 1 < n; ++i) {
-      const EndValues g = System::segment_cost_matrix_derivative(T_[i]) * system_.end_values(i);
+    for (int i : free_) {
+      // ∂Q(T)/∂T z, row j: T^{k(j)−2s} ((k(j)+1−2s) (Q z̃)_j + (Q K z̃)_j).
+      double power[S];
+      EndValues scaled = scaled_end_values(i, power);
+      const EndValues y = cost_matrix * scaled;
+      for (int l = 0; l < kCount; ++l) scaled.row(l) *= static_cast<double>(l % S);
+      const EndValues yk = cost_matrix * scaled;
+      double base = 1.0;  // T^{−2s}
+      for (int e = 0; e < 2 * S; ++e) base /= T_[i];
       double implicit = 0.0;
-      for (int k = 1; k < S; ++k)
-        implicit += adjoint_[i].row(k - 1).dot(g.row(k)) + adjoint_[i + 1].row(k - 1).dot(g.row(S + k));
+      for (int k = 1; k < S; ++k) {
+        const double factor = base * power[k];
+        const double order_term = k + 1 - 2 * S;
+        implicit += factor * (adjoint_[i].row(k - 1).dot(order_term * y.row(k) + yk.row(k)) +
+                              adjoint_[i + 1].row(k - 1).dot(order_term * y.row(S + k) + yk.row(S + k)));
+      }
       gradient_[i] -= kPenaltyWeight * implicit;
     }
-    return total;
+    return f;
   }
 
   void optimise(TimeAllocationResult& result) {
@@ -319,41 +455,108 @@ class Allocator {
     T_ = best_times_;
   }
 
-  /// Stretches the free segments until the exact maxima meet every limit. With rest-to-rest ends the
-  /// cost is homogeneous in T and one stretch is exact; fixed nonzero derivatives or fixed segments
-  /// make it an iteration. False (with result.status = infeasible) if no stretch helps.
+  /// Makes the free segments meet every limit by their exact maxima; leaves system_ solved at T_.
+  /// Scale invariant problems need one exact stretch; otherwise see enforce_per_segment.
   bool enforce_limits(TimeAllocationResult& result) {
-    double total_scale = 1.0;
-    for (int iteration = 0; iteration < 60; ++iteration) {
-      system_.solve(T_);
-      const double needed = limit_time_scale(system_.trajectory(), options_.limits);
-      if (needed <= 1.0 + 1e-12) {
-        result.time_scale *= total_scale;
+    if (!homogeneous_) return enforce_per_segment(result);
+    system_.solve(T_);
+    const double needed = limit_time_scale(system_.trajectory(), options_.limits);
+    if (!std::isfinite(needed)) return false;
+    if (needed <= 1.0 + 1e-12) return true;
+    // Overshoot by 1e-12 so that round-off in the re-solve cannot land above a limit.
+    const double step = needed * (1.0 + 1e-12);
+    for (int i : free_) T_[i] *= step;
+    result.time_scale *= step;
+    system_.solve(T_);
+    return true;
+  }
+
+  /// With fixed nonzero derivatives (a vehicle's start state) or fixed segments the maxima are not
+  /// homogeneous in T: a fixed start acceleration keeps ‖a‖ near |a₀| however long the first
+  /// segment, and a long segment from a fixed velocity swings wide. So each free segment above a
+  /// limit is stretched by its own ratio, and a segment that a stretch made worse is shrunk instead
+  /// (its maxima are U-shaped in T_i). Segments within the limits keep their times, so the
+  /// rest of the trajectory does not slow down for one bad segment. If that stalls, the free
+  /// segments are stretched together as a last resort. False if nothing meets the limits; T_ then
+  /// holds the closest times found.
+  bool enforce_per_segment(TimeAllocationResult& result) {
+    const int segments = static_cast<int>(T_.size());
+    std::vector<double> ratio(segments), last_ratio(segments, std::numeric_limits<double>::infinity());
+    std::vector<int> direction(segments, 1);
+    std::vector<char> moved(segments, 0);
+    const double start_duration = free_duration();
+    std::vector<double> closest = T_;
+    double closest_worst = std::numeric_limits<double>::infinity();
+    for (int iteration = 0; iteration < 20; ++iteration) {
+      double worst = std::numeric_limits<double>::infinity();
+      try {
+        system_.solve(T_);
+        worst = free_limit_ratio(system_.trajectory(), options_.limits, is_free_, &ratio);
+      } catch (const InvalidInput&) {  // a degenerate time vector: treat as a failed step
+      }
+      if (!std::isfinite(worst)) break;
+      if (worst < closest_worst) {
+        closest_worst = worst;
+        closest = T_;
+      }
+      if (worst <= 1.0 + 1e-12) {
+        if (iteration == 0 && worst < 0.999) compress(worst);
+        result.time_scale *= free_duration() / start_duration;
         return true;
       }
-      if (free_.empty() || !std::isfinite(needed) || total_scale > 1e6) break;
-      // Overshoot slightly so the next check lands inside, and grow faster when progress stalls.
-      const double step = iteration < 20 ? needed * (1.0 + 1e-12) : std::max(needed, 1.5);
-      for (int i : free_) T_[i] *= step;
-      total_scale *= step;
+      const bool uniform = iteration >= 15;  // the last resort
+      for (int i : free_) {
+        if (uniform) {
+          T_[i] *= worst * (1.0 + 1e-9);
+          continue;
+        }
+        if (!(ratio[i] > 1.0 + 1e-12)) {
+          moved[i] = 0;
+          continue;
+        }
+        if (moved[i] && ratio[i] > 0.995 * last_ratio[i]) direction[i] = -direction[i];
+        // Just past the ratio when close (exact for homogeneous segments), at most twofold a step.
+        const double step = std::min(ratio[i] * (1.0 + 1e-9), 2.0);
+        T_[i] = direction[i] > 0 ? T_[i] * step : T_[i] / step;
+        moved[i] = 1;
+        last_ratio[i] = ratio[i];
+        // A segment's maxima also depend on its neighbours' times (through the shared derivatives):
+        // the free neighbours within the limits take half the step.
+        for (int j : {i - 1, i + 1})
+          if (j >= 0 && j < segments && is_free_[j] && !(ratio[j] > 1.0 + 1e-12)) T_[j] *= std::sqrt(step);
+      }
     }
-    result.status = AllocationStatus::infeasible;
-    result.message = free_.empty() ? "the fixed segment times violate the limits"
-                                   : "no stretch of the segment times meets the limits (a fixed "
-                                     "derivative or fixed segment exceeds them)";
+    T_ = closest;
+    system_.solve(T_);
     return false;
   }
 
-  TimeAllocationResult& finish(TimeAllocationResult& result, Clock::time_point start) {
+  /// Times within the limits with room to spare (the penalty aims inside them): one uniform
+  /// compression of the free segments by the worst ratio, kept if the exact maxima still hold.
+  void compress(double worst) {
+    const std::vector<double> kept = T_;
+    for (int i : free_) T_[i] *= worst * (1.0 + 1e-9);
+    try {
+      system_.solve(T_);
+      if (free_limit_ratio(system_.trajectory(), options_.limits, is_free_, nullptr) <= 1.0 + 1e-12) return;
+    } catch (const InvalidInput&) {  // keep the times that worked
+    }
+    T_ = kept;
+    system_.solve(T_);
+  }
+
+  TimeAllocationResult& finish(TimeAllocationResult& result, Clock::time_point start, bool feasible) {
     result.evaluations = evaluations_;
+    if (!feasible) result.status = AllocationStatus::infeasible;
     if (result.ok()) {
       result.trajectory = system_.trajectory();
       result.segment_times = T_;
       result.duration = result.trajectory.duration();
       result.cost = system_.cost();
-      result.max_speed = max_norm(result.trajectory, 1).value;
-      result.max_acceleration = max_norm(result.trajectory, 2).value;
-      result.max_jerk = max_norm(result.trajectory, 3).value;
+      report_maxima(result, is_free_);
+    } else {
+      result.trajectory = PiecewisePolynomial();
+      result.segment_times.clear();
     }
     result.wall_time = std::chrono::duration<double>(Clock::now() - start).count();
     return result;
@@ -363,6 +566,9 @@ class Allocator {
   const TimeAllocationOptions& options_;
   System system_;
   double limit_[4] = {};
+  double penalty_limit_[4] = {};  ///< the limits the penalty aims at
+  bool homogeneous_ = false;   ///< all segments free, all fixed derivatives zero
+  std::vector<char> is_free_;  ///< per segment: the optimiser moves it, the limits apply to it
   std::vector<double> T_;
   std::vector<int> free_;  ///< indices of the segments the optimiser moves
   std::vector<double> gradient_;
@@ -401,10 +607,16 @@ void validate(std::span<const Waypoint> waypoints, const TimeAllocationOptions& 
   validate_minimum_derivative_input(waypoints, std::vector<double>(segments, 1.0), options.minimize);
 }
 
-/// A fixed derivative above its limit can never be met: say so before optimising.
-bool fixed_values_within_limits(std::span<const Waypoint> waypoints, const DynamicLimits& limits,
+/// A fixed derivative above its limit on a free segment can never be met: say so before optimising.
+/// Waypoints between fixed segments only are the caller's (limits apply to free segments).
+bool fixed_values_within_limits(std::span<const Waypoint> waypoints, const TimeAllocationOptions& options,
                                 std::string& message) {
+  const DynamicLimits& limits = options.limits;
+  const auto free = [&](std::size_t segment) {
+    return options.fixed_segment_times.empty() || !(options.fixed_segment_times[segment] > 0.0);
+  };
   for (std::size_t i = 0; i < waypoints.size(); ++i) {
+    if (!(i > 0 && free(i - 1)) && !(i + 1 < waypoints.size() && free(i))) continue;
     const double bound[] = {0.0, limits.velocity, limits.acceleration, limits.jerk.value_or(0.0)};
     static constexpr const char* kNames[] = {"", "velocity", "acceleration", "jerk"};
     for (int k = 1; k <= 3; ++k) {
@@ -429,24 +641,28 @@ TimeAllocationResult allocate(std::span<const Waypoint> waypoints, const TimeAll
   const double path = (waypoints.back().position - waypoints.front().position).norm();
   std::vector<double> T(segments, std::max(path / options.limits.velocity, 1e-3) / segments);
   std::vector<int> free;
+  std::vector<char> is_free(segments, 1);
   for (int i = 0; i < segments; ++i) {
     const double fixed = options.fixed_segment_times.empty() ? 0.0 : options.fixed_segment_times[i];
-    if (fixed > 0.0) T[i] = fixed;
-    else free.push_back(i);
+    if (fixed > 0.0) {
+      T[i] = fixed;
+      is_free[i] = 0;
+    } else {
+      free.push_back(i);
+    }
   }
   // A fixed derivative makes the maxima non-homogeneous in T (one stretch by limit_time_scale is
-  // not exact), and fixed segments do not stretch: iterate as Allocator::enforce_limits does.
+  // not exact), and fixed segments do not stretch: iterate. The limits apply to free segments only.
   MinimumDerivativeResult solved;
   double total_scale = 1.0;
   for (int iteration = 0;; ++iteration) {
     solved = solve_minimum_derivative(waypoints, T, options.minimize);
-    const double needed = limit_time_scale(solved.trajectory, options.limits);
+    const double needed = free_limit_ratio(solved.trajectory, options.limits, is_free, nullptr);
     if (needed <= 1.0 + 1e-12) break;
-    if (free.empty() || !std::isfinite(needed) || total_scale > 1e6 || iteration >= 60) {
+    if (!std::isfinite(needed) || total_scale > 1e6 || iteration >= 60) {
       result.status = AllocationStatus::infeasible;
-      result.message = free.empty() ? "the fixed segment times violate the limits"
-                                    : "no stretch of the segment times meets the limits (a fixed "
-                                      "derivative or fixed segment exceeds them)";
+      result.message = "no stretch of the segment times meets the limits (a fixed derivative "
+                       "exceeds them)";
       result.wall_time = std::chrono::duration<double>(Clock::now() - start).count();
       return result;
     }
@@ -460,9 +676,7 @@ TimeAllocationResult allocate(std::span<const Waypoint> waypoints, const TimeAll
   result.segment_times = T;
   result.duration = solved.trajectory.duration();
   result.cost = solved.cost;
-  result.max_speed = max_norm(solved.trajectory, 1).value;
-  result.max_acceleration = max_norm(solved.trajectory, 2).value;
-  result.max_jerk = max_norm(solved.trajectory, 3).value;
+  report_maxima(result, is_free);
   result.time_scale = total_scale;
   result.wall_time = std::chrono::duration<double>(Clock::now() - start).count();
   return result;
@@ -481,7 +695,7 @@ TimeAllocationResult allocate_times(std::span<const Waypoint> waypoints, const T
     }
   }
   TimeAllocationResult result;
-  if (!fixed_values_within_limits(prepared, options.limits, result.message)) return result;
+  if (!fixed_values_within_limits(prepared, options, result.message)) return result;
   switch (options.minimize) {
     case Minimize::acceleration: return allocate<2>(prepared, options);
     case Minimize::jerk: return allocate<3>(prepared, options);

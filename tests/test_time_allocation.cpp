@@ -103,14 +103,34 @@ Case random_case(std::mt19937& rng, const RandomShape& shape) {
   return c;
 }
 
-/// max of ‖p^(order)‖ over `per_segment` evenly spaced samples per segment, both ends included.
-double sampled_max(const PiecewisePolynomial& p, int order, int per_segment = 65) {
+/// True for the segments whose time the allocator chooses (the limits apply to those only).
+std::vector<char> free_segments(const Case& c) {
+  std::vector<char> free(c.waypoints.size() - 1, 1);
+  for (std::size_t i = 0; i < c.options.fixed_segment_times.size(); ++i)
+    free[i] = !(c.options.fixed_segment_times[i] > 0.0);
+  return free;
+}
+
+/// max of ‖p^(order)‖ over `per_segment` evenly spaced samples per segment, both ends included, over
+/// the segments marked in `only` (all when empty).
+double sampled_max(const PiecewisePolynomial& p, int order, const std::vector<char>& only = {},
+                   int per_segment = 65) {
   double best = 0.0;
   for (int i = 0; i < p.segment_count(); ++i) {
+    if (!only.empty() && !only[i]) continue;
     const double start = p.segment_start(i), duration = p.segment_duration(i);
     for (int k = 0; k < per_segment; ++k)
       best = std::max(best, p.evaluate(start + duration * k / (per_segment - 1), order).norm());
   }
+  return best;
+}
+
+/// Exact max of ‖p^(order)‖ over the segments marked in `only`.
+double exact_max(const PiecewisePolynomial& p, int order, const std::vector<char>& only) {
+  double best = 0.0;
+  for (int i = 0; i < p.segment_count(); ++i)
+    if (only[i])
+      best = std::max(best, max_norm(p, order, p.segment_start(i), p.segment_start(i) + p.segment_duration(i)).value);
   return best;
 }
 
@@ -150,19 +170,25 @@ void expect_valid(const Case& c, const TimeAllocationResult& r) {
         << "waypoint " << i << " of " << c;
   EXPECT_LE((p.evaluate(p.duration(), 0) - c.waypoints.back().position).norm(), tolerance) << c;
 
+  // The limits hold on the free segments (fixed ones are the caller's), by the exact maxima and by
+  // dense sampling; the reported figures are the trajectory's, whole and free.
   const DynamicLimits& limits = c.options.limits;
-  const double v = max_norm(p, 1).value, a = max_norm(p, 2).value;
+  const std::vector<char> free = free_segments(c);
+  const double v = exact_max(p, 1, free), a = exact_max(p, 2, free), j = exact_max(p, 3, free);
   EXPECT_LE(v, limits.velocity * (1.0 + 1e-9)) << c;
   EXPECT_LE(a, limits.acceleration * (1.0 + 1e-9)) << c;
-  EXPECT_LE(sampled_max(p, 1), limits.velocity * (1.0 + 1e-9)) << c;
-  EXPECT_LE(sampled_max(p, 2), limits.acceleration * (1.0 + 1e-9)) << c;
+  EXPECT_LE(sampled_max(p, 1, free), limits.velocity * (1.0 + 1e-9)) << c;
+  EXPECT_LE(sampled_max(p, 2, free), limits.acceleration * (1.0 + 1e-9)) << c;
   if (limits.jerk) {
-    EXPECT_LE(max_norm(p, 3).value, *limits.jerk * (1.0 + 1e-9)) << c;
-    EXPECT_LE(sampled_max(p, 3), *limits.jerk * (1.0 + 1e-9)) << c;
+    EXPECT_LE(j, *limits.jerk * (1.0 + 1e-9)) << c;
+    EXPECT_LE(sampled_max(p, 3, free), *limits.jerk * (1.0 + 1e-9)) << c;
   }
-  EXPECT_DOUBLE_EQ(r.max_speed, v) << c;
-  EXPECT_DOUBLE_EQ(r.max_acceleration, a) << c;
+  EXPECT_DOUBLE_EQ(r.max_speed, max_norm(p, 1).value) << c;
+  EXPECT_DOUBLE_EQ(r.max_acceleration, max_norm(p, 2).value) << c;
   EXPECT_DOUBLE_EQ(r.max_jerk, max_norm(p, 3).value) << c;
+  EXPECT_NEAR(r.free_max_speed, v, 1e-12 * std::max(v, 1.0)) << c;
+  EXPECT_NEAR(r.free_max_acceleration, a, 1e-12 * std::max(a, 1.0)) << c;
+  EXPECT_NEAR(r.free_max_jerk, j, 1e-12 * std::max(j, 1.0)) << c;
 
   if (c.options.rest_to_rest) {
     // t = duration evaluates the last segment at its end (only later times report zero).
@@ -415,15 +441,12 @@ TEST(TimeAllocation, LowDegreeCaseRespectsLimitsAndFixedTimes) {
     expect_valid(c, r);
     EXPECT_LE((r.trajectory.evaluate(0.0, 1) - *c.waypoints[0].velocity).norm(), 1e-9) << c;
 
-    // The straight pass at vx = −4 needs T ≥ 22.25 s (|20/T + 4| ≤ √24): 7 s is infeasible.
+    // The straight pass at vx = −4 needs T ≥ 22.25 s (|20/T + 4| ≤ √24): 7 s exceeds the limits,
+    // but a fixed segment is the caller's: returned with its maxima (was: infeasible).
     c.options.fixed_segment_times = {7.0};
     const TimeAllocationResult fixed = allocate(c);
-    if (vx == -4.0) {
-      EXPECT_EQ(fixed.status, AllocationStatus::infeasible) << c;
-      EXPECT_TRUE(fixed.trajectory.empty());
-      continue;
-    }
     expect_valid(c, fixed);
+    if (vx == -4.0) EXPECT_GT(fixed.max_speed, c.options.limits.velocity) << c;
     ASSERT_EQ(fixed.segment_times.size(), 1u);
     EXPECT_EQ(fixed.segment_times[0], 7.0) << c;
   }
@@ -438,6 +461,139 @@ TEST(TimeAllocation, LowDegreeCaseRespectsLimitsAndFixedTimes) {
   const TimeAllocationResult r = allocate(c);
   expect_valid(c, r);
   EXPECT_EQ(r.segment_times[1], 6.0) << c;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Regeneration from a moving vehicle: swap points with every derivative below s fixed, the
+// segments between them fixed in time, then free waypoints, rest at the end.
+
+Eigen::Vector3d random_direction(std::mt19937& rng) {
+  std::normal_distribution<double> normal;
+  Eigen::Vector3d d;
+  do d = Eigen::Vector3d(normal(rng), normal(rng), normal(rng));
+  while (d.norm() < 1e-3);
+  return d.normalized();
+}
+
+/// A start state at 90 % of v_max and a_max in independent random directions (the jerk, not given,
+/// is filled with zero by rest_to_rest), 100 problems per cost. Minimum acceleration always finds
+/// times; minimum jerk and snap sometimes cannot, because a fixed acceleration pointing away from
+/// the path keeps ‖v‖ or ‖a‖ above the limit for every choice of times (a derivative-free search
+/// over all segment times found none either for 18 of 20 jerk and 89 of 93 snap failures on similar
+/// circuits). Those must be reported as infeasible, never returned above a limit. Measured here:
+/// 100 / 83 / 39 of 100 succeed; with the previous uniform-only repair 100 / 58 / 19.
+TEST(TimeAllocationRegeneration, StartStateAtNinetyPercentOfTheLimits) {
+  std::mt19937 rng(81);
+  int ok[5] = {}, total[5] = {};
+  for (int k = 0; k < 300; ++k) {
+    Case c = circuit(4 + k % 13, 300u + k);
+    c.options.minimize = static_cast<Minimize>(2 + k % 3);
+    const int s = order_of(c.options.minimize);
+    const Eigen::Vector3d v0 = 0.9 * c.options.limits.velocity * random_direction(rng);
+    const Eigen::Vector3d a0 = 0.9 * c.options.limits.acceleration * random_direction(rng);
+    c.waypoints.front().velocity = v0;
+    if (s > 2) c.waypoints.front().acceleration = a0;
+    const TimeAllocationResult r = allocate(c);
+    ++total[s];
+    if (!r.ok()) {
+      EXPECT_GT(s, 2) << "minimum acceleration always has feasible times\n" << c;
+      EXPECT_TRUE(r.trajectory.empty()) << c;
+      EXPECT_FALSE(r.message.empty()) << c;
+      continue;
+    }
+    ++ok[s];
+    expect_valid(c, r);
+    if (HasFatalFailure()) return;
+    EXPECT_LE((r.trajectory.evaluate(0.0, 1) - v0).norm(), 1e-9 * c.options.limits.velocity) << c;
+    if (s > 2)
+      EXPECT_LE((r.trajectory.evaluate(0.0, 2) - a0).norm(), 1e-9 * c.options.limits.acceleration) << c;
+  }
+  EXPECT_EQ(ok[2], total[2]);
+  // Measured: 83 and 39 of 100. Regression guards, not a promise.
+  EXPECT_GE(ok[3], 0.80 * total[3]) << ok[3] << " of " << total[3];
+  EXPECT_GE(ok[4], 0.35 * total[4]) << ok[4] << " of " << total[4];
+}
+
+// The known bug: a fixed start acceleration (0.9 a_max, away from the path) made the allocation
+// report infeasible, because only a uniform stretch of every free segment was tried; stretching the
+// first segments alone meets the limits. Reproducer of the failure (minimum jerk).
+TEST(TimeAllocationRegeneration, FixedStartAccelerationNeedsNonUniformStretch) {
+  Case c = circuit(6, 701u);
+  c.options.minimize = Minimize::jerk;
+  c.waypoints.front().velocity = 4.5 * (c.waypoints[1].position - c.waypoints[0].position).normalized();
+  c.waypoints.front().acceleration = Eigen::Vector3d(-4.1897852853861526, -1.6418584781769945, 0.0);
+  expect_valid(c, allocate(c));
+}
+
+/// What DynamicTrajectory hands over: a trajectory is being flown; at t₀ and t₀ + Δ its full states
+/// become swap points, the segment between them fixed to Δ, and the allocation continues to the
+/// remaining waypoints, one of which has moved.
+TEST(TimeAllocationRegeneration, SwapPointsFromAFlownTrajectory) {
+  std::mt19937 rng(91);
+  std::uniform_real_distribution<double> uniform01(0.0, 1.0);
+  int ok = 0, total = 0;
+  for (int k = 0; k < 120; ++k) {
+    Case flown = circuit(6 + k % 10, 400u + k);
+    flown.options.minimize = static_cast<Minimize>(3 + k % 2);
+    const int s = order_of(flown.options.minimize);
+    const TimeAllocationResult base = allocate(flown);
+    ASSERT_TRUE(base.ok()) << flown;
+    const PiecewisePolynomial& p = base.trajectory;
+    const double delta = 0.1 + 0.3 * uniform01(rng);
+    const double t0 = (0.05 + 0.6 * uniform01(rng)) * p.duration();
+    const int next = p.segment_index(t0 + delta) + 1;  // first waypoint after the swap points
+    if (next + 1 >= static_cast<int>(flown.waypoints.size())) continue;
+    Case c;
+    c.options = flown.options;
+    for (double t : {t0, t0 + delta}) {
+      Waypoint w;
+      w.position = p.evaluate(t, 0);
+      w.velocity = p.evaluate(t, 1);
+      w.acceleration = p.evaluate(t, 2);
+      if (s > 3) w.jerk = p.evaluate(t, 3);
+      c.waypoints.push_back(w);
+    }
+    for (std::size_t i = next; i < flown.waypoints.size(); ++i) c.waypoints.push_back(flown.waypoints[i]);
+    c.waypoints[2 + (k % (c.waypoints.size() - 2))].position += random_direction(rng);  // the change
+    c.options.fixed_segment_times.assign(c.waypoints.size() - 1, 0.0);
+    c.options.fixed_segment_times[0] = delta;
+    const TimeAllocationResult r = allocate(c);
+    ++total;
+    if (!r.ok()) {
+      EXPECT_TRUE(r.trajectory.empty()) << c;
+      continue;
+    }
+    ++ok;
+    expect_valid(c, r);
+    if (HasFatalFailure()) return;
+    EXPECT_EQ(r.segment_times[0], delta) << c;
+    for (int order = 0; order < s; ++order)
+      EXPECT_LE((r.trajectory.evaluate(delta, order) - p.evaluate(t0 + delta, order)).norm(),
+                1e-8 * (1.0 + p.evaluate(t0 + delta, order).norm()))
+          << "order " << order << " at the last swap point of " << c;
+  }
+  ASSERT_GT(total, 60);
+  EXPECT_GE(ok, 0.95 * total) << ok << " of " << total;  // measured: 119 of 120
+}
+
+// A fixed segment faster than the limits between two fully fixed swap points (its polynomial is then
+// determined by them): the caller's, so the result is ok, its maxima are reported in max_speed and
+// only the free segments are held to the limits.
+TEST(TimeAllocationRegeneration, FixedSegmentsDoNotMakeTheResultInfeasible) {
+  Case c = circuit(8, 17u);
+  c.options.minimize = Minimize::jerk;
+  c.waypoints[0].velocity = Eigen::Vector3d(4.0, 0.0, 0.0);
+  c.waypoints[0].acceleration = Eigen::Vector3d::Zero();
+  c.waypoints[1].position = c.waypoints[0].position + Eigen::Vector3d(0.3, 0.0, 0.0);
+  c.waypoints[1].velocity = Eigen::Vector3d(4.5, 0.5, 0.0);
+  c.waypoints[1].acceleration = Eigen::Vector3d(0.0, 4.0, 0.0);
+  c.options.fixed_segment_times.assign(c.waypoints.size() - 1, 0.0);
+  c.options.fixed_segment_times[0] = 0.02;  // 0.3 m in 0.02 s: 15 m/s on average
+  const TimeAllocationResult r = allocate(c);
+  expect_valid(c, r);
+  EXPECT_GT(r.max_speed, 2.0 * c.options.limits.velocity);
+  EXPECT_LE(r.free_max_speed, c.options.limits.velocity * (1.0 + 1e-9));
+  EXPECT_LT(r.free_max_speed, r.max_speed);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -479,12 +635,15 @@ TEST(TimeAllocation, AllSegmentsFixed) {
   EXPECT_EQ(r.evaluations, 0);
   for (double t : r.segment_times) EXPECT_EQ(t, 4.0);
 
-  c.options.fixed_segment_times = {0.1, 0.1, 0.1, 0.1,
-                                   0.1};  // far too fast, and nothing to stretch
+  // Far too fast, and nothing to stretch: fixed segments are the caller's responsibility, so the
+  // trajectory comes back with its maxima reported (was: infeasible), and no free segment to limit.
+  c.options.fixed_segment_times = {0.1, 0.1, 0.1, 0.1, 0.1};
   const TimeAllocationResult fast = allocate(c);
-  EXPECT_EQ(fast.status, AllocationStatus::infeasible);
-  EXPECT_TRUE(fast.trajectory.empty());
-  EXPECT_FALSE(fast.message.empty());
+  expect_valid(c, fast);
+  EXPECT_EQ(fast.status, AllocationStatus::converged);
+  EXPECT_GT(fast.max_speed, 10.0 * c.options.limits.velocity);
+  EXPECT_EQ(fast.free_max_speed, 0.0);
+  for (double t : fast.segment_times) EXPECT_EQ(t, 0.1);
 }
 
 // ---------------------------------------------------------------------------------------------

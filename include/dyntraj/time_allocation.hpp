@@ -18,17 +18,20 @@ struct TimeAllocationOptions {
   Minimize minimize = Minimize::snap;  ///< the derivative whose squared integral J is minimised
   /// ρ in  J(T)/J(T₀) + ρ·ΣT/ΣT₀ (T₀: the limit-scaled initial guess). Dimensionless: ρ above 2s − 1
   /// pushes every segment against the limits (fast), small ρ gives slower, smoother trajectories.
-  double time_weight = 100.0;
+  /// 30: within the default budget it ends closer to the fastest times than 100 does (README).
+  double time_weight = 30.0;
   /// Fix zero velocity, acceleration (and jerk, below s) at the first and last waypoint wherever the
   /// waypoint does not give them. The start state of a moving vehicle goes in waypoints.front().
   bool rest_to_rest = true;
   /// Per segment: a value > 0 keeps T_i fixed (e.g. stitching segments), 0 leaves it free.
-  /// Empty: every segment is free.
+  /// Empty: every segment is free. The limits apply to the free segments only: a fixed segment's
+  /// maxima are the caller's responsibility and never make the result infeasible (they are still
+  /// part of max_speed … max_jerk; free_max_speed … free_max_jerk leave them out).
   std::vector<double> fixed_segment_times;
-  /// Objective evaluations allowed to the optimiser (each O(n)). 60 keeps 26 waypoints near a
-  /// millisecond; the duration then lies within ~10 % of the converged optimum (README). A hard
-  /// cap over all passes; 0 returns the limit-scaled initial guess.
-  int max_evaluations = 60;
+  /// Objective evaluations allowed to the optimiser (each O(n)). 40 keeps 26 waypoints well under a
+  /// millisecond; the duration then lies ~6 % (worst ~17 %) above the converged optimum on the
+  /// benchmark circuits (README). A hard cap over all passes; 0 returns the limit-scaled guess.
+  int max_evaluations = 40;
   double max_wall_time = 0.0;  ///< [s] time budget of the optimiser over the whole call, 0 = none
 };
 
@@ -48,11 +51,18 @@ struct TimeAllocationResult {
   std::vector<double> segment_times;  ///< [s]
   double duration = 0.0;            ///< [s]
   double cost = 0.0;                ///< J of the returned trajectory
-  double max_speed = 0.0;           ///< exact max ‖v‖ [m/s]
-  double max_acceleration = 0.0;    ///< exact max ‖a‖ [m/s²]
-  double max_jerk = 0.0;            ///< exact max ‖j‖ [m/s³]
+  double max_speed = 0.0;           ///< exact max ‖v‖ over the whole trajectory [m/s]
+  double max_acceleration = 0.0;    ///< exact max ‖a‖ over the whole trajectory [m/s²]
+  double max_jerk = 0.0;            ///< exact max ‖j‖ over the whole trajectory [m/s³]
+  /// Exact maxima over the free segments only, which respect the limits (equal to max_speed …
+  /// when no segment time is fixed). [m/s], [m/s²], [m/s³]
+  double free_max_speed = 0.0;
+  double free_max_acceleration = 0.0;  ///< [m/s²]
+  double free_max_jerk = 0.0;          ///< [m/s³]
   int evaluations = 0;              ///< objective evaluations used
-  double time_scale = 1.0;          ///< final stretch of the free segments that enforced the limits
+  /// Final stretch of the free segments that enforced the limits: the factor of a uniform stretch,
+  /// or the ratio of free durations after and before a per-segment one (fixed nonzero derivatives).
+  double time_scale = 1.0;
   double wall_time = 0.0;           ///< [s] whole call
 
   /// True when a trajectory was returned (every status but infeasible).
@@ -65,8 +75,17 @@ struct TimeAllocationResult {
 /// 2. NLopt L-BFGS over log T of J/J₀ + ρ·ΣT/ΣT₀ + penalty on ‖v‖, ‖a‖ (‖j‖) above the limits at
 ///    fixed sample points, with the exact gradient (envelope theorem for J, one adjoint solve for
 ///    the penalty), O(n) per evaluation;
-/// 3. the free segments are stretched until the exact maxima (feasibility.hpp) meet every limit.
-/// Whatever the optimiser does, a returned trajectory respects the limits.
+/// 3. the free segments are stretched until the exact maxima (feasibility.hpp) meet every limit:
+///    one uniform stretch when the problem is scale invariant (all segments free, fixed derivatives
+///    zero), else per segment, each offending segment by its own ratio (a fixed start velocity or
+///    acceleration, e.g. a swap point of a moving vehicle, makes the maxima U-shaped in T_i).
+/// Whatever the optimiser does, the free segments of a returned trajectory respect the limits.
+///
+/// Fixed segments (fixed_segment_times) are not limited: a regeneration's stitching segments between
+/// fully fixed swap points are the caller's. A fixed derivative above a limit at a waypoint that
+/// touches a free segment is `infeasible` at once; within the limits, some fixed states still leave
+/// no feasible times (e.g. minimum snap from ‖v‖ = 0.9 v_max, ‖a‖ = 0.9 a_max pointing away from
+/// the path, README): the status is then `infeasible`, never a trajectory above a limit.
 ///
 /// Throws InvalidInput naming the field for malformed input (fewer than 2 waypoints, non-finite
 /// values, limits not > 0, a fixed derivative of order ≥ s, wrong fixed_segment_times size).

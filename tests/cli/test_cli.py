@@ -186,6 +186,22 @@ class BadInput(unittest.TestCase):
         self.expect_error(solve(problem(samples={"per_segment": 6_000_000})), "samples.per_segment")
         self.expect_error(solve(problem(samples={"dt": 1e-12})), "samples.dt")
 
+    def test_numbers_outside_the_input_domain(self):
+        # Found by tests/fuzz/fuzz_solve: these gave "max_speed": null (a NaN) or nonsense such as
+        # 1e300 s segment times; now each is refused naming the field (README, Reliability).
+        two = [{"position": [0, 0, 0]}, {"position": [1e300, 0, 0]}]
+        self.expect_error(solve(problem(waypoints=two, segment_times=[1.0])), "waypoints[1].position[0]")
+        two = [{"position": [0, 0, 0], "velocity": [1e300, 0, 0]}, {"position": [1, 0, 0]}]
+        self.expect_error(solve(problem(waypoints=two, segment_times=[1.0])), "waypoints[0].velocity[0]")
+        p = problem()
+        p["waypoints"][0]["jerk"] = [0, -2e6, 0]
+        self.expect_error(solve(p), "waypoints[0].jerk[1]")
+        for times in ([1e-300, 1.5], [2.0, 1e300], [1e-4, 1.5]):
+            self.expect_error(solve(problem(segment_times=times)), "segment_times[")
+        for limits in ({"velocity": 1e-300, "acceleration": 8}, {"velocity": 5, "acceleration": 1e300},
+                       {"velocity": 5, "acceleration": 8, "jerk": 1e7}):
+            self.expect_error(solve(problem(segment_times=None, limits=limits)), "limits.")
+
     def test_deeply_nested_input(self):
         self.expect_error(run_text("[" * 100000 + "]" * 100000), "input")
 
@@ -321,6 +337,22 @@ class GoodInput(unittest.TestCase):
             r.pop("solve_time_us")
             stripped.add(json.dumps(r))
         self.assertEqual(len(stripped), 1)
+
+    def test_edges_of_the_input_domain_give_finite_answers(self):
+        def finite(x):
+            if isinstance(x, dict):
+                return all(finite(v) for v in x.values())
+            if isinstance(x, list):
+                return all(finite(v) for v in x)
+            return x is not None and (not isinstance(x, float) or math.isfinite(x))
+        far = [{"position": [-1e6, 1e6, -1e6], "velocity": [1e6, 0, 0], "acceleration": [0, 0, -1e6]},
+               {"position": [1e6, -1e6, 1e6]}, {"position": [0, 0, 0], "jerk": [1e6, 1e6, 1e6]}]
+        for times in ([1e-3, 1e-3], [1e6, 1e6], [1e-3, 1e6]):
+            r = self.answer(problem(waypoints=far, segment_times=times, samples={"per_segment": 5}))
+            self.assertTrue(finite(r), times)
+        for limits in ({"velocity": 1e-3, "acceleration": 1e-3}, {"velocity": 1e6, "acceleration": 1e6}):
+            p = problem(segment_times=None, limits=limits, samples={"per_segment": 3})
+            self.assertTrue(finite(self.answer(p)), limits)
 
     def test_round_trip_precision(self):
         times = [0.1 + 0.2, 1.0 / 3.0]

@@ -2,9 +2,11 @@
 # the tool's own dependency: the library target never links nlohmann_json.
 find_package(nlohmann_json 3 REQUIRED)
 
-add_executable(dyntraj_cli main.cpp json_input.cpp solve_command.cpp replay_command.cpp)
+add_executable(dyntraj_cli main.cpp json_input.cpp solve_command.cpp replay_command.cpp race_command.cpp)
 set_target_properties(dyntraj_cli PROPERTIES OUTPUT_NAME dyntraj)
 target_link_libraries(dyntraj_cli PRIVATE dyntraj::dyntraj nlohmann_json::nlohmann_json)
+# `dyntraj race`: the race simulator library (benchmarks/race/, added before tools/).
+target_link_libraries(dyntraj_cli PRIVATE dyntraj_race)
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   target_compile_options(dyntraj_cli PRIVATE -Wall -Wextra -Wpedantic)
 endif()

@@ -113,8 +113,23 @@ class DuplicateKeyGuard {
 
 }  // namespace
 
-Json read_json_input(std::string_view source) {
-  const std::string text = read_all(source);
+std::optional<std::string_view> input_argument(std::span<const std::string_view> args,
+                                               std::string_view usage, std::string_view help,
+                                               std::ostream& out) {
+  if (args.size() > 1) throw InvalidInput(std::string(usage) + " (too many arguments)");
+  const std::string_view source = args.empty() ? "-" : args[0];
+  if (source == "--help" || source == "-h") {
+    out << usage << "\n  " << help << '\n';
+    return std::nullopt;
+  }
+  if (source.size() > 1 && source.starts_with('-'))
+    throw InvalidInput(std::string(usage) + " (unknown option " + std::string(source) + ")");
+  return source;
+}
+
+Json read_json_input(std::string_view source) { return parse_json_text(read_all(source)); }
+
+Json parse_json_text(std::string_view text) {
   try {
     return Json::parse(text, DuplicateKeyGuard{});
   } catch (const Json::exception& e) {

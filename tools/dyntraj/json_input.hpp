@@ -8,6 +8,8 @@
 #include <initializer_list>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <ostream>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -16,9 +18,19 @@ namespace dyntraj::cli {
 
 using Json = nlohmann::json;
 
+/// The FILE operand of `dyntraj NAME [FILE|-]`: "-" (standard input) when there is none. For
+/// --help or -h it prints `usage` and `help` on two lines to `out` and returns nullopt; it throws
+/// InvalidInput (starting with `usage`) for more than one argument or an unknown option.
+[[nodiscard]] std::optional<std::string_view> input_argument(std::span<const std::string_view> args,
+                                                             std::string_view usage,
+                                                             std::string_view help,
+                                                             std::ostream& out);
+
 /// Reads the whole of FILE, or standard input for "-", and parses it as one JSON document.
 /// Refuses malformed JSON and duplicate keys (nlohmann would silently keep the last one).
 [[nodiscard]] Json read_json_input(std::string_view source);
+/// Parses `text` as one JSON document, with the same checks as read_json_input (which calls it).
+[[nodiscard]] Json parse_json_text(std::string_view text);
 
 /// A JSON value together with the path it was found at, so every check can name its field.
 /// The root has the empty path and is called "input" in messages.

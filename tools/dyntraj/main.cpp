@@ -11,6 +11,7 @@
 
 namespace {
 
+using dyntraj::cli::run_race;
 using dyntraj::cli::run_replay;
 using dyntraj::cli::run_solve;
 
@@ -24,6 +25,7 @@ struct Subcommand {
 constexpr Subcommand kSubcommands[] = {
     {"solve", "solve [FILE|-]    minimum-derivative trajectory through waypoints", run_solve},
     {"replay", "replay [FILE|-]   a dynamic trajectory on a simulated clock through timed events", run_replay},
+    {"race", "race [options]    the moving-gate race simulation (--help for its options)", run_race},
 };
 
 constexpr int kExitBadInput = 2;

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <optional>
 #include <string>
 #include <utility>
@@ -28,10 +29,37 @@ namespace {
 
 using OrderedJson = nlohmann::ordered_json;
 
-/// More samples than this is certainly a typo (and gigabytes of output): refuse it.
-constexpr std::int64_t kMaxSamples = 10'000'000;
 /// Slack of the dt rule and of sample times at the ends of the trajectory [s] (DESIGN.md).
 constexpr double kTimeTolerance = 1e-9;
+
+/// The input domain (README, Reliability): far beyond any quadrotor, and far enough from overflow
+/// that T⁷, ‖p⁽ᵏ⁾‖² and the cost stay finite in double precision. Without it the fuzzer found
+/// answers with null (NaN) maxima, e.g. for a position of 1e300 or a segment time of 1e-300.
+constexpr double kMaxMagnitude = 1e6;     ///< |coordinate| [m, m/s, m/s², m/s³], time [s], limit
+constexpr double kMinSegmentTime = 1e-3;  ///< [s]
+constexpr double kMinLimit = 1e-3;        ///< [m/s, m/s², m/s³]
+
+std::string format_bound(double x) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g", x);
+  return text;
+}
+
+/// A finite number in [low, high]; the message names the field and the range.
+double number_in(const JsonField& field, double low, double high) {
+  const double x = field.number();
+  if (!(x >= low && x <= high))
+    field.fail("must be within [" + format_bound(low) + ", " + format_bound(high) + "], got " +
+               describe(field.value()));
+  return x;
+}
+
+/// Three coordinates, each within ±kMaxMagnitude.
+Eigen::Vector3d coordinates(const JsonField& field) {
+  Eigen::Vector3d v = field.vector3();
+  for (int k = 0; k < 3; ++k) v[k] = number_in(field.element(k), -kMaxMagnitude, kMaxMagnitude);
+  return v;
+}
 
 using Limits = DynamicLimits;
 
@@ -64,23 +92,23 @@ Waypoint parse_waypoint(const JsonField& field, std::size_t index) {
   Waypoint w;
   w.id = static_cast<WaypointId>(index);  // default id: the index in the list
   if (auto id = field.find("id")) w.id = id->integer();
-  w.position = field.at("position").vector3();
-  if (auto v = field.find("velocity")) w.velocity = v->vector3();
-  if (auto a = field.find("acceleration")) w.acceleration = a->vector3();
-  if (auto j = field.find("jerk")) w.jerk = j->vector3();
+  w.position = coordinates(field.at("position"));
+  if (auto v = field.find("velocity")) w.velocity = coordinates(*v);
+  if (auto a = field.find("acceleration")) w.acceleration = coordinates(*a);
+  if (auto j = field.find("jerk")) w.jerk = coordinates(*j);
   return w;
 }
 
 Limits parse_limits(const JsonField& field) {
   field.expect_object({"velocity", "acceleration", "jerk"});
   Limits limits;
-  limits.velocity = field.at("velocity").positive_number();
-  limits.acceleration = field.at("acceleration").positive_number();
-  if (auto jerk = field.find("jerk")) limits.jerk = jerk->positive_number();
+  limits.velocity = number_in(field.at("velocity"), kMinLimit, kMaxMagnitude);
+  limits.acceleration = number_in(field.at("acceleration"), kMinLimit, kMaxMagnitude);
+  if (auto jerk = field.find("jerk")) limits.jerk = number_in(*jerk, kMinLimit, kMaxMagnitude);
   return limits;
 }
 
-SampleSpec parse_samples(const JsonField& field) {
+SampleSpec parse_samples(const JsonField& field, std::int64_t max_samples) {
   field.expect_object({"per_segment", "dt", "times"});
   if (field.value().size() != 1)
     field.fail("must have exactly one of per_segment, dt, times, got " +
@@ -89,18 +117,18 @@ SampleSpec parse_samples(const JsonField& field) {
     const std::int64_t count = k->integer();
     if (count < 2)
       k->fail("must be >= 2 (both ends of each segment), got " + std::to_string(count));
-    if (count > kMaxSamples)
-      k->fail("is absurdly large (more than " + std::to_string(kMaxSamples) + " samples)");
+    if (count > max_samples)
+      k->fail("is absurdly large (more than " + std::to_string(max_samples) + " samples)");
     return PerSegmentSamples{count};
   }
   if (auto dt = field.find("dt")) return PeriodicSamples{dt->positive_number()};
   const JsonField times = field.at("times");
-  if (static_cast<std::int64_t>(times.array_size()) > kMaxSamples)
-    times.fail("is absurdly long (more than " + std::to_string(kMaxSamples) + " samples)");
+  if (static_cast<std::int64_t>(times.array_size()) > max_samples)
+    times.fail("is absurdly long (more than " + std::to_string(max_samples) + " samples)");
   return ListedSamples{times.numbers()};
 }
 
-SolveRequest parse_solve_request(const Json& document) {
+SolveRequest parse_solve_request(const Json& document, const SolveBounds& bounds) {
   const JsonField root(document, "");
   root.expect_object({"minimize", "waypoints", "segment_times", "limits", "samples"});
   SolveRequest request;
@@ -116,13 +144,18 @@ SolveRequest parse_solve_request(const Json& document) {
   request.waypoints.reserve(n);
   for (std::size_t i = 0; i < n; ++i)
     request.waypoints.push_back(parse_waypoint(waypoints.element(i), i));
-  if (auto times = root.find("segment_times")) request.segment_times = times->numbers();
+  if (auto times = root.find("segment_times")) {
+    request.segment_times.emplace(times->array_size());
+    for (std::size_t i = 0; i < request.segment_times->size(); ++i)
+      (*request.segment_times)[i] = number_in(times->element(i), kMinSegmentTime, kMaxMagnitude);
+  }
   if (auto limits = root.find("limits")) request.limits = parse_limits(*limits);
   if (!request.segment_times && !request.limits)
     throw InvalidInput(
         "segment_times is required when limits is not given (give segment_times, or "
         "limits to allocate the times)");
-  if (auto samples = root.find("samples")) request.samples = parse_samples(*samples);
+  if (auto samples = root.find("samples"))
+    request.samples = parse_samples(*samples, bounds.max_samples);
   return request;
 }
 
@@ -192,16 +225,16 @@ SamplePoint locate(const PiecewisePolynomial& trajectory, double t) {
   return {t, i, tau};
 }
 
-std::vector<SamplePoint> plan_samples(const SampleSpec& spec,
-                                      const PiecewisePolynomial& trajectory) {
+std::vector<SamplePoint> plan_samples(const SampleSpec& spec, const PiecewisePolynomial& trajectory,
+                                      std::int64_t max_samples) {
   std::vector<SamplePoint> points;
   const double duration = trajectory.duration();
   const int segments = trajectory.segment_count();
   if (const auto* per = std::get_if<PerSegmentSamples>(&spec)) {
-    if (per->count > kMaxSamples / segments)
+    if (per->count > max_samples / segments)
       throw InvalidInput("samples.per_segment: " + std::to_string(per->count) + " on " +
                          std::to_string(segments) + " segments is more than " +
-                         std::to_string(kMaxSamples) + " samples");
+                         std::to_string(max_samples) + " samples");
     points.reserve(per->count * segments);
     for (int i = 0; i < segments; ++i) {
       const double T = trajectory.segment_duration(i);
@@ -213,9 +246,9 @@ std::vector<SamplePoint> plan_samples(const SampleSpec& spec,
     }
   } else if (const auto* periodic = std::get_if<PeriodicSamples>(&spec)) {
     const double count = std::floor((duration + kTimeTolerance) / periodic->dt) + 1.0;
-    if (!(count + 1.0 <= static_cast<double>(kMaxSamples)))
+    if (!(count + 1.0 <= static_cast<double>(max_samples)))
       throw InvalidInput("samples.dt: " + describe(periodic->dt) + " on a " + describe(duration) +
-                         " s trajectory is more than " + std::to_string(kMaxSamples) + " samples");
+                         " s trajectory is more than " + std::to_string(max_samples) + " samples");
     const auto n = static_cast<std::int64_t>(count);
     points.reserve(n + 1);
     for (std::int64_t k = 0; k < n; ++k) points.push_back(locate(trajectory, k * periodic->dt));
@@ -271,30 +304,42 @@ void write_samples(std::ostream& out, const PiecewisePolynomial& trajectory,
   out << ']';
 }
 
-}  // namespace
-
-int run_solve(std::span<const std::string_view> args, std::ostream& out) {
-  constexpr std::string_view kUsage = "usage: dyntraj solve [FILE|-]";
-  if (args.size() > 1) throw InvalidInput(std::string(kUsage) + " (too many arguments)");
-  const std::string_view source = args.empty() ? "-" : args[0];
-  if (source == "--help" || source == "-h") {
-    out << kUsage
-        << "\n  reads a waypoint problem as JSON (FILE, or stdin for - or none) and prints "
-           "the minimum-derivative trajectory as JSON; see DESIGN.md\n";
-    return 0;
+/// The answer promises finite numbers only (a NaN would be printed as null). Inside the input
+/// domain the solver keeps that promise; this is the last line of defence, checked before anything
+/// is written: one extra evaluation per sample, cheap beside printing it.
+void expect_finite(const Solution& solution, const Extrema& extrema,
+                   const std::vector<SamplePoint>& points) {
+  const auto fail = [](const std::string& what) {
+    throw InvalidInput("input: the solution is not finite (" + what +
+                       "); the problem is too ill-conditioned for double precision");
+  };
+  for (std::size_t i = 0; i < solution.segment_times.size(); ++i)
+    if (!std::isfinite(solution.segment_times[i])) fail("segment_times[" + std::to_string(i) + "]");
+  if (!std::isfinite(solution.trajectory.duration())) fail("duration");
+  if (!std::isfinite(solution.cost)) fail("cost");
+  if (!std::isfinite(extrema.max_speed)) fail("max_speed");
+  if (!std::isfinite(extrema.max_acceleration)) fail("max_acceleration");
+  for (std::size_t k = 0; k < points.size(); ++k) {
+    const State s = evaluate_on_segment(solution.trajectory, points[k].segment, points[k].tau);
+    for (int order = 0; order <= 4; ++order)
+      if (!s.derivative(order).allFinite()) fail("samples[" + std::to_string(k) + "]");
   }
-  if (source.size() > 1 && source.starts_with('-'))
-    throw InvalidInput(std::string(kUsage) + " (unknown option " + std::string(source) + ")");
+}
 
-  const SolveRequest request = parse_solve_request(read_json_input(source));
+/// Parses, solves and answers one problem; shared by run_solve (FILE or stdin) and
+/// solve_json_text (a buffer: the fuzz target).
+int solve_document(const Json& document, std::ostream& out, const SolveBounds& bounds) {
+  const SolveRequest request = parse_solve_request(document, bounds);
 
   const auto start = std::chrono::steady_clock::now();
   const Solution solution = solve(request);
   const auto stop = std::chrono::steady_clock::now();
 
   const PiecewisePolynomial& trajectory = solution.trajectory;
-  const std::vector<SamplePoint> points = plan_samples(request.samples, trajectory);
+  const std::vector<SamplePoint> points =
+      plan_samples(request.samples, trajectory, bounds.max_samples);
   const Extrema extrema = exact_extrema(trajectory);
+  expect_finite(solution, extrema, points);
 
   OrderedJson head;
   head["status"] = "ok";
@@ -320,6 +365,22 @@ int run_solve(std::span<const std::string_view> args, std::ostream& out) {
   }
   out << "}\n";
   return 0;
+}
+
+}  // namespace
+
+int run_solve(std::span<const std::string_view> args, std::ostream& out) {
+  const std::optional<std::string_view> source = input_argument(
+      args, "usage: dyntraj solve [FILE|-]",
+      "reads a waypoint problem as JSON (FILE, or stdin for - or none) and prints the "
+      "minimum-derivative trajectory as JSON; see DESIGN.md",
+      out);
+  if (!source) return 0;
+  return solve_document(read_json_input(*source), out, SolveBounds{});
+}
+
+int solve_json_text(std::string_view json_text, std::ostream& out, const SolveBounds& bounds) {
+  return solve_document(parse_json_text(json_text), out, bounds);
 }
 
 }  // namespace dyntraj::cli

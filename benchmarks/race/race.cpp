@@ -1,0 +1,291 @@
+#include "race.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <string>
+
+#include "dyntraj/error.hpp"
+
+namespace dyntraj::race {
+
+std::string_view to_string(Strategy strategy) noexcept {
+  switch (strategy) {
+    case Strategy::full: return "full";
+    case Strategy::regen_only: return "regen-only";
+    case Strategy::lgm_only: return "lgm-only";
+    case Strategy::ideal: return "ideal";
+  }
+  return "full";
+}
+
+Strategy parse_strategy(std::string_view text, std::string_view field) {
+  for (Strategy s : {Strategy::full, Strategy::regen_only, Strategy::lgm_only, Strategy::ideal})
+    if (text == to_string(s)) return s;
+  throw InvalidInput(std::string(field) + ": unknown strategy \"" + std::string(text) +
+                     "\" (expected full, regen-only, lgm-only or ideal)");
+}
+
+namespace {
+
+void require(bool ok, std::string_view field, std::string_view what) {
+  if (!ok) throw InvalidInput(std::string(field) + " " + std::string(what));
+}
+
+/// An ideal planner's computation: small enough that T_security and the swap delay vanish.
+constexpr double kInstantComputation = 1e-6;
+
+}  // namespace
+
+void check_config(const RaceConfig& c) {
+  const auto positive = [](double x) { return std::isfinite(x) && x > 0.0; };
+  const auto non_negative = [](double x) { return std::isfinite(x) && x >= 0.0; };
+  require(positive(c.speed_limit), "speed_limit", "must be a finite number > 0");
+  require(positive(c.acceleration_limit), "acceleration_limit", "must be a finite number > 0");
+  require(non_negative(c.delay), "delay", "must be a finite number >= 0");
+  require(c.laps >= 1 && c.laps <= 100, "laps", "must be between 1 and 100");
+  require(positive(c.nominal_computation_time), "nominal_computation_time", "must be > 0");
+  require(positive(c.perception_rate), "perception_rate", "must be > 0");
+  require(non_negative(c.perception_threshold), "perception_threshold", "must be >= 0");
+  require(non_negative(c.perception_noise), "perception_noise", "must be >= 0");
+  require(non_negative(c.hold_time), "hold_time", "must be >= 0");
+  require(non_negative(c.state_noise_position), "state_noise_position", "must be >= 0");
+  require(non_negative(c.state_noise_velocity), "state_noise_velocity", "must be >= 0");
+  require(positive(c.physics_rate) && c.physics_rate >= 500.0, "physics_rate", "must be >= 500 Hz");
+  require(positive(c.control_rate) && c.control_rate <= c.physics_rate, "control_rate",
+          "must be > 0 and <= physics_rate");
+  require(non_negative(c.log_rate), "log_rate", "must be >= 0");
+  require(positive(c.body_radius) && c.body_radius < 0.75, "body_radius",
+          "must be > 0 and smaller than half the gate opening");
+  require(positive(c.crash_distance), "crash_distance", "must be > 0");
+}
+
+DynamicTrajectoryOptions planner_options(const RaceConfig& config) {
+  DynamicTrajectoryOptions o;
+  o.allocation.limits.velocity = config.speed_limit;
+  o.allocation.limits.acceleration = config.acceleration_limit;
+  o.allocation.minimize = config.minimize;
+  o.mode = RegenerationMode::simulated_clock;
+  switch (config.strategy) {
+    case Strategy::full: o.policy = ModificationPolicy::full; break;
+    case Strategy::regen_only: o.policy = ModificationPolicy::regenerate_only; break;
+    case Strategy::lgm_only: o.policy = ModificationPolicy::modifiers_only; break;
+    case Strategy::ideal: o.policy = ModificationPolicy::regenerate_only; break;
+  }
+  if (config.strategy == Strategy::ideal) {
+    o.added_delay = 0.0;
+    o.simulated_computation_time = kInstantComputation;
+    o.initial_computation_time = kInstantComputation;
+    // No stitching window: swapping points 1e-6 s apart would make segments a million times
+    // shorter than their neighbours (beyond the solver's accurate range, README Accuracy).
+    o.n_smooth = 0;
+  } else {
+    o.added_delay = config.delay;
+    if (!config.measured_computation) o.simulated_computation_time = config.nominal_computation_time;
+    // What the security zone assumes before the first measurement: what a regeneration is charged.
+    o.initial_computation_time = config.nominal_computation_time + config.delay;
+  }
+  return o;
+}
+
+RaceResult run_race(const RaceConfig& config) {
+  check_config(config);
+  RaceResult result;
+  result.config = config;
+  result.circuit = make_race_circuit(config.seed, config.laps);
+  const Circuit& circuit = result.circuit;
+  const int instances = circuit.gate_instances();
+  const WaypointId finish_id = instances;
+  result.gates_total = instances;
+  result.gates.resize(static_cast<std::size_t>(instances));
+  for (int k = 0; k < instances; ++k) {
+    GateOutcome& g = result.gates[static_cast<std::size_t>(k)];
+    g.instance = k;
+    g.gate = k % static_cast<int>(circuit.gates.size());
+    g.lap = k / static_cast<int>(circuit.gates.size());
+  }
+
+  const Quadrotor quad(config.vehicle);
+  const GeometricController controller(config.vehicle, config.gains);
+  State start;
+  start.position = circuit.start;
+  DynamicTrajectory trajectory(start, planner_options(config));
+
+  // Perception noise and state-estimate noise come from their own streams of the seed.
+  std::mt19937_64 perception_rng(config.seed * 0x9E3779B97F4A7C15ULL + 1);
+  std::mt19937_64 estimate_rng(config.seed * 0x9E3779B97F4A7C15ULL + 2);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  const auto noise = [&](std::mt19937_64& rng, double sigma) {
+    if (sigma <= 0.0) return Eigen::Vector3d::Zero().eval();
+    return Eigen::Vector3d(sigma * normal(rng), sigma * normal(rng), sigma * normal(rng));
+  };
+
+  // All 24 gate centres (as seen at t = 0) and the finish point, set at the start.
+  std::vector<Eigen::Vector3d> last_sent(static_cast<std::size_t>(instances));
+  std::vector<Waypoint> waypoints;
+  for (int k = 0; k < instances; ++k) {
+    last_sent[static_cast<std::size_t>(k)] = circuit.gate_of(k).centre(0.0);
+    Waypoint w;
+    w.id = k;
+    w.position = last_sent[static_cast<std::size_t>(k)];
+    waypoints.push_back(w);
+  }
+  Waypoint finish;
+  finish.id = finish_id;
+  finish.position = circuit.finish;
+  waypoints.push_back(finish);
+  const auto record = [&](WaypointId id, const ModificationResult& r, const Eigen::Vector3d& p) {
+    result.events.push_back(PlannerEvent{r.time, id, r.outcome, r.reason, r.security_time,
+                                         r.waypoint_time, p});
+  };
+  const ModificationResult first = trajectory.set_waypoints(waypoints);
+  record(-1, first, circuit.start);
+  if (!first.accepted() || !trajectory.has_trajectory())
+    throw InvalidInput("race: no first trajectory (" + first.reason + ")");
+  double finish_time = 0.0;
+  std::vector<bool> active(static_cast<std::size_t>(instances) + 1, false);
+  std::vector<double> reached(static_cast<std::size_t>(instances) + 1, 0.0);  // waypoint times
+  std::vector<WaypointTime> upcoming;
+  const auto refresh_active = [&] {
+    std::fill(active.begin(), active.end(), false);
+    upcoming = trajectory.waypoint_times();
+    for (const WaypointTime& w : upcoming) {
+      if (w.id < 0 || w.id > finish_id) continue;
+      active[static_cast<std::size_t>(w.id)] = true;
+      reached[static_cast<std::size_t>(w.id)] = w.time;
+      if (w.id == finish_id) finish_time = w.time;
+    }
+  };
+  const DynamicTrajectoryOptions& planner = trajectory.options();
+  refresh_active();
+  result.initial_duration = finish_time;
+
+  const double dt = 1.0 / config.physics_rate;
+  const auto control_every = std::max<std::int64_t>(1, std::llround(config.physics_rate / config.control_rate));
+  const auto log_every = config.log_rate > 0.0
+                             ? std::max<std::int64_t>(1, std::llround(config.physics_rate / config.log_rate))
+                             : std::int64_t{0};
+  const double time_limit = 2.0 * result.initial_duration + 20.0;
+
+  VehicleState state = quad.hover_state(circuit.start);
+  VehicleCommand command{config.vehicle.mass * config.vehicle.gravity, Eigen::Vector3d::Zero()};
+  std::int64_t perception_tick = -1;
+  int next_gate = 0;  // first unresolved instance
+  double speed_sum = 0.0, reference_speed_sum = 0.0;
+  std::int64_t speed_samples = 0;
+  State reference;
+
+  const auto resolve = [&](int k, Crossing crossing, double t, const CrossingResult& c) {
+    GateOutcome& g = result.gates[static_cast<std::size_t>(k)];
+    g.result = crossing;
+    g.time = t;
+    g.lateral = c.lateral;
+    g.vertical = c.vertical;
+    g.speed = state.velocity.norm();
+    if (crossing == Crossing::pass) ++result.gates_passed;
+  };
+
+  for (std::int64_t i = 0;; ++i) {
+    const double t = static_cast<double>(i) * dt;
+    if (i % control_every == 0) {
+      trajectory.set_time(t);
+      // Perception at its own rate: every gate's centre, re-sent for each not yet passed instance
+      // (this lap and later ones) that moved more than the threshold from what was last sent.
+      const auto tick = static_cast<std::int64_t>(std::floor(t * config.perception_rate));
+      if (tick != perception_tick) {
+        perception_tick = tick;
+        refresh_active();
+        // A regeneration started now restarts from the end of its stitching window
+        // (t + α·T_computation). If a waypoint lies just after that point, the time allocation
+        // gives the segment to it far too long and the reference overshoots (README): hold back
+        // moves that would regenerate until no waypoint is in [window end, + hold_time].
+        const double security = trajectory.security_time();
+        const double window_end = t + planner.alpha * security / planner.security_factor;
+        bool hold = false;
+        for (const WaypointTime& w : upcoming)
+          hold = hold || (w.time > window_end - 0.05 && w.time < window_end + config.hold_time);
+        const auto regenerates = [&](int k) {
+          if (planner.policy == ModificationPolicy::modifiers_only) return false;
+          if (planner.policy == ModificationPolicy::regenerate_only) return true;
+          return reached[static_cast<std::size_t>(k)] - t >= security;  // full: outside the zone
+        };
+        for (std::size_t g = 0; g < circuit.gates.size(); ++g) {
+          const Eigen::Vector3d seen =
+              circuit.gates[g].centre(t) + noise(perception_rng, config.perception_noise);
+          for (int k = static_cast<int>(g); k < instances; k += static_cast<int>(circuit.gates.size())) {
+            if (!active[static_cast<std::size_t>(k)]) continue;
+            if (hold && regenerates(k)) continue;  // re-checked at the next tick
+            Eigen::Vector3d& sent = last_sent[static_cast<std::size_t>(k)];
+            if ((seen - sent).norm() <= config.perception_threshold) continue;
+            const ModificationResult r = trajectory.modify_waypoint(k, seen);
+            record(k, r, seen);
+            if (r.accepted()) sent = seen;
+          }
+        }
+      }
+      reference = trajectory.evaluate(t);
+      VehicleState estimate = state;
+      estimate.position += noise(estimate_rng, config.state_noise_position);
+      estimate.velocity += noise(estimate_rng, config.state_noise_velocity);
+      ControlReference ref{reference.position, reference.velocity, reference.acceleration,
+                           reference.jerk, 0.0};
+      command = controller.compute(estimate, ref).command;
+      if (config.observer) config.observer(t, trajectory);
+
+      const double speed = state.velocity.norm(), reference_speed = reference.velocity.norm();
+      result.max_speed = std::max(result.max_speed, speed);
+      result.max_reference_speed = std::max(result.max_reference_speed, reference_speed);
+      speed_sum += speed;
+      reference_speed_sum += reference_speed;
+      ++speed_samples;
+      const double error = (state.position - reference.position).norm();
+      result.max_tracking_error = std::max(result.max_tracking_error, error);
+      if (error > config.crash_distance || state.position.z() < 0.0) {
+        result.crashed = true;
+        result.end_reason = error > config.crash_distance ? "lost the reference" : "hit the ground";
+        result.time_elapsed = t;
+        break;
+      }
+    }
+    if (log_every > 0 && i % log_every == 0)
+      result.log.push_back(LogSample{t, state.position, state.velocity, reference.position,
+                                     reference.velocity, reference.acceleration, state.thrust});
+
+    const VehicleState next = quad.step(state, command, dt);
+    const double t_next = t + dt;
+    // The next gate, and the one after it (crossing that one first means this one was missed).
+    for (int k = next_gate; k < std::min(next_gate + 2, instances); ++k) {
+      const Gate& gate = circuit.gate_of(k);
+      const CrossingResult c =
+          check_crossing(gate, gate.centre(t_next), state.position, next.position, config.body_radius);
+      if (c.crossing == Crossing::none) continue;
+      if (k > next_gate) resolve(next_gate, Crossing::miss, t_next, CrossingResult{});
+      resolve(k, c.crossing, t_next, c);
+      next_gate = k + 1;
+      break;
+    }
+    state = next;
+    if (next_gate >= instances) {
+      result.end_reason = "all gates resolved";
+      result.time_elapsed = t_next;
+      break;
+    }
+    if (t_next > finish_time + 3.0 || t_next > time_limit) {
+      result.end_reason = t_next > time_limit ? "time limit" : "reference finished";
+      result.time_elapsed = t_next;
+      break;
+    }
+  }
+  // Gates never reached count as missed (result stays `none` to tell them apart in the logs).
+  if (speed_samples > 0) {
+    result.mean_speed = speed_sum / static_cast<double>(speed_samples);
+    result.mean_reference_speed = reference_speed_sum / static_cast<double>(speed_samples);
+  }
+  result.success = static_cast<double>(result.gates_passed) / static_cast<double>(result.gates_total);
+  result.modify_calls = result.events.size() - 1;
+  result.swap_times = trajectory.swap_times();
+  result.stats = trajectory.stats();
+  return result;
+}
+
+}  // namespace dyntraj::race

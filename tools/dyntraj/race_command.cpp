@@ -1,0 +1,142 @@
+/// `dyntraj race [options]`: the moving-gate race simulation (benchmarks/race/, issue 5).
+
+#include <unistd.h>
+
+#include <charconv>
+#include <cmath>
+#include <filesystem>
+#include <iostream>
+#include <ostream>
+#include <span>
+#include <sstream>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "commands.hpp"
+#include "dyntraj/error.hpp"
+#include "output.hpp"
+#include "race.hpp"
+#include "sweep.hpp"
+
+namespace dyntraj::cli {
+namespace {
+
+using race::RaceConfig;
+using race::Strategy;
+
+constexpr std::string_view kUsage =
+    "dyntraj race [--speed V] [--delay D] [--strategy full|regen-only|lgm-only|ideal] [--seed N] "
+    "[--laps N] [--out DIR] [--sweep] [--seeds N] [--no-plots] [--measured-computation] "
+    "[--acceleration A] [--threshold M] [--hold-time S] [--perception-noise M] [--computation-time S] [--threads N]";
+
+double parse_double(std::string_view option, std::string_view text) {
+  double value = 0.0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (ec != std::errc() || end != text.data() + text.size() || !std::isfinite(value))
+    throw InvalidInput(std::string(option) + ": expected a number, got \"" + std::string(text) + "\"");
+  return value;
+}
+
+long long parse_integer(std::string_view option, std::string_view text, long long low, long long high) {
+  long long value = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (ec != std::errc() || end != text.data() + text.size() || value < low || value > high)
+    throw InvalidInput(std::string(option) + ": expected an integer in [" + std::to_string(low) +
+                       ", " + std::to_string(high) + "], got \"" + std::string(text) + "\"");
+  return value;
+}
+
+struct Options {
+  RaceConfig config;
+  std::filesystem::path out = "race_output";
+  bool sweep = false;
+  int seeds = 5;
+  bool plots = true;
+  unsigned threads = 0;
+};
+
+Options parse(std::span<const std::string_view> args) {
+  Options o;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    std::string_view name = args[i];
+    std::string_view value;
+    bool has_value = false;
+    if (const auto eq = name.find('='); name.starts_with("--") && eq != std::string_view::npos) {
+      value = name.substr(eq + 1);
+      name = name.substr(0, eq);
+      has_value = true;
+    }
+    const auto flag = [&] {
+      if (has_value) throw InvalidInput(std::string(name) + ": takes no value");
+    };
+    const auto next = [&]() -> std::string_view {
+      if (has_value) return value;
+      if (i + 1 >= args.size()) throw InvalidInput(std::string(name) + ": missing value");
+      return args[++i];
+    };
+    if (name == "--speed") o.config.speed_limit = parse_double(name, next());
+    else if (name == "--delay") o.config.delay = parse_double(name, next());
+    else if (name == "--strategy") o.config.strategy = race::parse_strategy(next(), name);
+    else if (name == "--seed") o.config.seed = static_cast<std::uint64_t>(parse_integer(name, next(), 0, 1LL << 53));
+    else if (name == "--laps") o.config.laps = static_cast<int>(parse_integer(name, next(), 1, 100));
+    else if (name == "--out") {
+      const std::string_view dir = next();
+      if (dir.empty()) throw InvalidInput("--out: empty folder name");
+      o.out = std::filesystem::path(std::string(dir));
+    } else if (name == "--sweep") { flag(); o.sweep = true; }
+    else if (name == "--seeds") o.seeds = static_cast<int>(parse_integer(name, next(), 1, 1000));
+    else if (name == "--no-plots") { flag(); o.plots = false; }
+    else if (name == "--measured-computation") { flag(); o.config.measured_computation = true; }
+    else if (name == "--acceleration") o.config.acceleration_limit = parse_double(name, next());
+    else if (name == "--threshold") o.config.perception_threshold = parse_double(name, next());
+    else if (name == "--hold-time") o.config.hold_time = parse_double(name, next());
+    else if (name == "--perception-noise") o.config.perception_noise = parse_double(name, next());
+    else if (name == "--computation-time") o.config.nominal_computation_time = parse_double(name, next());
+    else if (name == "--threads") o.threads = static_cast<unsigned>(parse_integer(name, next(), 0, 256));
+    else if (name == "--help" || name == "-h") throw InvalidInput(std::string("usage: ") + std::string(kUsage));
+    else throw InvalidInput("unknown option \"" + std::string(name) + "\"; usage: " + std::string(kUsage));
+  }
+  race::check_config(o.config);  // names the field before anything runs
+  return o;
+}
+
+int run_single(const Options& o, std::ostream& out) {
+  const race::RaceResult result = race::run_race(o.config);
+  race::write_run(result, o.out, /*logs=*/true);
+  if (o.plots) race::make_plots("run", o.out, std::cerr);
+  out << race::summary_json(result) << '\n';
+  return 0;
+}
+
+int run_sweep(const Options& o, std::ostream& out) {
+  race::SweepConfig sweep;
+  sweep.base = o.config;
+  sweep.base.log_rate = 0.0;
+  sweep.seeds = o.seeds;
+  sweep.first_seed = o.config.seed;
+  const std::vector<RaceConfig> runs = race::sweep_runs(sweep);
+  const std::vector<race::RaceResult> results =
+      race::run_all(runs, o.threads, &std::cerr, isatty(STDERR_FILENO) != 0);
+  std::filesystem::create_directories(o.out / "runs");
+  for (const race::RaceResult& r : results) race::write_run(r, o.out / "runs" / race::run_name(r.config), false);
+  race::write_text(o.out / "results.csv", race::results_csv(results));
+  race::write_text(o.out / "results.md", race::results_markdown(results));
+  if (o.plots) race::make_plots("sweep", o.out, std::cerr);
+  double success = 0.0;
+  for (const race::RaceResult& r : results) success += r.success;
+  out << "{\"runs\": " << results.size() << ", \"mean_success\": "
+      << race::format_number(results.empty() ? 0.0 : success / static_cast<double>(results.size()))
+      << ", \"results_md\": \"" << (o.out / "results.md").string() << "\", \"results_csv\": \""
+      << (o.out / "results.csv").string() << "\"}\n";
+  return 0;
+}
+
+}  // namespace
+
+int run_race(std::span<const std::string_view> args, std::ostream& out) {
+  const Options o = parse(args);
+  return o.sweep ? run_sweep(o, out) : run_single(o, out);
+}
+
+}  // namespace dyntraj::cli
