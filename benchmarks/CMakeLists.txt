@@ -25,3 +25,13 @@ target_link_libraries(rho_curve PRIVATE dyntraj::dyntraj)
 # nonlinear optimisation of mav_trajectory_generation on the same circuits (README, time allocation).
 add_executable(mav_comparison mav_comparison.cpp)
 target_link_libraries(mav_comparison PRIVATE dyntraj::dyntraj ${DYNTRAJ_NLOPT_TARGET})
+
+# Not a Google Benchmark, not in CI: one simulated hour of DynamicTrajectory at 1 kHz evaluate and
+# 30 Hz modifications, per-block latency, counts and RSS (scripts/soak.sh; README, Reliability).
+add_executable(soak soak.cpp)
+target_link_libraries(soak PRIVATE dyntraj::dyntraj)
+
+# Not a Google Benchmark: solver and allocate_times over extreme scales, counts and worst errors as a
+# Markdown table (README, Reliability).
+add_executable(robustness_sweep robustness_sweep.cpp)
+target_link_libraries(robustness_sweep PRIVATE dyntraj::dyntraj)

@@ -164,6 +164,8 @@ DynamicTrajectory::DynamicTrajectory(const State& start, DynamicTrajectoryOption
           "options.limit_margin must be in [0, 1), got " + format_number(o.limit_margin));
   require(!std::isnan(o.modifier_limit_factor) && o.modifier_limit_factor > 0.0,
           "options.modifier_limit_factor must be > 0 (+inf disables the check)");
+  require(o.modifier_neighbour_leak > 0.0 && o.modifier_neighbour_leak <= 1.0,
+          "options.modifier_neighbour_leak must be in (0, 1], got " + format_number(o.modifier_neighbour_leak));
   require(std::isfinite(o.allocation.limits.velocity) && o.allocation.limits.velocity > 0.0,
           "options.allocation.limits.velocity must be finite and > 0");
   require(std::isfinite(o.allocation.limits.acceleration) && o.allocation.limits.acceleration > 0.0,
@@ -386,6 +388,10 @@ void DynamicTrajectory::start_job(double now) {
     std::optional<double> t;
     for (const WaypointTime& wt : at_window_end->times)
       if (wt.id == w.id) t = wt.time;
+    // A plan not yet live may have dropped it inside its own stitching window: it is behind the
+    // reference from there on, and aiming at it again would fly a loop back to it.
+    for (const WaypointTime& wt : at_window_end->dropped)
+      if (!t && wt.id == w.id) t = wt.time;
     if (t && *t <= window_end) {
       job->dropped.push_back({w.id, *t});
       continue;
@@ -396,20 +402,27 @@ void DynamicTrajectory::start_job(double now) {
   if (job->input.size() <= job->swap_count) return;  // nothing left ahead: nothing to regenerate
   job->allocation = options_.allocation;
   job->allocation.rest_to_rest = true;
+  job->allocation.initial_segment_times.clear();
   job->allocation.fixed_segment_times.assign(job->input.size() - 1, 0.0);
   for (std::size_t i = 0; i + 1 < job->swap_count; ++i)
     job->allocation.fixed_segment_times[i] = job->swap_points[i + 1] - job->swap_points[i];
+  // The old reference's timing of the remaining waypoints: the optimiser's warm start (0 where
+  // unknown), and, when known for every segment, the last-resort timing of run_job.
   job->previous_times = job->allocation.fixed_segment_times;
+  bool timing_known = true;
   double previous = window_end;
   for (std::size_t k = 0; k < previous_arrivals.size(); ++k) {
     const double T = previous_arrivals[k] - previous;
-    if (!(T > 0.0)) {  // NaN (appended) or not increasing: no old timing to fall back on
-      job->previous_times.clear();
-      break;
+    if (T > 0.0) {
+      job->previous_times[job->swap_count - 1 + k] = T;
+      previous = previous_arrivals[k];
+    } else {  // NaN (appended) or not increasing: no old timing for this segment
+      timing_known = false;
+      if (std::isfinite(previous_arrivals[k])) previous = std::max(previous, previous_arrivals[k]);
     }
-    job->previous_times[job->swap_count - 1 + k] = T;
-    previous = previous_arrivals[k];
   }
+  if (options_.warm_start) job->allocation.initial_segment_times = job->previous_times;
+  if (!timing_known) job->previous_times.clear();
   job->epoch = epoch_;
   job->covers = requests_;
   job->start_time = now;
@@ -458,6 +471,23 @@ std::string check_generated(const TimeAllocationResult& r, std::span<const Waypo
   return "";
 }
 
+/// A free segment the generator made far longer than the reference it replaces took for it
+/// (TimeAllocationOptions::initial_segment_times, 0 = unknown): from a moving state a waypoint a
+/// fraction of a second ahead can leave the allocation no room within the limits, and its optimiser
+/// then answers with a loop of many seconds (README, Race benchmark). Such a result is not flown;
+/// the next attempt (old timing, modifier-level maxima) is. "" if there is none.
+std::string find_detour(const TimeAllocationResult& r, const TimeAllocationOptions& o) {
+  constexpr double kFactor = 3.0, kSlack = 0.5;  // [-], [s]
+  const auto& warm = o.initial_segment_times;
+  for (std::size_t i = 0; i < warm.size() && i < r.segment_times.size(); ++i) {
+    const bool fixed = i < o.fixed_segment_times.size() && o.fixed_segment_times[i] > 0.0;
+    if (!fixed && warm[i] > 0.0 && r.segment_times[i] > kFactor * warm[i] + kSlack)
+      return "detour: segment " + std::to_string(i) + " took " + format_number(r.segment_times[i]) +
+             " s where the current reference takes " + format_number(warm[i]) + " s";
+  }
+  return "";
+}
+
 }  // namespace
 
 void DynamicTrajectory::run_job(Job& job) const {
@@ -487,6 +517,11 @@ void DynamicTrajectory::run_job(Job& job) const {
       if (!job.result->ok()) return false;
       if (const std::string problem = check_generated(*job.result, job.input, job.swap_count, o); !problem.empty()) {
         job.error = "the generator returned an unusable trajectory: " + problem;
+        job.result.reset();
+        return false;
+      }
+      if (const std::string detour = find_detour(*job.result, o); !detour.empty()) {
+        job.error = detour;
         job.result.reset();
         return false;
       }
@@ -597,6 +632,20 @@ ModificationResult DynamicTrajectory::set_waypoints(std::span<const Waypoint> wa
   check_new_waypoints(waypoints, false);
   process(now);
   if (!plans_.empty()) {  // mid-flight: a new list replaces the old, through a stitched regeneration
+    // Old plans time only waypoints that stay active in the same order; the others wait for the
+    // regeneration (a reordered or passed id timed by the old reference ran times backwards).
+    for (Plan& plan : plans_) {
+      std::ptrdiff_t reached = 0;  // index in the new list the kept times have reached
+      std::erase_if(plan.times, [&](const WaypointTime& wt) {
+        const auto has_id = [&](const Waypoint& w) { return w.id == wt.id; };
+        const auto it = std::find_if(waypoints.begin(), waypoints.end(), has_id);
+        if (std::none_of(active_.begin(), active_.end(), has_id) || it == waypoints.end() ||
+            it - waypoints.begin() < reached)
+          return true;
+        reached = it - waypoints.begin() + 1;
+        return false;
+      });
+    }
     active_.assign(waypoints.begin(), waypoints.end());
     ++epoch_;
     discard_pending(now);
@@ -612,6 +661,7 @@ ModificationResult DynamicTrajectory::set_waypoints(std::span<const Waypoint> wa
   job.allocation = options_.allocation;
   job.allocation.rest_to_rest = true;
   job.allocation.fixed_segment_times.clear();
+  job.allocation.initial_segment_times.clear();
   job.base_start = now;
   job.swap_count = 1;
   run_job(job);
@@ -635,6 +685,11 @@ ModificationResult DynamicTrajectory::append_waypoints(std::span<const Waypoint>
       const double now = this->now();
       process(now);
       check_new_waypoints(waypoints, true);
+      // A passed id appended again is a new waypoint: the old plans' time for it is stale.
+      for (Plan& plan : plans_)
+        std::erase_if(plan.times, [&](const WaypointTime& wt) {
+          return std::any_of(waypoints.begin(), waypoints.end(), [&](const Waypoint& w) { return w.id == wt.id; });
+        });
       active_.insert(active_.end(), waypoints.begin(), waypoints.end());
       ModificationResult r = make_result(ModificationOutcome::regenerate, now);
       request_regeneration(now);
@@ -691,6 +746,19 @@ ModificationResult DynamicTrajectory::modify_waypoint(WaypointId id, const Eigen
   GaussianModifier m;
   try {
     m = GaussianModifier::from_modification(current, position, t_w, now);
+    if (options_.modifier_neighbour_leak < 1.0) {
+      // Narrower than the paper's σ where another waypoint is near in time, so that the Gaussian
+      // puts at most `leak`·A on it: g(gap) = exp(−gap²/2σ²) ≤ leak.
+      double gap = std::numeric_limits<double>::infinity();
+      for (const WaypointTime& w : plan.times)
+        if (w.id != id) gap = std::min(gap, std::abs(w.time - t_w));
+      for (const WaypointTime& w : passed_) gap = std::min(gap, std::abs(w.time - t_w));
+      const double sigmas = std::sqrt(-2.0 * std::log(options_.modifier_neighbour_leak));
+      if (gap / sigmas < m.sigma) {
+        m.sigma = gap / sigmas;
+        detail::check_modifier(m, "modifier");
+      }
+    }
   } catch (const std::exception& e) {
     return reject(e.what(), now);
   }

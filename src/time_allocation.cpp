@@ -168,6 +168,14 @@ class Allocator {
     // which moves single segments, usually gets within the limits by itself.
     bool have_feasible = options_.max_evaluations <= 0 && enforce_limits(result);
     const std::vector<double> guess = T_;
+    // A warm start repaired to the limits is a candidate of its own: from a moving state the
+    // optimiser's budget often ends above the timing it started from (README, Race benchmark).
+    std::optional<WarmCandidate> warm;
+    if (!options_.initial_segment_times.empty() && !have_feasible && !free_.empty()) {
+      TimeAllocationResult scratch;
+      if (enforce_limits(scratch)) warm = WarmCandidate{T_, scratch.time_scale, system_.cost(), free_duration()};
+      T_ = guess;
+    }
     if (free_.empty()) {
       result.status = AllocationStatus::converged;
       result.message = "all segment times fixed";
@@ -213,6 +221,20 @@ class Allocator {
       result.status = AllocationStatus::optimizer_failed;
       result.message = "the optimised times could not be repaired to meet the limits; returned the "
                        "initial guess, repaired";
+    }
+    if (warm) {
+      // Compare J/J_w + ρ·ΣT/ΣT_w (the objective normalised at the repaired warm start; both are
+      // exactly feasible, so no penalty): keep whichever is lower.
+      system_.solve(T_);
+      const double optimised = system_.cost() / std::max(warm->cost, 1e-300) +
+                               time_weight_ * free_duration() / std::max(warm->duration, 1e-300);
+      if (!have_feasible || optimised > 1.0 + time_weight_) {
+        T_ = warm->times;
+        system_.solve(T_);
+        have_feasible = true;
+        result.time_scale = warm->time_scale;
+        result.message = "the warm start, repaired to the limits, was better than the optimised times";
+      }
     }
     if (!have_feasible) {
       result.status = AllocationStatus::infeasible;
@@ -281,6 +303,11 @@ class Allocator {
     }
     T_ = best;
     time_weight_ = options_.time_weight;
+    // A warm start replaces the estimate wherever it gives a time: it already sits where the limits
+    // bind (the reference it came from was allocated), so it is not scaled.
+    if (!options_.initial_segment_times.empty())
+      for (int i : free_)
+        if (options_.initial_segment_times[i] > 0.0) T_[i] = options_.initial_segment_times[i];
   }
 
   /// Scales the free segments of the guess, up or down, so the optimiser starts where the limits
@@ -562,6 +589,11 @@ class Allocator {
     return result;
   }
 
+  struct WarmCandidate {
+    std::vector<double> times;
+    double time_scale, cost, duration;
+  };
+
   std::span<const Waypoint> waypoints_;
   const TimeAllocationOptions& options_;
   System system_;
@@ -603,6 +635,14 @@ void validate(std::span<const Waypoint> waypoints, const TimeAllocationOptions& 
     for (std::size_t i = 0; i < segments; ++i)
       if (!std::isfinite(options.fixed_segment_times[i]) || options.fixed_segment_times[i] < 0.0)
         throw InvalidInput("fixed_segment_times[" + std::to_string(i) + "] must be finite and >= 0");
+  }
+  if (!options.initial_segment_times.empty()) {
+    if (options.initial_segment_times.size() != segments)
+      throw InvalidInput("initial_segment_times: need " + std::to_string(segments) + " values, got " +
+                         std::to_string(options.initial_segment_times.size()));
+    for (std::size_t i = 0; i < segments; ++i)
+      if (!std::isfinite(options.initial_segment_times[i]) || options.initial_segment_times[i] < 0.0)
+        throw InvalidInput("initial_segment_times[" + std::to_string(i) + "] must be finite and >= 0");
   }
   validate_minimum_derivative_input(waypoints, std::vector<double>(segments, 1.0), options.minimize);
 }

@@ -273,6 +273,35 @@ TEST(DynamicTrajectory, ModifiersPutTheMovedWaypointExactlyOnTheReference) {
   EXPECT_EQ(traj.stats().regenerations, 1u);  // only the first generation
 }
 
+// modifier_neighbour_leak: a waypoint moved long before it is reached gets the paper's wide σ, which
+// would bend the reference at its neighbours too; capped, the neighbours move by ≤ leak·|A|, and
+// with leak = 1 the modifier is the paper's.
+TEST(DynamicTrajectory, ModifierWidthIsCappedSoNeighboursStayWhereTheyWere) {
+  for (const double leak : {0.01, 1.0}) {
+    DynamicTrajectoryOptions o = simulated();
+    o.policy = ModificationPolicy::modifiers_only;
+    o.modifier_neighbour_leak = leak;
+    DynamicTrajectory traj(start_state(), o);
+    traj.set_waypoints(course());
+    fly_to(traj, 0.2);
+    const double t3 = time_of(traj, 3), t4 = time_of(traj, 4), t5 = time_of(traj, 5);
+    const Vector3d at3 = traj.preview(t3).position, at5 = traj.preview(t5).position;
+    const Vector3d target = target_of(traj, 4) + Vector3d(0, 0.5, 0);
+    ASSERT_EQ(traj.modify_waypoint(4, target).outcome, ModificationOutcome::modifier);
+    expect_near(traj.preview(t4).position, target, 1e-9, "moved waypoint");
+    const double paper_sigma = (t4 - 0.2) / 3.5;
+    const double sigma = traj.live_modifiers().back().sigma;
+    const double shift = std::max((traj.preview(t3).position - at3).norm(), (traj.preview(t5).position - at5).norm());
+    if (leak < 1.0) {
+      EXPECT_NEAR(sigma, std::min(t4 - t3, t5 - t4) / std::sqrt(-2.0 * std::log(leak)), 1e-12);
+      EXPECT_LE(shift, leak * 0.5 * (1.0 + 1e-9));
+    } else {
+      EXPECT_EQ(sigma, paper_sigma);
+      EXPECT_GT(shift, 0.1);  // the paper's Gaussian leaks: what the cap is for
+    }
+  }
+}
+
 TEST(DynamicTrajectory, ModifierFarBeyondTheLimitsIsRejectedAndChangesNothing) {
   DynamicTrajectory traj(start_state(), simulated());
   traj.set_waypoints(course());
@@ -424,6 +453,35 @@ TEST(DynamicTrajectory, ModifierDuringAPendingRegenerationRedoesItFromTheModifie
   expect_continuous_at(traj, twin, *swap, 4);
   expect_near(traj.preview(time_of(traj, 6)).position, far, 1e-9, "far waypoint");
   expect_near(twin.preview(t_near).position, near, 1e-9, "near waypoint");
+}
+
+// Regression (race benchmark): a regeneration started while an earlier one is pending must not aim
+// at a waypoint the pending one dropped inside its stitching window, or the reference flies a loop
+// back to a waypoint it has passed.
+TEST(DynamicTrajectory, RegenerationDuringAPendingSwapSkipsTheWaypointsItDropped) {
+  DynamicTrajectoryOptions o = simulated(0.3);
+  DynamicTrajectory traj(start_state(), o);
+  traj.set_waypoints(course());
+  const double t1 = time_of(traj, 1);
+  const double first_t2 = time_of(traj, 2);
+  // T_c = 0.3 s: swapping points at t0 + 0.225 and t0 + 0.45, ready at t0 + 0.3; waypoint 1 at
+  // t0 + 0.4 lies inside this window and is dropped.
+  const double t0 = t1 - 0.4;
+  fly_to(traj, t0);
+  ASSERT_EQ(traj.modify_waypoint(6, target_of(traj, 6) + Vector3d(0, 0.3, 0)).outcome,
+            ModificationOutcome::regenerate);
+  fly_to(traj, t0 + 0.1);  // coalesced: starts when the first is ready, before its swap
+  ASSERT_EQ(traj.modify_waypoint(5, target_of(traj, 5) + Vector3d(0, 0.3, 0)).outcome,
+            ModificationOutcome::regenerate);
+  fly_to(traj, t0 + 1.2);  // past both swaps (the second at t0 + 0.3 + 0.75), before waypoint 2
+  ASSERT_LT(t0 + 1.2, first_t2);
+  EXPECT_EQ(traj.stats().swaps, 2u);  // both regenerations went live
+  int passes_of_1 = 0;
+  for (const WaypointTime& w : traj.passed_waypoints()) passes_of_1 += w.id == 1;
+  EXPECT_EQ(passes_of_1, 1);
+  for (const WaypointTime& w : traj.waypoint_times()) EXPECT_NE(w.id, 1) << "passed waypoint targeted again";
+  // Flying on towards waypoint 2, not back to 1: its time moves by far less than a detour takes.
+  EXPECT_NEAR(time_of(traj, 2), first_t2, 0.3);
 }
 
 TEST(DynamicTrajectory, AppendAndRemoveRegenerate) {

@@ -528,6 +528,23 @@ TEST(TimeAllocationRegeneration, FixedStartAccelerationNeedsNonUniformStretch) {
 /// What DynamicTrajectory hands over: a trajectory is being flown; at t₀ and t₀ + Δ its full states
 /// become swap points, the segment between them fixed to Δ, and the allocation continues to the
 /// remaining waypoints, one of which has moved.
+/// A regeneration from the flown trajectory p of `flown`: two swap points at t0 and t0 + delta with
+/// their full state (jerk too under minimum snap), then the waypoints from index `next` on.
+Case regeneration_case(const Case& flown, const PiecewisePolynomial& p, double t0, double delta, int next) {
+  Case c;
+  c.options = flown.options;
+  for (double t : {t0, t0 + delta}) {
+    Waypoint w;
+    w.position = p.evaluate(t, 0);
+    w.velocity = p.evaluate(t, 1);
+    w.acceleration = p.evaluate(t, 2);
+    if (order_of(flown.options.minimize) > 3) w.jerk = p.evaluate(t, 3);
+    c.waypoints.push_back(w);
+  }
+  for (std::size_t i = next; i < flown.waypoints.size(); ++i) c.waypoints.push_back(flown.waypoints[i]);
+  return c;
+}
+
 TEST(TimeAllocationRegeneration, SwapPointsFromAFlownTrajectory) {
   std::mt19937 rng(91);
   std::uniform_real_distribution<double> uniform01(0.0, 1.0);
@@ -543,17 +560,7 @@ TEST(TimeAllocationRegeneration, SwapPointsFromAFlownTrajectory) {
     const double t0 = (0.05 + 0.6 * uniform01(rng)) * p.duration();
     const int next = p.segment_index(t0 + delta) + 1;  // first waypoint after the swap points
     if (next + 1 >= static_cast<int>(flown.waypoints.size())) continue;
-    Case c;
-    c.options = flown.options;
-    for (double t : {t0, t0 + delta}) {
-      Waypoint w;
-      w.position = p.evaluate(t, 0);
-      w.velocity = p.evaluate(t, 1);
-      w.acceleration = p.evaluate(t, 2);
-      if (s > 3) w.jerk = p.evaluate(t, 3);
-      c.waypoints.push_back(w);
-    }
-    for (std::size_t i = next; i < flown.waypoints.size(); ++i) c.waypoints.push_back(flown.waypoints[i]);
+    Case c = regeneration_case(flown, p, t0, delta, next);
     c.waypoints[2 + (k % (c.waypoints.size() - 2))].position += random_direction(rng);  // the change
     c.options.fixed_segment_times.assign(c.waypoints.size() - 1, 0.0);
     c.options.fixed_segment_times[0] = delta;
@@ -574,6 +581,62 @@ TEST(TimeAllocationRegeneration, SwapPointsFromAFlownTrajectory) {
   }
   ASSERT_GT(total, 60);
   EXPECT_GE(ok, 0.95 * total) << ok << " of " << total;  // measured: 119 of 120
+}
+
+// The regeneration case with the flown trajectory's own remaining times as warm start: the result
+// is never worse, by the allocator's objective, than that warm start repaired to the limits
+// (max_evaluations = 0), so its duration is at most (1 + 1/ρ) times the repaired one; and without
+// the warm start the same problems come back clearly slower on average (the reason it exists).
+TEST(TimeAllocationRegeneration, WarmStartIsNeverLostFromAMovingState) {
+  std::mt19937 rng(92);
+  std::uniform_real_distribution<double> uniform01(0.0, 1.0);
+  int compared = 0;
+  double warm_sum = 0.0, cold_sum = 0.0;
+  for (int k = 0; k < 60; ++k) {
+    Case flown = circuit(12 + k % 10, 700u + k);
+    flown.options.minimize = static_cast<Minimize>(3 + k % 2);
+    const int s = order_of(flown.options.minimize);
+    const TimeAllocationResult base = allocate(flown);
+    ASSERT_TRUE(base.ok()) << flown;
+    const PiecewisePolynomial& p = base.trajectory;
+    const double delta = 0.3;
+    const double t0 = (0.05 + 0.6 * uniform01(rng)) * p.duration();
+    const int next = p.segment_index(t0 + delta) + 1;
+    if (next + 2 >= static_cast<int>(flown.waypoints.size())) continue;
+    Case c = regeneration_case(flown, p, t0, delta, next);
+    c.waypoints[3 + (k % (c.waypoints.size() - 3))].position += 0.2 * random_direction(rng);
+    c.options.fixed_segment_times.assign(c.waypoints.size() - 1, 0.0);
+    c.options.fixed_segment_times[0] = delta;
+    std::vector<double> warm(c.waypoints.size() - 1, 0.0);
+    warm[1] = p.segment_start(next) - (t0 + delta);
+    for (std::size_t i = next; i + 1 < flown.waypoints.size(); ++i) warm[2 + i - next] = base.segment_times[i];
+    const TimeAllocationResult cold = allocate(c);
+    c.options.initial_segment_times = warm;
+    const TimeAllocationResult r = allocate(c);
+    Case repaired_case = c;
+    repaired_case.options.max_evaluations = 0;
+    const TimeAllocationResult repaired = allocate(repaired_case);
+    if (!r.ok() || !repaired.ok() || !cold.ok()) continue;
+    expect_valid(c, r);
+    if (HasFatalFailure()) return;
+    const double rho = c.options.time_weight;
+    EXPECT_LE(r.duration - delta, (1.0 + 1.0 / rho) * (repaired.duration - delta) * (1.0 + 1e-9)) << c;
+    ++compared;
+    warm_sum += r.duration;
+    cold_sum += cold.duration;
+  }
+  ASSERT_GT(compared, 30);
+  EXPECT_LT(warm_sum, 0.97 * cold_sum) << "warm " << warm_sum << " s, cold " << cold_sum << " s in all";
+}
+
+TEST(TimeAllocationInput, InitialSegmentTimesNeedOnePerSegmentAndNonNegative) {
+  Case c = circuit(5, 3);
+  c.options.initial_segment_times = {1.0, 1.0};
+  expect_invalid_input([&] { (void)allocate(c); }, "initial_segment_times: need 4 values, got 2");
+  c.options.initial_segment_times = {1.0, -1.0, 1.0, 1.0};
+  expect_invalid_input([&] { (void)allocate(c); }, "initial_segment_times[1]");
+  c.options.initial_segment_times = {1.0, std::numeric_limits<double>::quiet_NaN(), 1.0, 1.0};
+  expect_invalid_input([&] { (void)allocate(c); }, "initial_segment_times[1]");
 }
 
 // A fixed segment faster than the limits between two fully fixed swap points (its polynomial is then

@@ -94,6 +94,7 @@ void write_run(const RaceResult& r, const std::filesystem::path& dir, bool logs)
     << ",\n  \"perception\": {\"rate\": " << format_number(c.perception_rate)
     << ", \"threshold\": " << format_number(c.perception_threshold)
     << ", \"noise\": " << format_number(c.perception_noise) << "}"
+    << ",\n  \"gate_speed\": " << format_number(c.gate_speed)
     << ",\n  \"planner\": {\"modifiers_added\": " << r.stats.modifiers_added
     << ", \"regenerations\": " << r.stats.regenerations << ", \"swaps\": " << r.stats.swaps
     << ", \"discarded\": " << r.stats.discarded << ", \"failed\": " << r.stats.failed

@@ -45,6 +45,7 @@ void check_config(const RaceConfig& c) {
   require(non_negative(c.delay), "delay", "must be a finite number >= 0");
   require(c.laps >= 1 && c.laps <= 100, "laps", "must be between 1 and 100");
   require(positive(c.nominal_computation_time), "nominal_computation_time", "must be > 0");
+  require(non_negative(c.gate_speed) && c.gate_speed <= 10.0, "gate_speed", "must be in [0, 10] m/s");
   require(positive(c.perception_rate), "perception_rate", "must be > 0");
   require(non_negative(c.perception_threshold), "perception_threshold", "must be >= 0");
   require(non_negative(c.perception_noise), "perception_noise", "must be >= 0");
@@ -93,6 +94,8 @@ RaceResult run_race(const RaceConfig& config) {
   RaceResult result;
   result.config = config;
   result.circuit = make_race_circuit(config.seed, config.laps);
+  for (Gate& gate : result.circuit.gates)
+    if (gate.dynamic) gate.speed = config.gate_speed;
   const Circuit& circuit = result.circuit;
   const int instances = circuit.gate_instances();
   const WaypointId finish_id = instances;

@@ -44,6 +44,9 @@ struct RaceConfig {
   double nominal_computation_time = 0.002;
   /// Charge the measured wall time of each regeneration instead (not deterministic).
   bool measured_computation = false;
+  /// [m/s] Sliding speed of the dynamic gates (the paper's 0.1). Faster gates make the moves that
+  /// arrive inside the security zone matter: what LGMs are for (README, Race benchmark).
+  double gate_speed = 0.1;
   double perception_rate = 30.0;       ///< [Hz]
   double perception_threshold = 0.15;  ///< a gate is re-sent when it moved more than this [m]
   double perception_noise = 0.0;       ///< σ of the Gaussian noise on observed centres [m]

@@ -50,9 +50,9 @@ using BaseGenerator =
     std::function<TimeAllocationResult(std::span<const Waypoint> waypoints, const TimeAllocationOptions& options)>;
 
 struct DynamicTrajectoryOptions {
-  /// Limits, minimised derivative, ρ and budgets of every (re)generation. `fixed_segment_times`
-  /// and `rest_to_rest` are set by the dynamic trajectory itself (stitching segments, rest at the
-  /// last waypoint) and ignored here.
+  /// Limits, minimised derivative, ρ and budgets of every (re)generation. `fixed_segment_times`,
+  /// `initial_segment_times` and `rest_to_rest` are set by the dynamic trajectory itself (stitching
+  /// segments, warm start, rest at the last waypoint) and ignored here.
   TimeAllocationOptions allocation;
   double security_factor = 5.0;  ///< C_security: T_security = C_security · T_computation(n)
   /// N_smooth, 0..3: swapping points at t_gen + i·t_offset, i = 1..N, t_offset = α·T_c(n)/N.
@@ -78,6 +78,16 @@ struct DynamicTrajectoryOptions {
   /// A modifier whose sampled peak ‖v‖ or ‖a‖ over its window exceeds this factor times the limit
   /// (and the peak without it) is rejected. +∞ disables the check.
   double modifier_limit_factor = 2.0;
+  /// Regenerations start the optimiser from the replaced reference's remaining segment times
+  /// (TimeAllocationOptions::initial_segment_times). Without it every regeneration re-derives the
+  /// timing from a moving state, and waypoint times jump by seconds between regenerations (README,
+  /// Race benchmark).
+  bool warm_start = true;
+  /// Largest fraction of a modifier's amplitude it may put on the other waypoints: σ is capped at
+  /// gap/√(−2 ln leak), gap = the time to the nearest other waypoint (passed ones included). The
+  /// paper's σ = |t_mod − µ|/3.5 alone leaks e.g. 78 % of A onto a waypoint 1 s away when σ = 1.4 s
+  /// (README, Race benchmark). In (0, 1]; 1 = the paper's σ.
+  double modifier_neighbour_leak = 0.01;
   /// The base planner; empty = allocate_times. Its results are checked before use (status ok, one
   /// finite segment per gap, passing every waypoint, leaving the fixed start state exactly).
   BaseGenerator generator;
@@ -181,7 +191,8 @@ class DynamicTrajectory {
 
   [[nodiscard]] double now() const noexcept { return now_.load(std::memory_order_relaxed); }
   /// Active (not yet passed) waypoints with the time the live reference reaches them; waypoints not
-  /// yet in a trajectory (appended, regeneration pending) are left out.
+  /// yet in a trajectory (appended, regeneration pending) are left out, and so, after a mid-flight
+  /// set_waypoints, are those the live reference passes in another order than the new list.
   [[nodiscard]] std::vector<WaypointTime> waypoint_times();
   /// Waypoints passed so far, with the time they were passed, in order.
   [[nodiscard]] std::vector<WaypointTime> passed_waypoints();

@@ -1,22 +1,40 @@
-/// libFuzzer target for DynamicTrajectory API sequences on the simulated clock: the bytes choose a
-/// sequence of set / append / modify / remove / advance / evaluate calls with values that include
-/// NaN, ±Inf, 1e300, denormals, duplicate and unknown ids. After every step:
-/// - evaluate is finite at the current time, at random times and at ±Inf / NaN;
-/// - a rejected modify / remove, or a setup call that threw, left the state byte-identical (the
-///   sampled reference, the targets and their times);
-/// - an accepted modifier puts its waypoint exactly on the reference (F(t_w) = w̃);
-/// - the active waypoints' times are strictly increasing and in the future.
-/// Any violation aborts with the step that broke it.
+/// libFuzzer target for DynamicTrajectory API sequences on the simulated clock: the bytes choose
+/// the options (limits, s = 2..4, N_smooth, policy, charged computation time) and a sequence of set
+/// / append / modify / remove / advance / evaluate calls with values that include NaN, ±Inf, 1e300,
+/// denormals, duplicate and unknown ids. After every step:
+/// - evaluate is finite at the current time, a second ahead and at NaN / ±Inf (evaluate at a
+///   non-finite t must not move the clock either);
+/// - a rejected modify / remove, or a setup call that threw InvalidInput, left the state
+///   byte-identical (the sampled reference, the targets, their times, the passed waypoints); a
+///   rejection names its reason; any other exception escapes and fails;
+/// - an accepted modifier puts its waypoint on the reference (F(t_w) = w̃);
+/// - once the newest regeneration request is live and no modifier was added to that plan, every
+///   active waypoint in it is on the reference at its time: no accepted move is lost. (A modifier
+///   leaks into its neighbours, the paper's known weak point, so after one only its own waypoint
+///   is exact.)
+/// - the active waypoints' times are finite, strictly increasing and in the future; the passed
+///   ones' times never decrease, and set / append pass none at an earlier time (only one where
+///   the vehicle is now).
+/// A clock beyond 1e9 s (evaluate(1e300) is allowed and moves it there) no longer resolves a
+/// segment's duration (1e300 + 5 == 1e300): every new waypoint is passed the moment it is planned
+/// and each query's catch-up starts and finishes another regeneration at once. There only
+/// finiteness is checked.
+/// Any violation aborts with the step that broke it. DYNTRAJ_FUZZ_TRACE=1 prints every call with
+/// its arguments at 17 digits (run the target on one input to get its reproducer).
 
 #include <cmath>
+#include <cstdarg>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <limits>
+#include <optional>
+#include <string_view>
 #include <vector>
 
 #include "dyntraj/dynamic_trajectory.hpp"
+#include "dyntraj/error.hpp"
 
 namespace {
 
@@ -26,6 +44,9 @@ using dyntraj::State;
 using dyntraj::Waypoint;
 using Eigen::Vector3d;
 
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
 /// Reads the fuzzer's bytes as a stream of small decisions; zeros once they run out.
 class Bytes {
  public:
@@ -34,14 +55,8 @@ class Bytes {
   std::uint8_t byte() { return at_ < size_ ? data_[at_++] : 0; }
   /// A coordinate: mostly ordinary values, sometimes the hostile ones.
   double number(double scale) {
-    static const double kSpecial[] = {std::numeric_limits<double>::quiet_NaN(),
-                                      std::numeric_limits<double>::infinity(),
-                                      -std::numeric_limits<double>::infinity(),
-                                      1e300,
-                                      -1e300,
-                                      std::numeric_limits<double>::denorm_min(),
-                                      0.0,
-                                      1e-9};
+    static const double kSpecial[] = {
+        kNaN, kInf, -kInf, 1e300, -1e300, std::numeric_limits<double>::denorm_min(), 0.0, 1e-9};
     const std::uint8_t kind = byte();
     if (kind < 16) return kSpecial[kind % 8];
     return scale * (static_cast<double>(byte()) - 127.5) / 127.5;
@@ -54,19 +69,41 @@ class Bytes {
   std::size_t at_ = 0;
 };
 
+bool tracing() {
+  static const bool value = [] {
+    const char* flag = std::getenv("DYNTRAJ_FUZZ_TRACE");
+    return flag != nullptr && std::string_view(flag) == "1";
+  }();
+  return value;
+}
+
+void trace(const char* format, ...) {
+  if (!tracing()) return;
+  std::va_list args;
+  va_start(args, format);
+  std::vfprintf(stderr, format, args);
+  va_end(args);
+}
+
+void trace_point(const char* name, const Vector3d& p) {
+  trace(" %s=(%.17g, %.17g, %.17g)", name, p.x(), p.y(), p.z());
+}
+
 [[noreturn]] void fail(const char* what, int step) {
-  std::fprintf(stderr, "fuzz_dynamic: step %d: %s\n", step, what);
+  std::fprintf(stderr, "fuzz_dynamic: step %d: %s (DYNTRAJ_FUZZ_TRACE=1 prints the calls)\n", step,
+               what);
   std::abort();
 }
 
 bool finite(const State& s) {
-  return s.position.allFinite() && s.velocity.allFinite() && s.acceleration.allFinite() && s.jerk.allFinite() &&
-         s.snap.allFinite();
+  return s.position.allFinite() && s.velocity.allFinite() && s.acceleration.allFinite() &&
+         s.jerk.allFinite() && s.snap.allFinite();
 }
 
 std::vector<double> fingerprint(DynamicTrajectory& traj) {
   std::vector<double> f;
   const double now = traj.now();
+  f.push_back(now);
   for (int k = 0; k <= 40; ++k) {
     const State s = traj.preview(now + 0.25 * k);
     for (int order = 0; order <= 4; ++order)
@@ -75,13 +112,26 @@ std::vector<double> fingerprint(DynamicTrajectory& traj) {
   for (const Waypoint& w : traj.waypoints()) {
     f.push_back(static_cast<double>(w.id));
     for (int axis = 0; axis < 3; ++axis) f.push_back(w.position[axis]);
+    for (int k = 1; k <= 3; ++k)
+      if (const Vector3d* d = w.fixed_derivative(k))
+        for (int axis = 0; axis < 3; ++axis) f.push_back((*d)[axis]);
   }
   for (const auto& w : traj.waypoint_times()) f.push_back(w.time);
+  for (const auto& w : traj.passed_waypoints())
+    f.push_back(static_cast<double>(w.id)), f.push_back(w.time);
+  f.push_back(static_cast<double>(traj.live_modifiers().size()));
   return f;
 }
 
 bool same(const std::vector<double>& a, const std::vector<double>& b) {
   return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
+}
+
+/// True while the clock still resolves times well below a millisecond (see the top).
+bool resolved(double now) { return std::abs(now) < 1e9; }
+
+bool near(const Vector3d& a, const Vector3d& b) {
+  return (a - b).norm() <= 1e-6 * (1.0 + b.norm());
 }
 
 std::vector<Waypoint> waypoint_list(Bytes& in) {
@@ -92,6 +142,16 @@ std::vector<Waypoint> waypoint_list(Bytes& in) {
     if (in.byte() % 4 == 0) w.velocity = in.point(3.0);
   }
   return list;
+}
+
+void trace_list(const char* call, const std::vector<Waypoint>& list) {
+  trace("%s:", call);
+  for (const Waypoint& w : list) {
+    trace(" {id %lld", static_cast<long long>(w.id));
+    trace_point("p", w.position);
+    if (w.velocity) trace_point("v", *w.velocity);
+    trace("}");
+  }
 }
 
 }  // namespace
@@ -109,55 +169,132 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   options.policy = policy == 0   ? dyntraj::ModificationPolicy::full
                    : policy == 1 ? dyntraj::ModificationPolicy::regenerate_only
                                  : dyntraj::ModificationPolicy::modifiers_only;
+  // Minimum snap most of the time (the default), acceleration and jerk now and then.
+  const std::uint8_t order = in.byte() % 8;
+  options.allocation.minimize = order == 0   ? dyntraj::Minimize::acceleration
+                                : order == 1 ? dyntraj::Minimize::jerk
+                                             : dyntraj::Minimize::snap;
+  trace("options: v %.17g a %.17g charged %.17g n_smooth %d policy %d minimize %d\n",
+        options.allocation.limits.velocity, options.allocation.limits.acceleration,
+        *options.simulated_computation_time, options.n_smooth, policy,
+        static_cast<int>(options.allocation.minimize));
   DynamicTrajectory traj(State{}, options);
 
+  std::uint64_t latest_request = 0;     // the newest regeneration request accepted
+  std::optional<double> last_modifier;  // [s] when the latest modifier was accepted
   for (int step = 0; step < 32 && !in.empty(); ++step) {
     const std::uint8_t op = in.byte() % 6;
     const std::vector<double> before = fingerprint(traj);
+    const std::size_t passed_before = traj.passed_waypoints().size();
     bool must_be_unchanged = false;
+    trace("step %d now %.17g: ", step, traj.now());
     if (op == 0 || op == 1) {
       const std::vector<Waypoint> list = waypoint_list(in);
+      trace_list(op == 0 ? "set_waypoints" : "append_waypoints", list);
       try {
-        if (op == 0)
-          (void)traj.set_waypoints(list);
-        else
-          (void)traj.append_waypoints(list);
-      } catch (const dyntraj::InvalidInput&) {
+        const auto r = op == 0 ? traj.set_waypoints(list) : traj.append_waypoints(list);
+        if (r.outcome == ModificationOutcome::rejected)
+          fail("a setup call rejected instead of throwing", step);
+        latest_request = r.request;
+        trace(" -> request %llu\n", static_cast<unsigned long long>(r.request));
+        // Only a waypoint where the vehicle is now may pass at once, never one at an older time.
+        const auto passed = traj.passed_waypoints();
+        for (std::size_t k = passed_before; k < passed.size(); ++k)
+          if (resolved(traj.now()) && passed[k].time < traj.now())
+            fail("set / append passed a waypoint at an earlier time", step);
+      } catch (const dyntraj::InvalidInput& e) {
+        trace(" -> InvalidInput: %s\n", e.what());
+        if (std::string_view(e.what()).empty()) fail("InvalidInput without a message", step);
         must_be_unchanged = true;
       }
     } else if (op == 2) {
-      const dyntraj::WaypointId id = in.byte() % 14;
+      const dyntraj::WaypointId id = in.byte() % 14;  // 12 and 13 never exist
       const Vector3d moved = in.byte() % 2 ? in.point(30.0) : Vector3d::Zero();
       Vector3d target = moved;
       for (const Waypoint& w : traj.waypoints())
         if (w.id == id && moved.allFinite()) target = w.position + moved / 30.0;
-      const auto r = traj.modify_waypoint(id, target);
+      const std::uint8_t derivatives = in.byte();
+      std::optional<Vector3d> velocity, acceleration;
+      if (derivatives % 4 == 1) velocity = in.point(3.0);
+      if (derivatives % 8 == 2) acceleration = in.point(3.0);
+      trace("modify_waypoint: id %lld", static_cast<long long>(id));
+      trace_point("p", target);
+      if (velocity) trace_point("v", *velocity);
+      if (acceleration) trace_point("a", *acceleration);
+      const std::uint64_t added_before = traj.stats().modifiers_added;
+      const auto r = traj.modify_waypoint(id, target, velocity, acceleration);
+      trace(" -> %s %s\n", std::string(to_string(r.outcome)).c_str(), r.reason.c_str());
       if (r.outcome == ModificationOutcome::rejected) {
         if (r.reason.empty()) fail("a rejection without a reason", step);
         must_be_unchanged = true;
-      } else if (r.outcome == ModificationOutcome::modifier && r.waypoint_time) {
-        const Vector3d hit = traj.preview(*r.waypoint_time).position;
-        if (!((hit - target).norm() <= 1e-6 * (1.0 + target.norm()))) fail("a modifier missed its waypoint", step);
+      } else if (r.outcome == ModificationOutcome::modifier &&
+                 traj.stats().modifiers_added > added_before) {
+        // Only when one was added: a move to where the live plan already is adds nothing, and a
+        // pending regeneration (another F at t_w) then stays.
+        if (!r.waypoint_time) fail("a modifier without its waypoint time", step);
+        trace("  t_w %.17g", *r.waypoint_time);
+        trace_point("F(t_w)", traj.preview(*r.waypoint_time).position);
+        trace("\n");
+        if (!near(traj.preview(*r.waypoint_time).position, target))
+          fail("a modifier missed its waypoint", step);
+        last_modifier = r.time;
+      } else if (r.outcome == ModificationOutcome::regenerate) {
+        latest_request = r.request;
       }
     } else if (op == 3) {
-      const auto r = traj.remove_waypoint(in.byte() % 14);
-      must_be_unchanged = r.outcome == ModificationOutcome::rejected;
+      const dyntraj::WaypointId id = in.byte() % 14;
+      trace("remove_waypoint: id %lld", static_cast<long long>(id));
+      const auto r = traj.remove_waypoint(id);
+      trace(" -> %s %s\n", std::string(to_string(r.outcome)).c_str(), r.reason.c_str());
+      if (r.outcome == ModificationOutcome::rejected) {
+        if (r.reason.empty()) fail("a rejection without a reason", step);
+        must_be_unchanged = true;
+      } else {
+        latest_request = r.request;
+      }
     } else if (op == 4) {
       const double dt = in.byte() % 8 == 0 ? in.number(10.0) : 0.05 * in.byte();
+      trace("set_time: now + %.17g\n", dt);
       traj.set_time(traj.now() + dt);
     } else {
       const double t = in.number(100.0);
+      trace("evaluate: %.17g\n", t);
       if (!finite(traj.evaluate(t))) fail("evaluate(t) is not finite", step);
     }
-    if (must_be_unchanged && !same(before, fingerprint(traj))) fail("a rejected call changed the state", step);
-    for (const double t : {traj.now(), traj.now() + 1.0, std::numeric_limits<double>::quiet_NaN(),
-                           std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()})
+    if (must_be_unchanged && resolved(traj.now()) && !same(before, fingerprint(traj)))
+      fail("a rejected call changed the state", step);
+
+    const double now = traj.now();
+    if (!std::isfinite(now)) fail("the clock is not finite", step);
+    for (const double t : {kNaN, kInf, -kInf})
+      if (!finite(traj.evaluate(t))) fail("evaluate at a non-finite time is not finite", step);
+    if (!same({traj.now()}, {now})) fail("evaluate at a non-finite time moved the clock", step);
+    for (const double t : {now, now + 1.0})
       if (!finite(traj.preview(t))) fail("preview is not finite", step);
-    double previous = -std::numeric_limits<double>::infinity();
-    for (const auto& w : traj.waypoint_times()) {
-      if (!(w.time > previous) || !std::isfinite(w.time)) fail("waypoint times are not strictly increasing", step);
+
+    if (!resolved(now)) continue;
+    const std::vector<Waypoint> targets = traj.waypoints();
+    const auto times = traj.waypoint_times();
+    double previous = now;
+    for (const auto& w : times) {
+      if (!(w.time > previous) || !std::isfinite(w.time))
+        fail("waypoint times are not strictly increasing and in the future", step);
       previous = w.time;
     }
+    double passed_at = -kInf;
+    for (const auto& w : traj.passed_waypoints()) {
+      if (!(w.time >= passed_at)) fail("passing times decrease", step);
+      passed_at = w.time;
+    }
+    // Once the newest request is live, nothing accepted may be left unflown. A modifier added
+    // before its swap made the pending result stale (redone from the targets); one added after sits
+    // on it.
+    const auto swap = latest_request > 0 ? traj.swap_time(latest_request) : std::nullopt;
+    if (swap && *swap <= now && !(last_modifier && *last_modifier >= *swap))
+      for (const auto& w : times)
+        for (const Waypoint& target : targets)
+          if (target.id == w.id && !near(traj.preview(w.time).position, target.position))
+            fail("an accepted waypoint is not on the live reference", step);
   }
   return 0;
 }

@@ -28,7 +28,7 @@ using race::Strategy;
 constexpr std::string_view kUsage =
     "dyntraj race [--speed V] [--delay D] [--strategy full|regen-only|lgm-only|ideal] [--seed N] "
     "[--laps N] [--out DIR] [--sweep] [--seeds N] [--no-plots] [--measured-computation] "
-    "[--acceleration A] [--threshold M] [--hold-time S] [--perception-noise M] [--computation-time S] [--threads N]";
+    "[--acceleration A] [--threshold M] [--hold-time S] [--gate-speed V] [--perception-noise M] [--computation-time S] [--threads N]";
 
 double parse_double(std::string_view option, std::string_view text) {
   double value = 0.0;
@@ -91,6 +91,7 @@ Options parse(std::span<const std::string_view> args) {
     else if (name == "--acceleration") o.config.acceleration_limit = parse_double(name, next());
     else if (name == "--threshold") o.config.perception_threshold = parse_double(name, next());
     else if (name == "--hold-time") o.config.hold_time = parse_double(name, next());
+    else if (name == "--gate-speed") o.config.gate_speed = parse_double(name, next());
     else if (name == "--perception-noise") o.config.perception_noise = parse_double(name, next());
     else if (name == "--computation-time") o.config.nominal_computation_time = parse_double(name, next());
     else if (name == "--threads") o.threads = static_cast<unsigned>(parse_integer(name, next(), 0, 256));

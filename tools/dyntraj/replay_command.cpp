@@ -133,7 +133,7 @@ Event parse_event(const JsonField& field, double previous_t) {
   if (field.value().size() != 2)
     field.fail("must have \"t\" and exactly one of set_waypoints, append, modify, remove");
   if (auto s = field.find("set_waypoints")) {
-    s->array_size();
+    (void)s->array_size();  // fails unless it is an array, before parsing the elements
     e.action = SetEvent{parse_waypoints(*s)};
   } else if (auto a = field.find("append")) {
     e.action = AppendEvent{parse_waypoints(*a)};

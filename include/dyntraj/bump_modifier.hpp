@@ -1,0 +1,163 @@
+#pragma once
+/// A compactly supported modifier: A·b(t) with b = 1 at µ and b ≡ 0 outside (start, end), every
+/// derivative up to snap continuous everywhere. The smooth replacement of the paper's Gaussian.
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "dyntraj/error.hpp"
+#include "dyntraj/gaussian_modifier.hpp"  // detail::check_finite, detail::kMaxModifierPeak
+#include "dyntraj/state.hpp"
+
+namespace dyntraj {
+
+namespace detail {
+
+/// The shape of one side, b(u) = 1 − S(u) for u ∈ [0, 1], S the C⁴ smoothstep
+/// S(u) = 126u⁵ − 420u⁶ + 540u⁷ − 315u⁸ + 70u⁹: the unique degree-9 polynomial with b(0) = 1,
+/// b(1) = 0 and derivatives 1..4 zero at both ends. Ascending coefficients in u (for Taylor
+/// shifts).
+inline constexpr double kBumpShape[10] = {1.0,    0.0,   0.0,    0.0,   0.0,
+                                          -126.0, 420.0, -540.0, 315.0, -70.0};
+inline constexpr int kBumpCoefficients = 10;
+
+/// Adds A·d^k/dt^k b(u(t)) for k = 0..4 to `out`, u = (µ − t)/w_b before µ and (t − µ)/w_a after,
+/// zero unless start < t < end. With v = u(1 − u) and w = 1 − 2u the derivatives in u factor as
+///   b = (1−u)⁵(1 + 5u + 15u² + 35u³ + 70u⁴),  b' = −630v⁴,  b'' = −2520v³w,
+///   b''' = −2520v²(3 − 14v),  b'''' = −15120·v·w·(1 − 7v)
+/// so b(0) = 1 and b^(k)(0) = b^(k)(1) = 0 hold exactly in floating point (v = 0 there), and the
+/// chain rule multiplies b^(k) by (du/dt)^k = (∓1/w)^k.
+inline void add_bump(const Eigen::Vector3d& amplitude, double mu, double start, double end,
+                     double inverse_width_before, double inverse_width_after, double t,
+                     State& out) noexcept {
+  if (!(t > start && t < end)) return;  // exactly zero at and outside the ends (NaN included)
+  const bool before = t < mu;
+  const double rate = before ? -inverse_width_before : inverse_width_after;  // du/dt
+  const double u =
+      std::min(before ? (mu - t) * inverse_width_before : (t - mu) * inverse_width_after, 1.0);
+  const double one_minus = 1.0 - u;
+  const double om2 = one_minus * one_minus;
+  const double v = u * one_minus;
+  const double w = 1.0 - 2.0 * u;
+  const double v2 = v * v;
+  const double b0 = om2 * om2 * one_minus * (1.0 + u * (5.0 + u * (15.0 + u * (35.0 + u * 70.0))));
+  const double r2 = rate * rate;
+  const double b1 = -630.0 * v2 * v2 * rate;
+  const double b2 = -2520.0 * v2 * v * w * r2;
+  const double b3 = -2520.0 * v2 * (3.0 - 14.0 * v) * r2 * rate;
+  const double b4 = -15120.0 * v * w * (1.0 - 7.0 * v) * r2 * r2;
+  out.position += amplitude * b0;
+  out.velocity += amplitude * b1;
+  out.acceleration += amplitude * b2;
+  out.jerk += amplitude * b3;
+  out.snap += amplitude * b4;
+}
+
+}  // namespace detail
+
+/// Plain data: amplitude A, centre µ and window (start, end) of one bump modifier,
+/// M(t) = A·b(t), b(µ) = 1, b(t) = 0 for t ≤ start and t ≥ end.
+///
+/// Why this shape: each side is the C⁴ smoothstep from 1 at µ to 0 at the window end, flat to
+/// order 4 at *both* of its ends. So (1) a modifier started at t_mod = start changes nothing up to
+/// snap at t_mod (the Gaussian jumps by e^(−6.125) ≈ 0.22 % of A there), (2) it is exactly zero
+/// outside its window, so it cannot disturb waypoints outside it, (3) the two sides are
+/// independent: the window after µ can be widened (to respect limits) without breaking continuity
+/// at µ, and (4) velocity, acceleration, jerk and snap at the waypoint itself are untouched (a
+/// waypoint's fixed derivatives survive). It is a polynomial of degree 9 between breakpoints
+/// start, µ, end, so F = base + bumps is piecewise polynomial and feasibility.hpp's exact maxima
+/// apply. Per metre of A over a side of width w the peaks are 2.461/w (speed), 9.372/w²
+/// (acceleration), 78.75/w³ (jerk), 622.5/w⁴ (snap); the paper's Gaussian with σ = w/3.5 has
+/// 2.123/w, 12.25/w², 59.17/w³, 450.2/w⁴: the bump's peak speed is 16 % higher, its peak
+/// acceleration 23 % lower. The symmetric (1 − u²)⁵
+/// (2.081/w, 10/w²) is smaller still but needs equal widths for C² at µ and moves the
+/// acceleration at the waypoint by −10A/w².
+///
+/// A valid modifier has finite A, start < µ < end, all finite, and |A|_∞·max(1, w⁻⁴) ≤
+/// detail::kMaxModifierPeak for the narrower side w (BumpModifier::check and BasicModifierSet::add
+/// check it).
+struct BumpModifier {
+  Eigen::Vector3d amplitude = Eigen::Vector3d::Zero();  ///< A [m]
+  double mu = 0.0;                                      ///< µ, where M = A exactly [s]
+  double start = -1.0;                                  ///< M ≡ 0 for t ≤ start (t_mod) [s]
+  double end = 1.0;                                     ///< M ≡ 0 for t ≥ end [s]
+
+  [[nodiscard]] double window_start() const noexcept { return start; }
+  [[nodiscard]] double window_end() const noexcept { return end; }
+  /// µ − start [s].
+  [[nodiscard]] double width_before() const noexcept { return mu - start; }
+  /// end − µ [s].
+  [[nodiscard]] double width_after() const noexcept { return end - mu; }
+
+  /// A·b(t) and its derivatives up to snap (zero outside (start, end)).
+  [[nodiscard]] State evaluate(double t) const noexcept {
+    State s;
+    detail::add_bump(amplitude, mu, start, end, 1.0 / width_before(), 1.0 / width_after(), t, s);
+    return s;
+  }
+
+  /// The modifier that moves waypoint w (trajectory time t_w) to w̃, decided at t_mod < t_w:
+  /// A = w̃ − F(t_w) (F including the modifiers already there, so the sum passes w̃ at t_w),
+  /// µ = t_w, start = t_mod (it switches on at t_mod with nothing to jump), end = t_w + width_after
+  /// (width_after ≤ 0 means "as wide as before µ"). This alone keeps the *other* waypoints only if
+  /// none lies inside (start, end); otherwise see bump_amplitudes.hpp. Throws InvalidInput naming
+  /// the field for non-finite input, t_mod ≥ t_w, or a window too narrow for the amplitude.
+  [[nodiscard]] static BumpModifier from_modification(
+      const Eigen::Vector3d& current_position_at_waypoint, const Eigen::Vector3d& new_position,
+      double waypoint_time, double modification_time, double width_after = 0.0);
+
+  /// Throws InvalidInput naming `name`.field unless the modifier is valid (see the class doc).
+  /// Builds no string unless it throws.
+  static void check(const BumpModifier& m, const char* name);
+};
+
+inline void BumpModifier::check(const BumpModifier& m, const char* name) {
+  const bool finite = m.amplitude.allFinite() && std::isfinite(m.mu) && std::isfinite(m.start) &&
+                      std::isfinite(m.end);
+  if (finite && m.start < m.mu && m.mu < m.end) {
+    const double narrow = std::min(m.width_before(), m.width_after());
+    const double inverse = 1.0 / narrow;
+    const double scale = std::max(1.0, inverse * inverse * inverse * inverse);
+    if (narrow > 0.0 && std::isfinite(inverse) &&
+        m.amplitude.cwiseAbs().maxCoeff() * scale <= detail::kMaxModifierPeak)
+      return;
+    throw InvalidInput(std::string(name) +
+                       " window is too narrow for the amplitude (|A|/w^4 > 1e100)");
+  }
+  const std::string prefix(name);
+  detail::check_finite(m.amplitude, prefix + ".amplitude");
+  detail::check_finite(m.mu, prefix + ".mu");
+  detail::check_finite(m.start, prefix + ".start");
+  detail::check_finite(m.end, prefix + ".end");
+  if (!(m.start < m.mu))
+    throw InvalidInput(prefix + ".start must be < mu, got start " + std::to_string(m.start) +
+                       ", mu " + std::to_string(m.mu));
+  throw InvalidInput(prefix + ".end must be > mu, got end " + std::to_string(m.end) + ", mu " +
+                     std::to_string(m.mu));
+}
+
+inline BumpModifier BumpModifier::from_modification(
+    const Eigen::Vector3d& current_position_at_waypoint, const Eigen::Vector3d& new_position,
+    double waypoint_time, double modification_time, double width_after) {
+  detail::check_finite(current_position_at_waypoint, "current_position_at_waypoint");
+  detail::check_finite(new_position, "new_position");
+  detail::check_finite(waypoint_time, "waypoint_time");
+  detail::check_finite(modification_time, "modification_time");
+  detail::check_finite(width_after, "width_after");
+  if (!(modification_time < waypoint_time))
+    throw InvalidInput(
+        "modification_time must be < waypoint_time (the bump switches on at modification_time)");
+  BumpModifier m;
+  m.amplitude = new_position - current_position_at_waypoint;
+  if (!m.amplitude.allFinite())
+    throw InvalidInput("new_position - current_position_at_waypoint is not finite (overflow)");
+  m.mu = waypoint_time;
+  m.start = modification_time;
+  m.end = waypoint_time + (width_after > 0.0 ? width_after : waypoint_time - modification_time);
+  check(m, "modifier");
+  return m;
+}
+
+}  // namespace dyntraj
