@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
 # Flies one moving-gate race (speed limit 10 m/s, 0.5 s added computation delay, strategy `full`)
 # with `dyntraj race` and prints where its summary, CSV logs and plots are.
-# Usage: scripts/race_demo.sh [OUT_DIR] [extra `dyntraj race` options]   (default OUT_DIR: race_demo)
+# Usage: scripts/race_demo.sh [OUT_DIR] [extra `dyntraj race` options]   (default OUT_DIR: build/release/race-demo)
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
-out="${1:-race_demo}"
+out="${1:-build/release/race-demo}"
 shift || true
 scripts/install_deps.sh   # build tools, libraries, python3-matplotlib for the plots
 cmake --preset release
