@@ -151,7 +151,7 @@ inline int real_roots_in(const double* c_in, int count, double lo, double hi, do
   int exponent = 0;
   std::frexp(largest, &exponent);
   const double normaliser = std::ldexp(1.0, -exponent);
-  double c[kSize];
+  double c[kSize] = {};  // filled up to n below; zeroed so GCC sees it initialised
   for (int j = 0; j <= n; ++j) c[j] = c_in[j] * normaliser;
   if (n == 0) return 0;  // a nonzero constant
 
