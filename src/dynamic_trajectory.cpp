@@ -85,6 +85,7 @@ State DynamicTrajectory::Composition::evaluate(double t) const noexcept {
   }
   State s = base->evaluate(t - base_start);  // before base_start: the base's start state
   add_to(s, modifiers.evaluate(t));
+  add_to(s, bumps.evaluate(t));
   return s;
 }
 
@@ -166,6 +167,16 @@ DynamicTrajectory::DynamicTrajectory(const State& start, DynamicTrajectoryOption
           "options.modifier_limit_factor must be > 0 (+inf disables the check)");
   require(o.modifier_neighbour_leak > 0.0 && o.modifier_neighbour_leak <= 1.0,
           "options.modifier_neighbour_leak must be in (0, 1], got " + format_number(o.modifier_neighbour_leak));
+  require(o.modifier_kind == ModifierKind::gaussian || o.modifier_kind == ModifierKind::bump,
+          "options.modifier_kind must be gaussian or bump");
+  require(o.bump_limits.margin >= 0.0 && o.bump_limits.margin < 1.0,
+          "options.bump_limits.margin must be in [0, 1), got " + format_number(o.bump_limits.margin));
+  require(std::isfinite(o.bump_limits.max_width_after) && o.bump_limits.max_width_after > 0.0,
+          "options.bump_limits.max_width_after must be finite and > 0");
+  require(o.bump_limits.width_tolerance > 0.0 && o.bump_limits.width_tolerance < 1.0,
+          "options.bump_limits.width_tolerance must be in (0, 1)");
+  require(o.bump_limits.scale_tolerance > 0.0 && o.bump_limits.scale_tolerance < 1.0,
+          "options.bump_limits.scale_tolerance must be in (0, 1)");
   require(std::isfinite(o.allocation.limits.velocity) && o.allocation.limits.velocity > 0.0,
           "options.allocation.limits.velocity must be finite and > 0");
   require(std::isfinite(o.allocation.limits.acceleration) && o.allocation.limits.acceleration > 0.0,
@@ -324,9 +335,10 @@ void DynamicTrajectory::prune(double now) {
       ++it;
     }
   }
-  const std::size_t before = plan.composition.modifiers.size();
+  const std::size_t before = plan.composition.modifiers.size() + plan.composition.bumps.size();
   plan.composition.modifiers.remove_expired(now);
-  if (plan.composition.modifiers.size() != before) changed = true;
+  plan.composition.bumps.remove_expired(now);
+  if (plan.composition.modifiers.size() + plan.composition.bumps.size() != before) changed = true;
   if (changed) publish();
 }
 
@@ -739,9 +751,10 @@ ModificationResult DynamicTrajectory::modify_waypoint(WaypointId id, const Eigen
     r.request = requests_;
     return r;
   }
-  // Inside the security zone: the paper's modifier, A = w̃ − F(t_w), µ = t_w, σ = (t_w − t)/3.5.
   Plan& plan = *live_plan(now);
   const double t_w = *waypoint_time;
+  if (options_.modifier_kind == ModifierKind::bump) return add_bumps(plan, id, t_w, position, now, commit_target);
+  // Inside the security zone: the paper's modifier, A = w̃ − F(t_w), µ = t_w, σ = (t_w − t)/3.5.
   const Eigen::Vector3d current = plan.composition.evaluate(t_w).position;
   GaussianModifier m;
   try {
@@ -795,9 +808,14 @@ ModificationResult DynamicTrajectory::modify_waypoint(WaypointId id, const Eigen
   ModifierSet modifiers = plan.composition.modifiers;  // copy first: add may throw, state intact
   modifiers.add(m);
   plan.composition.modifiers = std::move(modifiers);
-  plan.composition.end_position = plan.composition.base->evaluate(plan.composition.base->duration()).position +
-                                  plan.composition.modifiers.evaluate(plan.composition.end_time).position;
   commit_target();
+  return modifier_added(plan, t_w, now);
+}
+
+ModificationResult DynamicTrajectory::modifier_added(Plan& plan, double t_w, double now) {
+  Composition& c = plan.composition;
+  c.end_position = c.base->evaluate(c.base->duration()).position + c.modifiers.evaluate(c.end_time).position +
+                   c.bumps.evaluate(c.end_time).position;
   ++stats_.modifiers_added;
   ++epoch_;              // regenerations sampled their swap states from F before this modifier
   discard_pending(now);  // ... so pending ones are discarded and redone
@@ -805,6 +823,78 @@ ModificationResult DynamicTrajectory::modify_waypoint(WaypointId id, const Eigen
   ModificationResult r = make_result(ModificationOutcome::modifier, now);
   r.waypoint_time = t_w;
   if (regeneration_wanted_ && !job_) start_job(now);
+  return r;
+}
+
+ModificationResult DynamicTrajectory::add_bumps(Plan& plan, WaypointId id, double t_w, const Eigen::Vector3d& position,
+                                                double now, const std::function<void()>& commit_target) {
+  Composition& c = plan.composition;
+  const Eigen::Vector3d correction = position - c.evaluate(t_w).position;
+  if (!correction.allFinite()) return reject("position - F(t_w) is not finite (overflow)", now);
+  // The limit policy composes the base with the bumps, so it works in the base's local time;
+  // the bumps found are shifted back (the moved one's start to exactly `from`: no jump there).
+  const double origin = c.base_start;
+  // The bump starts at t_mod or at the waypoint before this one, whichever is later: it is zero
+  // at its start either way (no jump at t_mod), and no waypoint then lies before µ inside its
+  // window, so the earlier ones need no compensating bumps and the limit check composes a few
+  // pieces, not the whole remaining flight (lgm-only race at 5 m/s: ~9 s per run otherwise).
+  double from = now;
+  for (const WaypointTime& w : plan.times)
+    if (w.time < t_w) from = std::max(from, w.time);
+  for (const WaypointTime& w : passed_)
+    if (w.time < t_w) from = std::max(from, w.time);
+  std::vector<double> times;  // every waypoint this plan still has ahead: the moved one and the
+  std::vector<Eigen::Vector3d> corrections;  // others, which must stay where F puts them
+  for (const WaypointTime& w : plan.times) {
+    if (!(w.time > now)) continue;
+    times.push_back(w.time - origin);
+    corrections.push_back(w.id == id ? correction : Eigen::Vector3d::Zero());
+  }
+  LimitedBumps limited;
+  BumpModifierSet bumps = c.bumps;  // copy first: add may throw, state intact
+  try {
+    if (correction.isZero(0.0)) {  // already there: nothing to add
+      commit_target();
+      ModificationResult r = make_result(ModificationOutcome::modifier, now);
+      r.waypoint_time = t_w;
+      r.limit_action = LimitOutcome::within_limits;
+      return r;
+    }
+    std::vector<BumpModifier> existing(c.bumps.modifiers().begin(), c.bumps.modifiers().end());
+    for (BumpModifier& b : existing) {
+      b.mu -= origin;
+      b.start -= origin;
+      b.end -= origin;
+    }
+    BumpLimitOptions policy = options_.bump_limits;
+    policy.limits = options_.allocation.limits;
+    policy.limits.velocity *= 1.0 + options_.limit_margin;
+    policy.limits.acceleration *= 1.0 + options_.limit_margin;
+    if (policy.limits.jerk) *policy.limits.jerk *= 1.0 + options_.limit_margin;
+    const double start = from - origin;
+    limited = limit_aware_bumps(*c.base, existing, times, corrections, start, 0.0, policy);
+    if (limited.outcome == LimitOutcome::rejected) {
+      ModificationResult r = reject(limited.reason, now);
+      r.waypoint_time = t_w;
+      r.limit_action = LimitOutcome::rejected;
+      return r;
+    }
+    for (BumpModifier b : limited.bumps) {
+      b.start = b.start == start ? from : b.start + origin;
+      b.mu += origin;
+      b.end += origin;
+      bumps.add(b);
+    }
+  } catch (const std::exception& e) {
+    return reject(e.what(), now);
+  }
+  c.bumps = std::move(bumps);
+  commit_target();
+  if (limited.outcome == LimitOutcome::widened) ++stats_.modifiers_widened;
+  if (limited.outcome == LimitOutcome::scaled) ++stats_.modifiers_scaled;
+  ModificationResult r = modifier_added(plan, t_w, now);
+  r.limit_action = limited.outcome;
+  r.residual_miss = limited.residual_miss;
   return r;
 }
 
@@ -919,6 +1009,16 @@ std::vector<double> DynamicTrajectory::swap_times() {
   std::vector<double> out;
   for (const SwapRecord& s : swaps_) out.push_back(s.time);
   return out;
+}
+
+std::vector<BumpModifier> DynamicTrajectory::live_bumps() {
+  std::lock_guard lock(mutex_);
+  const double now = this->now();
+  process(now);
+  const Plan* plan = live_plan(now);
+  if (plan == nullptr) return {};
+  const auto m = plan->composition.bumps.modifiers();
+  return {m.begin(), m.end()};
 }
 
 std::vector<GaussianModifier> DynamicTrajectory::live_modifiers() {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -11,6 +12,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <tuple>
+#include <vector>
 
 namespace dyntraj::race {
 
@@ -95,10 +97,20 @@ void write_run(const RaceResult& r, const std::filesystem::path& dir, bool logs)
     << ", \"threshold\": " << format_number(c.perception_threshold)
     << ", \"noise\": " << format_number(c.perception_noise) << "}"
     << ",\n  \"gate_speed\": " << format_number(c.gate_speed)
+    << ",\n  \"modifier\": " << json_string(to_string(c.modifier))
+    << ",\n  \"reference\": {\"max_acceleration\": " << format_number(r.max_reference_acceleration)
+    << ", \"speed_overshoot\": " << format_number(r.speed_overshoot)
+    << ", \"acceleration_overshoot\": " << format_number(r.acceleration_overshoot)
+    << ", \"switch_on_jump_position\": " << format_number(r.switch_on_jump_position)
+    << ", \"switch_on_jump_velocity\": " << format_number(r.switch_on_jump_velocity)
+    << ", \"max_waypoint_miss\": " << format_number(r.max_waypoint_miss)
+    << ", \"mean_waypoint_miss\": " << format_number(r.mean_waypoint_miss)
+    << ", \"waypoints_passed\": " << r.waypoints_passed << "}"
     << ",\n  \"planner\": {\"modifiers_added\": " << r.stats.modifiers_added
     << ", \"regenerations\": " << r.stats.regenerations << ", \"swaps\": " << r.stats.swaps
     << ", \"discarded\": " << r.stats.discarded << ", \"failed\": " << r.stats.failed
-    << ", \"rejected\": " << r.stats.rejected << ", \"modify_calls\": " << r.modify_calls
+    << ", \"rejected\": " << r.stats.rejected << ", \"modifiers_widened\": " << r.stats.modifiers_widened
+    << ", \"modifiers_scaled\": " << r.stats.modifiers_scaled << ", \"modify_calls\": " << r.modify_calls
     << "}\n}\n";
   write_text(dir / "details.json", d.str());
 
@@ -126,7 +138,7 @@ void write_run(const RaceResult& r, const std::filesystem::path& dir, bool logs)
   write_text(dir / "trajectory.csv", trajectory.str());
 
   std::ostringstream events;
-  events << "t,id,outcome,reason,security_time,waypoint_time,x,y,z\n";
+  events << "t,id,outcome,reason,security_time,waypoint_time,x,y,z,limit_action,residual_miss\n";
   for (const PlannerEvent& e : r.events) {
     std::string reason = e.reason;
     std::replace(reason.begin(), reason.end(), ',', ';');
@@ -134,7 +146,9 @@ void write_run(const RaceResult& r, const std::filesystem::path& dir, bool logs)
     events << format_number(e.time) << ',' << e.id << ',' << to_string(e.outcome) << ','
            << reason << ',' << format_number(e.security_time) << ','
            << (e.waypoint_time ? format_number(*e.waypoint_time) : std::string()) << ','
-           << vector_csv(e.position) << '\n';
+           << vector_csv(e.position) << ','
+           << (e.limit_action ? std::string(to_string(*e.limit_action)) : std::string()) << ','
+           << format_number(e.residual_miss) << '\n';
   }
   write_text(dir / "events.csv", events.str());
 
@@ -188,7 +202,10 @@ bool make_plots(std::string_view kind, const std::filesystem::path& dir, std::os
 std::string results_csv(std::span<const RaceResult> results) {
   std::ostringstream out;
   out << "speed_limit,delay,strategy,seed,max_reference_speed,mean_reference_speed,max_speed,"
-         "mean_speed,time_elapsed,gates_passed,gates_total,success\n";
+         "mean_speed,time_elapsed,gates_passed,gates_total,success,modifier,"
+         "max_reference_acceleration,speed_overshoot,acceleration_overshoot,switch_on_jump_position,"
+         "switch_on_jump_velocity,max_waypoint_miss,mean_waypoint_miss,modifiers_widened,"
+         "modifiers_scaled,rejected\n";
   for (const RaceResult& r : results) {
     const RaceConfig& c = r.config;
     out << format_number(c.speed_limit) << ','
@@ -196,12 +213,20 @@ std::string results_csv(std::span<const RaceResult> results) {
         << to_string(c.strategy) << ',' << c.seed << ',' << format_number(r.max_reference_speed)
         << ',' << format_number(r.mean_reference_speed) << ',' << format_number(r.max_speed) << ','
         << format_number(r.mean_speed) << ',' << format_number(r.time_elapsed) << ','
-        << r.gates_passed << ',' << r.gates_total << ',' << format_number(r.success) << '\n';
+        << r.gates_passed << ',' << r.gates_total << ',' << format_number(r.success) << ','
+        << to_string(c.modifier) << ',' << format_number(r.max_reference_acceleration) << ','
+        << format_number(r.speed_overshoot) << ',' << format_number(r.acceleration_overshoot) << ','
+        << format_number(r.switch_on_jump_position) << ',' << format_number(r.switch_on_jump_velocity)
+        << ',' << format_number(r.max_waypoint_miss) << ',' << format_number(r.mean_waypoint_miss)
+        << ',' << r.stats.modifiers_widened << ',' << r.stats.modifiers_scaled << ','
+        << r.stats.rejected << '\n';
   }
   return out.str();
 }
 
-std::string results_markdown(std::span<const RaceResult> results) {
+namespace {
+
+std::string success_tables(std::span<const RaceResult> results) {
   struct Cell {
     double success_sum = 0.0, success_min = 1.0, speed_sum = 0.0, speed_max = 0.0;
     int runs = 0;
@@ -265,6 +290,81 @@ std::string results_markdown(std::span<const RaceResult> results) {
       }
       out << '\n';
     }
+  }
+  return out.str();
+}
+
+/// Per strategy, a row per speed × delay: what the reference did against the limits and the
+/// waypoints (issue 6). Worst over seeds except success and the mean miss (means).
+std::string reference_tables(std::span<const RaceResult> results) {
+  struct Cell {
+    double success = 0.0, v_over = 0.0, a_over = 0.0, jump_p = 0.0, jump_v = 0.0, miss_max = 0.0,
+           miss_mean = 0.0;
+    std::uint64_t widened = 0, scaled = 0, rejected = 0;
+    int runs = 0;
+  };
+  std::map<std::tuple<int, double, double>, Cell> cells;  // strategy, speed, delay
+  std::vector<Strategy> strategies;
+  for (const RaceResult& r : results) {
+    const RaceConfig& c = r.config;
+    Cell& cell = cells[{static_cast<int>(c.strategy), c.speed_limit, c.strategy == Strategy::ideal ? 0.0 : c.delay}];
+    cell.success += r.success;
+    cell.v_over = std::max(cell.v_over, r.speed_overshoot);
+    cell.a_over = std::max(cell.a_over, r.acceleration_overshoot);
+    cell.jump_p = std::max(cell.jump_p, r.switch_on_jump_position);
+    cell.jump_v = std::max(cell.jump_v, r.switch_on_jump_velocity);
+    cell.miss_max = std::max(cell.miss_max, r.max_waypoint_miss);
+    cell.miss_mean += r.mean_waypoint_miss;
+    cell.widened += r.stats.modifiers_widened;
+    cell.scaled += r.stats.modifiers_scaled;
+    cell.rejected += r.stats.rejected;
+    ++cell.runs;
+    if (std::find(strategies.begin(), strategies.end(), c.strategy) == strategies.end())
+      strategies.push_back(c.strategy);
+  }
+  std::sort(strategies.begin(), strategies.end());
+  const auto fmt = [](const char* f, double x) {
+    char b[48];
+    std::snprintf(b, sizeof b, f, x);
+    return std::string(b);
+  };
+  std::ostringstream out;
+  out << "Reference quality: v over / a over = worst max(0, peak/limit − 1) of the reference's speed / "
+         "acceleration; jump = worst change of the reference's position [mm] / velocity [mm/s] "
+         "when a modifier is added; miss = ‖F(t_pass) − target‖ at the gate waypoints [m], worst "
+         "and mean; widened / scaled / rejected: modifications, summed over seeds.\n";
+  for (Strategy s : strategies) {
+    out << "\n**Strategy " << to_string(s) << "**\n\n| speed limit | delay | success | v over | a over | "
+        << "jump p [mm] | jump v [mm/s] | miss max | miss mean | widened | scaled | rejected |\n"
+        << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    for (const auto& [key, c] : cells) {
+      if (std::get<0>(key) != static_cast<int>(s)) continue;
+      out << "| " << format_number(std::get<1>(key)) << " m/s | " << format_number(std::get<2>(key)) << " s | "
+          << fmt("%.1f %%", 100.0 * c.success / c.runs) << " | " << fmt("%.1f %%", 100.0 * c.v_over) << " | "
+          << fmt("%.1f %%", 100.0 * c.a_over) << " | " << fmt("%.3g", 1e3 * c.jump_p) << " | "
+          << fmt("%.3g", 1e3 * c.jump_v) << " | " << fmt("%.3f", c.miss_max) << " | "
+          << fmt("%.4f", c.miss_mean / c.runs) << " | " << c.widened << " | " << c.scaled << " | "
+          << c.rejected << " |\n";
+    }
+  }
+  return out.str();
+}
+
+}  // namespace
+
+std::string results_markdown(std::span<const RaceResult> results) {
+  std::vector<ModifierKind> kinds;
+  for (const RaceResult& r : results)
+    if (std::find(kinds.begin(), kinds.end(), r.config.modifier) == kinds.end()) kinds.push_back(r.config.modifier);
+  std::sort(kinds.begin(), kinds.end());
+  if (kinds.empty()) kinds.push_back(ModifierKind::gaussian);
+  std::ostringstream out;
+  for (ModifierKind kind : kinds) {
+    std::vector<RaceResult> of_kind;
+    for (const RaceResult& r : results)
+      if (r.config.modifier == kind) of_kind.push_back(r);
+    if (kinds.size() > 1) out << (kind == kinds.front() ? "" : "\n") << "## Modifier: " << to_string(kind) << "\n\n";
+    out << success_tables(of_kind) << '\n' << reference_tables(of_kind);
   }
   return out.str();
 }

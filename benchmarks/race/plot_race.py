@@ -3,6 +3,7 @@
 
     plot_race.py run DIR     track_top_view.png, references.png from one race's CSV logs
     plot_race.py sweep DIR   success_vs_delay.png, top_speed.png from a sweep's results.csv
+                             (and *_bump.png for the bump modifier's runs)
 """
 import csv
 import json
@@ -117,7 +118,15 @@ def plot_run(folder):
 
 
 def plot_sweep(folder):
-    rows = read_csv(os.path.join(folder, "results.csv"))
+    # One set of plots per modifier kind (issue 6); the Gaussian's keep their old names.
+    all_rows = read_csv(os.path.join(folder, "results.csv"))
+    kinds = sorted({r.get("modifier", "gaussian") for r in all_rows})
+    for kind in kinds:
+        rows = [r for r in all_rows if r.get("modifier", "gaussian") == kind]
+        plot_sweep_kind(folder, rows, "" if kind == "gaussian" else "_" + kind)
+
+
+def plot_sweep_kind(folder, rows, suffix):
     speeds = sorted({float(r["speed_limit"]) for r in rows})
     delays = sorted({float(r["delay"]) for r in rows if r["strategy"] != "ideal"}) or [0.0]
 
@@ -147,7 +156,7 @@ def plot_sweep(folder):
         axes[0][0].set_ylabel(label)
         axes[0][-1].legend(fontsize=8)
         fig.tight_layout()
-        fig.savefig(os.path.join(folder, name), dpi=110)
+        fig.savefig(os.path.join(folder, name.replace(".png", suffix + ".png")), dpi=110)
         plt.close(fig)
 
 

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <random>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "dyntraj/error.hpp"
 
@@ -24,6 +26,13 @@ Strategy parse_strategy(std::string_view text, std::string_view field) {
     if (text == to_string(s)) return s;
   throw InvalidInput(std::string(field) + ": unknown strategy \"" + std::string(text) +
                      "\" (expected full, regen-only, lgm-only or ideal)");
+}
+
+ModifierKind parse_modifier(std::string_view text, std::string_view field) {
+  for (ModifierKind k : {ModifierKind::gaussian, ModifierKind::bump})
+    if (text == to_string(k)) return k;
+  throw InvalidInput(std::string(field) + ": unknown modifier \"" + std::string(text) +
+                     "\" (expected gaussian or bump)");
 }
 
 namespace {
@@ -67,6 +76,7 @@ DynamicTrajectoryOptions planner_options(const RaceConfig& config) {
   o.allocation.limits.acceleration = config.acceleration_limit;
   o.allocation.minimize = config.minimize;
   o.mode = RegenerationMode::simulated_clock;
+  o.modifier_kind = config.modifier;
   switch (config.strategy) {
     case Strategy::full: o.policy = ModificationPolicy::full; break;
     case Strategy::regen_only: o.policy = ModificationPolicy::regenerate_only; break;
@@ -138,8 +148,8 @@ RaceResult run_race(const RaceConfig& config) {
   finish.position = circuit.finish;
   waypoints.push_back(finish);
   const auto record = [&](WaypointId id, const ModificationResult& r, const Eigen::Vector3d& p) {
-    result.events.push_back(PlannerEvent{r.time, id, r.outcome, r.reason, r.security_time,
-                                         r.waypoint_time, p});
+    result.events.push_back(PlannerEvent{r.time, id, r.outcome, r.reason, r.limit_action,
+                                         r.residual_miss, r.security_time, r.waypoint_time, p});
   };
   const ModificationResult first = trajectory.set_waypoints(waypoints);
   record(-1, first, circuit.start);
@@ -177,6 +187,20 @@ RaceResult run_race(const RaceConfig& config) {
   double speed_sum = 0.0, reference_speed_sum = 0.0;
   std::int64_t speed_samples = 0;
   State reference;
+  std::vector<Eigen::Vector3d> target = last_sent;  // the planner's targets (accepted moves)
+  // Reference positions at every control tick, for the miss at a waypoint's passing time.
+  std::vector<std::pair<double, Eigen::Vector3d>> history;
+  std::size_t passed_seen = 0;
+  double miss_sum = 0.0;
+  const auto reference_at = [&](double tp) {
+    const auto after = std::lower_bound(history.begin(), history.end(), tp,
+                                        [](const auto& h, double x) { return h.first < x; });
+    if (after == history.end()) return history.back().second;
+    if (after == history.begin() || after->first == tp) return after->second;
+    const auto before = after - 1;
+    const double f = (tp - before->first) / (after->first - before->first);
+    return Eigen::Vector3d(before->second + f * (after->second - before->second));
+  };
 
   const auto resolve = [&](int k, Crossing crossing, double t, const CrossingResult& c) {
     GateOutcome& g = result.gates[static_cast<std::size_t>(k)];
@@ -220,13 +244,36 @@ RaceResult run_race(const RaceConfig& config) {
             if (hold && regenerates(k)) continue;  // re-checked at the next tick
             Eigen::Vector3d& sent = last_sent[static_cast<std::size_t>(k)];
             if ((seen - sent).norm() <= config.perception_threshold) continue;
+            const State before = trajectory.preview(t);
             const ModificationResult r = trajectory.modify_waypoint(k, seen);
+            if (r.outcome == ModificationOutcome::modifier) {
+              const State after = trajectory.preview(t);
+              result.switch_on_jump_position =
+                  std::max(result.switch_on_jump_position, (after.position - before.position).norm());
+              result.switch_on_jump_velocity =
+                  std::max(result.switch_on_jump_velocity, (after.velocity - before.velocity).norm());
+            }
             record(k, r, seen);
-            if (r.accepted()) sent = seen;
+            if (r.accepted()) target[static_cast<std::size_t>(k)] = seen;
+            // A bump scaled down to the limits left F short of `seen`: re-sent next tick, when
+            // the limit check may allow the rest (a later, wider window or a regeneration).
+            if (r.accepted() && r.residual_miss == 0.0) sent = seen;
           }
         }
       }
       reference = trajectory.evaluate(t);
+      history.emplace_back(t, reference.position);
+      result.max_reference_acceleration =
+          std::max(result.max_reference_acceleration, reference.acceleration.norm());
+      const std::vector<WaypointTime> passed = trajectory.passed_waypoints();
+      for (; passed_seen < passed.size(); ++passed_seen) {
+        const WaypointTime& w = passed[passed_seen];
+        if (w.id < 0 || w.id >= finish_id) continue;
+        const double miss = (reference_at(w.time) - target[static_cast<std::size_t>(w.id)]).norm();
+        result.max_waypoint_miss = std::max(result.max_waypoint_miss, miss);
+        miss_sum += miss;
+        ++result.waypoints_passed;
+      }
       VehicleState estimate = state;
       estimate.position += noise(estimate_rng, config.state_noise_position);
       estimate.velocity += noise(estimate_rng, config.state_noise_velocity);
@@ -284,6 +331,10 @@ RaceResult run_race(const RaceConfig& config) {
     result.mean_speed = speed_sum / static_cast<double>(speed_samples);
     result.mean_reference_speed = reference_speed_sum / static_cast<double>(speed_samples);
   }
+  if (result.waypoints_passed > 0) result.mean_waypoint_miss = miss_sum / result.waypoints_passed;
+  result.speed_overshoot = std::max(0.0, result.max_reference_speed / config.speed_limit - 1.0);
+  result.acceleration_overshoot =
+      std::max(0.0, result.max_reference_acceleration / config.acceleration_limit - 1.0);
   result.success = static_cast<double>(result.gates_passed) / static_cast<double>(result.gates_total);
   result.modify_calls = result.events.size() - 1;
   result.swap_times = trajectory.swap_times();

@@ -26,6 +26,8 @@ enum class Strategy {
 [[nodiscard]] std::string_view to_string(Strategy strategy) noexcept;
 /// "full" | "regen-only" | "lgm-only" | "ideal"; throws InvalidInput naming `field` otherwise.
 [[nodiscard]] Strategy parse_strategy(std::string_view text, std::string_view field = "--strategy");
+/// "gaussian" | "bump"; throws InvalidInput naming `field` otherwise.
+[[nodiscard]] ModifierKind parse_modifier(std::string_view text, std::string_view field = "--modifier");
 
 struct RaceConfig {
   double speed_limit = 10.0;         ///< options.allocation.limits.velocity [m/s]
@@ -37,6 +39,8 @@ struct RaceConfig {
   Minimize minimize = Minimize::jerk;
   double delay = 0.5;                ///< options.added_delay [s] (ideal: forced to 0)
   Strategy strategy = Strategy::full;
+  /// options.modifier_kind: the paper's Gaussian or the compact, limit-aware bump (issue 6).
+  ModifierKind modifier = ModifierKind::gaussian;
   std::uint64_t seed = 1;            ///< gate phases and noise
   int laps = 3;
   /// [s] What each regeneration is charged on the simulated clock (deterministic). The default is
@@ -87,6 +91,8 @@ struct PlannerEvent {
   WaypointId id = 0;
   ModificationOutcome outcome = ModificationOutcome::rejected;
   std::string reason;
+  std::optional<LimitOutcome> limit_action;  ///< bump modifiers: what the limit policy did
+  double residual_miss = 0.0;                ///< [m] bump scaled down: F(t_w) misses by this
   double security_time = 0.0;
   std::optional<double> waypoint_time;
   Eigen::Vector3d position = Eigen::Vector3d::Zero();  ///< the position sent
@@ -114,6 +120,21 @@ struct RaceResult {
   bool crashed = false;
   std::string end_reason;
   double max_tracking_error = 0.0;  ///< [m]
+  // Reference quality (issue 6), sampled at the control rate.
+  double max_reference_acceleration = 0.0;  ///< [m/s²]
+  /// max(0, peak/limit − 1) of the reference's speed and acceleration: the worst overshoot.
+  double speed_overshoot = 0.0;
+  double acceleration_overshoot = 0.0;
+  /// Worst change of the reference's position [m] / velocity [m/s] at the time a modifier was
+  /// added (F(t) just before the modify call against F(t) just after it, same t).
+  double switch_on_jump_position = 0.0;
+  double switch_on_jump_velocity = 0.0;
+  /// ‖F(t_pass) − target‖ of every gate waypoint the reference passed (target: the last accepted
+  /// position sent; a bump scaled down to the limits is re-sent at the next perception tick):
+  /// worst and mean [m], and how many.
+  double max_waypoint_miss = 0.0;
+  double mean_waypoint_miss = 0.0;
+  int waypoints_passed = 0;
   double initial_duration = 0.0;    ///< [s] of the first trajectory, to the finish point
   std::size_t modify_calls = 0;     ///< modify_waypoint calls made by perception
   std::vector<GateOutcome> gates;

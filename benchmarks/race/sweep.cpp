@@ -15,12 +15,14 @@ namespace dyntraj::race {
 
 std::vector<RaceConfig> sweep_runs(const SweepConfig& sweep) {
   std::vector<RaceConfig> runs;
+  for (ModifierKind modifier : sweep.modifiers)
   for (double speed : sweep.speed_limits)
     for (std::size_t d = 0; d < sweep.delays.size(); ++d)
       for (Strategy strategy : sweep.strategies) {
         if (strategy == Strategy::ideal && d > 0) continue;
         for (int s = 0; s < sweep.seeds; ++s) {
           RaceConfig c = sweep.base;
+          c.modifier = modifier;
           c.speed_limit = speed;
           c.delay = strategy == Strategy::ideal ? 0.0 : sweep.delays[d];
           c.strategy = strategy;
@@ -35,6 +37,7 @@ std::string run_name(const RaceConfig& c) {
   std::ostringstream name;
   name << 'v' << format_number(c.speed_limit) << "_d" << format_number(c.delay) << '_'
        << to_string(c.strategy) << "_s" << c.seed;
+  if (c.modifier != ModifierKind::gaussian) name << '_' << to_string(c.modifier);
   return name.str();
 }
 

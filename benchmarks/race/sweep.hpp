@@ -15,13 +15,15 @@ struct SweepConfig {
   std::vector<double> delays{0.0, 0.5, 1.0};                ///< [s]
   std::vector<Strategy> strategies{Strategy::full, Strategy::regen_only, Strategy::lgm_only,
                                    Strategy::ideal};
+  /// Modifier kinds (issue 6): every run above once per kind.
+  std::vector<ModifierKind> modifiers{ModifierKind::gaussian};
   int seeds = 5;                  ///< seeds first_seed .. first_seed + seeds − 1
   std::uint64_t first_seed = 1;
   RaceConfig base;                ///< everything else (speed, delay, strategy, seed overwritten)
   unsigned threads = 0;           ///< 0: std::thread::hardware_concurrency(), at least 1
 };
 
-/// The runs of a sweep, in a fixed order (speed, delay, strategy, seed). `ideal` has no delay, so
+/// The runs of a sweep, in a fixed order (modifier, speed, delay, strategy, seed). `ideal` has no delay, so
 /// it is run once per speed and seed (with delay 0), not once per delay.
 [[nodiscard]] std::vector<RaceConfig> sweep_runs(const SweepConfig& sweep);
 
@@ -31,7 +33,8 @@ struct SweepConfig {
 [[nodiscard]] std::vector<RaceResult> run_all(const std::vector<RaceConfig>& runs, unsigned threads,
                                               std::ostream* progress, bool interactive);
 
-/// Folder name of one run inside a sweep's output: v10_d0.5_full_s1.
+/// Folder name of one run inside a sweep's output: v10_d0.5_full_s1 (Gaussian modifiers, the
+/// paper's), v10_d0.5_full_s1_bump (bumps).
 [[nodiscard]] std::string run_name(const RaceConfig& config);
 
 }  // namespace dyntraj::race

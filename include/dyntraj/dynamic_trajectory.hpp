@@ -16,7 +16,9 @@
 #include <vector>
 
 #include "dyntraj/computation_time_estimator.hpp"
+#include "dyntraj/bump_limits.hpp"
 #include "dyntraj/detail/snapshot_publisher.hpp"
+#include "dyntraj/modifier_kind.hpp"
 #include "dyntraj/modifier_set.hpp"
 #include "dyntraj/piecewise_polynomial.hpp"
 #include "dyntraj/state.hpp"
@@ -88,6 +90,18 @@ struct DynamicTrajectoryOptions {
   /// paper's σ = |t_mod − µ|/3.5 alone leaks e.g. 78 % of A onto a waypoint 1 s away when σ = 1.4 s
   /// (README, Race benchmark). In (0, 1]; 1 = the paper's σ.
   double modifier_neighbour_leak = 0.01;
+  /// The shape of the modifiers added inside the security zone. `gaussian` is the paper's (with
+  /// the neighbour-leak σ cap and the limit-factor check above), kept to reproduce it; `bump` is the
+  /// compact smoothstep bump (bump_modifier.hpp): amplitudes solved jointly so every current
+  /// waypoint stays hit (bump_amplitudes.hpp), limits kept by `bump_limits` (bump_limits.hpp).
+  ModifierKind modifier_kind = ModifierKind::gaussian;
+  /// Bumps only: the limit policy (widen the window after µ, then scale the amplitude, else
+  /// reject). Its `limits` are ignored: the bumps aim at (1 − margin)·(1 + limit_margin)·
+  /// allocation.limits, i.e. with margin 0 the reference may exceed the limits by limit_margin at
+  /// most. Why above the limits: a regeneration retried against the full limits sits exactly on
+  /// them, and aiming at the limits themselves then rejects every move whose window covers that
+  /// peak (measured in the race: 323 of 551 moves, 2 gates missed at 20 m/s, 1 s delay).
+  BumpLimitOptions bump_limits{.limits = {}, .margin = 0.0};
   /// The base planner; empty = allocate_times. Its results are checked before use (status ok, one
   /// finite segment per gap, passing every waypoint, leaving the fixed start state exactly).
   BaseGenerator generator;
@@ -109,6 +123,11 @@ struct ModificationResult {
   std::optional<double> waypoint_time;  ///< [s] when the live reference reaches the waypoint
   /// Regeneration request number (outcome regenerate), for swap_time(); 0 otherwise.
   std::uint64_t request = 0;
+  /// Bump modifiers only (outcome modifier, or rejected by the limit policy): what the limit policy
+  /// did. Empty for Gaussians and regenerations.
+  std::optional<LimitOutcome> limit_action;
+  /// [m] How far F(t_w) stays from the requested position (limit_action scaled; 0 otherwise).
+  double residual_miss = 0.0;
 
   [[nodiscard]] bool accepted() const noexcept { return outcome != ModificationOutcome::rejected; }
 };
@@ -126,6 +145,8 @@ struct DynamicTrajectoryStats {
   std::uint64_t discarded = 0;             ///< results thrown away: overrun or made stale
   std::uint64_t failed = 0;                ///< computations that threw or found no trajectory
   std::uint64_t rejected = 0;              ///< modifications rejected
+  std::uint64_t modifiers_widened = 0;     ///< bump modifications whose window was widened
+  std::uint64_t modifiers_scaled = 0;      ///< bump modifications scaled down (waypoint missed)
   std::string last_failure;                ///< why the latest failed computation failed
 };
 
@@ -175,7 +196,8 @@ class DynamicTrajectory {
   ModificationResult append_waypoint(const Waypoint& waypoint) { return append_waypoints({&waypoint, 1}); }
   /// Moves waypoint `id`; a velocity / acceleration given replaces the fixed one (honoured by the
   /// next regeneration; a modifier moves the position only). Rejected, with the state unchanged,
-  /// for an unknown or passed id, a non-finite value, or a modifier beyond the limit factor.
+  /// for an unknown or passed id, a non-finite value, or a modifier beyond the limit factor
+  /// (Gaussian) or beyond the limits even when widened and scaled down (bump: limit_action).
   ModificationResult modify_waypoint(WaypointId id, const Eigen::Vector3d& position,
                                      const std::optional<Eigen::Vector3d>& velocity = std::nullopt,
                                      const std::optional<Eigen::Vector3d>& acceleration = std::nullopt);
@@ -217,6 +239,8 @@ class DynamicTrajectory {
   [[nodiscard]] std::vector<double> swap_times();
   /// Modifiers currently live (the plan the vehicle flies now).
   [[nodiscard]] std::vector<GaussianModifier> live_modifiers();
+  /// Bump modifiers currently live (modifier_kind bump), sorted by window start.
+  [[nodiscard]] std::vector<BumpModifier> live_bumps();
 
   /// Internal, public so the snapshot type can be named by the publisher.
   struct Composition {
@@ -224,7 +248,10 @@ class DynamicTrajectory {
     double base_start = 0.0;   ///< [s] the base's local time 0
     double end_time = 0.0;     ///< [s] base_start + base duration; after it F holds end_position
     std::shared_ptr<const PiecewisePolynomial> base;
+    /// Both kinds are summed; only the one of options.modifier_kind is ever filled, so the other
+    /// costs one emptiness test per evaluate (simpler than a variant, and no dispatch).
     ModifierSet modifiers;
+    BumpModifierSet bumps;
     Eigen::Vector3d end_position = Eigen::Vector3d::Zero();
     [[nodiscard]] State evaluate(double t) const noexcept;
   };
@@ -263,6 +290,9 @@ class DynamicTrajectory {
   void check_new_waypoints(std::span<const Waypoint> waypoints, bool against_active) const;
   ModificationResult make_result(ModificationOutcome outcome, double now) const;
   ModificationResult reject(std::string reason, double now);
+  ModificationResult modifier_added(Plan& plan, double t_w, double now);
+  ModificationResult add_bumps(Plan& plan, WaypointId id, double t_w, const Eigen::Vector3d& position,
+                               double now, const std::function<void()>& commit_target);
 
   DynamicTrajectoryOptions options_;
   State start_;

@@ -26,7 +26,8 @@ using race::RaceConfig;
 using race::Strategy;
 
 constexpr std::string_view kUsage =
-    "dyntraj race [--speed V] [--delay D] [--strategy full|regen-only|lgm-only|ideal] [--seed N] "
+    "dyntraj race [--speed V] [--delay D] [--strategy full|regen-only|lgm-only|ideal] "
+    "[--modifier gaussian|bump] [--modifiers gaussian,bump (sweep)] [--seed N] "
     "[--laps N] [--out DIR] [--sweep] [--seeds N] [--no-plots] [--measured-computation] "
     "[--acceleration A] [--threshold M] [--hold-time S] [--gate-speed V] [--perception-noise M] [--computation-time S] [--threads N]";
 
@@ -54,6 +55,7 @@ struct Options {
   int seeds = 5;
   bool plots = true;
   unsigned threads = 0;
+  std::vector<ModifierKind> modifiers;  ///< sweep: empty = config.modifier only
 };
 
 Options parse(std::span<const std::string_view> args) {
@@ -78,7 +80,17 @@ Options parse(std::span<const std::string_view> args) {
     if (name == "--speed") o.config.speed_limit = parse_double(name, next());
     else if (name == "--delay") o.config.delay = parse_double(name, next());
     else if (name == "--strategy") o.config.strategy = race::parse_strategy(next(), name);
-    else if (name == "--seed") o.config.seed = static_cast<std::uint64_t>(parse_integer(name, next(), 0, 1LL << 53));
+    else if (name == "--modifier") o.config.modifier = race::parse_modifier(next(), name);
+    else if (name == "--modifiers") {
+      o.modifiers.clear();
+      std::string_view list = next();
+      for (;;) {
+        const auto comma = list.find(',');
+        o.modifiers.push_back(race::parse_modifier(list.substr(0, comma), name));
+        if (comma == std::string_view::npos) break;
+        list = list.substr(comma + 1);
+      }
+    } else if (name == "--seed") o.config.seed = static_cast<std::uint64_t>(parse_integer(name, next(), 0, 1LL << 53));
     else if (name == "--laps") o.config.laps = static_cast<int>(parse_integer(name, next(), 1, 100));
     else if (name == "--out") {
       const std::string_view dir = next();
@@ -116,6 +128,7 @@ int run_sweep(const Options& o, std::ostream& out) {
   sweep.base.log_rate = 0.0;
   sweep.seeds = o.seeds;
   sweep.first_seed = o.config.seed;
+  sweep.modifiers = o.modifiers.empty() ? std::vector<ModifierKind>{o.config.modifier} : o.modifiers;
   const std::vector<RaceConfig> runs = race::sweep_runs(sweep);
   const std::vector<race::RaceResult> results =
       race::run_all(runs, o.threads, &std::cerr, isatty(STDERR_FILENO) != 0);

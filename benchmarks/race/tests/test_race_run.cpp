@@ -1,6 +1,9 @@
 // The race on a DynamicTrajectory: strategy mapping, a short smoke race, determinism.
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <limits>
 #include <string>
 #include <vector>
@@ -103,6 +106,54 @@ TEST(RaceRun, NumbersPrintShortAndStable) {
   EXPECT_EQ(format_number(-1e-9), "0");
   EXPECT_EQ(format_number(12.3456789), "12.345679");
   EXPECT_EQ(format_number(std::numeric_limits<double>::quiet_NaN()), "null");
+}
+
+TEST(RaceRun, BumpRunsAreByteDeterministicAndReportTheReferenceQuality) {
+  RaceConfig c = short_race();
+  c.modifier = ModifierKind::bump;
+  c.gate_speed = 0.5;  // moves inside the security zone: modifiers are added
+  EXPECT_EQ(planner_options(c).modifier_kind, ModifierKind::bump);
+  const auto files = [&](const char* name) {
+    const std::filesystem::path dir = std::filesystem::temp_directory_path() / name;
+    std::filesystem::remove_all(dir);
+    write_run(run_race(c), dir, true);
+    std::string all;
+    for (const char* f : {"summary.json", "details.json", "gates.csv", "events.csv", "trajectory.csv"}) {
+      std::ifstream in(dir / f, std::ios::binary);
+      all += std::string(std::istreambuf_iterator<char>(in), {});
+    }
+    std::filesystem::remove_all(dir);
+    return all;
+  };
+  const std::string a = files("dyntraj_race_bump_a"), b = files("dyntraj_race_bump_b");
+  EXPECT_EQ(a, b);
+  EXPECT_NE(a.find("\"modifier\": \"bump\""), std::string::npos);
+  const RaceResult r = run_race(c);
+  EXPECT_GT(r.stats.modifiers_added, 0u);
+  EXPECT_EQ(r.switch_on_jump_position, 0.0);  // a bump is exactly zero at its switch-on time
+  EXPECT_EQ(r.switch_on_jump_velocity, 0.0);
+  EXPECT_LE(r.speed_overshoot, 0.05 + 1e-6);
+  EXPECT_GT(r.waypoints_passed, 0);
+  c.modifier = ModifierKind::gaussian;  // the paper's switches on with a jump: the metric sees it
+  EXPECT_GT(run_race(c).switch_on_jump_position, 0.0);
+}
+
+TEST(RaceRun, SweepHasAModifierDimensionAndATablePerKind) {
+  SweepConfig sweep;
+  sweep.speed_limits = {10.0};
+  sweep.delays = {0.5};
+  sweep.strategies = {Strategy::full};
+  sweep.modifiers = {ModifierKind::gaussian, ModifierKind::bump};
+  sweep.seeds = 1;
+  sweep.base = short_race();
+  const std::vector<RaceConfig> runs = sweep_runs(sweep);
+  ASSERT_EQ(runs.size(), 2u);
+  EXPECT_EQ(run_name(runs[0]), "v10_d0.5_full_s1");
+  EXPECT_EQ(run_name(runs[1]), "v10_d0.5_full_s1_bump");
+  const std::string md = results_markdown(run_all(runs, 1, nullptr, false));
+  EXPECT_NE(md.find("## Modifier: gaussian"), std::string::npos);
+  EXPECT_NE(md.find("## Modifier: bump"), std::string::npos);
+  EXPECT_THROW((void)parse_modifier("gauss"), InvalidInput);
 }
 
 }  // namespace

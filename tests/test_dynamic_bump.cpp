@@ -1,0 +1,304 @@
+// DynamicTrajectory with modifier_kind = bump on the simulated clock: the bump switches on without
+// a jump, is exactly zero outside its window, keeps every current waypoint hit when modifications
+// overlap, stays within (1 + limit_margin)·limits or says why not, is retired when expired, and is deterministic.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <vector>
+
+#include "dyntraj/dyntraj.hpp"
+
+#include "allocation_counter.hpp"
+
+namespace {
+
+using dyntraj::BumpModifier;
+using dyntraj::DynamicTrajectory;
+using dyntraj::DynamicTrajectoryOptions;
+using dyntraj::LimitOutcome;
+using dyntraj::ModificationOutcome;
+using dyntraj::ModificationPolicy;
+using dyntraj::ModificationResult;
+using dyntraj::ModifierKind;
+using dyntraj::RegenerationMode;
+using dyntraj::State;
+using dyntraj::Waypoint;
+using dyntraj::WaypointTime;
+using Eigen::Vector3d;
+
+DynamicTrajectoryOptions bump_options() {
+  DynamicTrajectoryOptions o;
+  o.allocation.limits.velocity = 5.0;
+  o.allocation.limits.acceleration = 8.0;
+  o.mode = RegenerationMode::simulated_clock;
+  o.simulated_computation_time = 0.2;
+  o.policy = ModificationPolicy::modifiers_only;  // every move a modifier: what is tested here
+  o.modifier_kind = ModifierKind::bump;
+  return o;
+}
+
+State start_state() {
+  State s;
+  s.position = Vector3d(0, 0, 1);
+  return s;
+}
+
+std::vector<Waypoint> course() {
+  const double p[][3] = {{5, 0, 1}, {10, 3, 1}, {15, 0, 2}, {20, -3, 1}, {25, 0, 1}, {30, 2, 1.5}};
+  std::vector<Waypoint> w;
+  for (int i = 0; i < 6; ++i) w.push_back({i + 1, Vector3d(p[i][0], p[i][1], p[i][2])});
+  return w;
+}
+
+void fly_to(DynamicTrajectory& traj, double t, double dt = 0.01) {
+  for (double now = traj.now(); now < t; now = std::min(t, now + dt)) {
+    traj.set_time(std::min(t, now + dt));
+    (void)traj.evaluate(std::min(t, now + dt));
+  }
+}
+
+double time_of(DynamicTrajectory& traj, dyntraj::WaypointId id) {
+  for (const WaypointTime& w : traj.waypoint_times())
+    if (w.id == id) return w.time;
+  ADD_FAILURE() << "waypoint " << id << " has no time";
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
+Vector3d target_of(DynamicTrajectory& traj, dyntraj::WaypointId id) {
+  for (const Waypoint& w : traj.waypoints())
+    if (w.id == id) return w.position;
+  ADD_FAILURE() << "waypoint " << id << " is not active";
+  return Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+}
+
+bool same_bits(const State& a, const State& b) {
+  for (int order = 0; order <= 4; ++order)
+    if (std::memcmp(a.derivative(order).data(), b.derivative(order).data(), 3 * sizeof(double)) != 0) return false;
+  return true;
+}
+
+/// Everything observable: samples of F up to snap, targets and their times, bit for bit.
+std::vector<double> fingerprint(DynamicTrajectory& traj) {
+  std::vector<double> f;
+  for (int k = 0; k <= 400; ++k) {
+    const State s = traj.preview(0.05 * k);
+    for (int order = 0; order <= 4; ++order)
+      for (int axis = 0; axis < 3; ++axis) f.push_back(s.derivative(order)[axis]);
+  }
+  for (const Waypoint& w : traj.waypoints()) {
+    f.push_back(static_cast<double>(w.id));
+    for (int axis = 0; axis < 3; ++axis) f.push_back(w.position[axis]);
+  }
+  for (const WaypointTime& w : traj.waypoint_times()) f.push_back(w.time);
+  return f;
+}
+
+bool bitwise_equal(const std::vector<double>& a, const std::vector<double>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
+}
+
+/// Sampled peaks of ‖v‖ and ‖a‖ of the reference over [from, to] (1 ms steps).
+std::pair<double, double> sampled_peaks(DynamicTrajectory& traj, double from, double to) {
+  double v = 0.0, a = 0.0;
+  for (double t = from; t <= to; t += 1e-3) {
+    const State s = traj.preview(t);
+    v = std::max(v, s.velocity.norm());
+    a = std::max(a, s.acceleration.norm());
+  }
+  return {v, a};
+}
+
+TEST(DynamicBump, SwitchesOnWithoutAJumpUpToJerkAndLeavesThePastUntouched) {
+  for (const double lead : {2.0, 1.0, 0.6}) {
+    DynamicTrajectory traj(start_state(), bump_options());
+    DynamicTrajectory twin(start_state(), bump_options());
+    traj.set_waypoints(course());
+    twin.set_waypoints(course());
+    const double t_w = time_of(traj, 3);
+    const double now = t_w - lead;
+    fly_to(traj, now);
+    fly_to(twin, now);
+    const Vector3d target = target_of(traj, 3) + Vector3d(0, 0.3, -0.2);
+    const ModificationResult r = traj.modify_waypoint(3, target);
+    ASSERT_EQ(r.outcome, ModificationOutcome::modifier) << r.reason;
+    ASSERT_TRUE(r.limit_action.has_value());
+    const double amplitude = (target - twin.preview(t_w).position).norm();
+    // At t_mod and before it the modified reference is the unmodified one, every derivative.
+    const State at = traj.preview(now), at_twin = twin.preview(now);
+    for (int order = 0; order <= 3; ++order)
+      EXPECT_LE((at.derivative(order) - at_twin.derivative(order)).norm(), 1e-12 * amplitude)
+          << "order " << order << " jumps at switch-on, lead " << lead;
+    for (double t = 0.0; t <= now; t += 0.05) EXPECT_TRUE(same_bits(traj.preview(t), twin.preview(t))) << t;
+    // Just after t_mod the difference grows like (t − t_mod)^5 in position, ^2 in jerk: no step.
+    const State soon = traj.preview(now + 1e-4), soon_twin = twin.preview(now + 1e-4);
+    EXPECT_LE((soon.position - soon_twin.position).norm(), 1e-12 * amplitude);
+    EXPECT_LE((soon.jerk - soon_twin.jerk).norm(), 1e-3 * amplitude);
+    EXPECT_LE((traj.preview(t_w).position - target).norm(), 1e-9 + r.residual_miss);
+  }
+}
+
+TEST(DynamicBump, IsExactlyZeroOutsideItsWindowAndOtherWaypointsAreUnchangedBitForBit) {
+  DynamicTrajectory traj(start_state(), bump_options());
+  DynamicTrajectory twin(start_state(), bump_options());
+  traj.set_waypoints(course());
+  twin.set_waypoints(course());
+  const double t_w = time_of(traj, 4);
+  const double now = t_w - 0.4;  // window (t_w − 0.4, t_w + 0.4) holds no other waypoint
+  fly_to(traj, now);
+  fly_to(twin, now);
+  const ModificationResult r = traj.modify_waypoint(4, target_of(traj, 4) + Vector3d(0, 0.02, 0));
+  ASSERT_EQ(r.outcome, ModificationOutcome::modifier) << r.reason;
+  ASSERT_EQ(r.limit_action, LimitOutcome::within_limits);  // so the window is the symmetric one
+  const std::vector<BumpModifier> bumps = traj.live_bumps();
+  ASSERT_EQ(bumps.size(), 1u);  // no neighbour inside: no compensating bumps
+  EXPECT_EQ(bumps[0].start, now);
+  EXPECT_EQ(bumps[0].mu, t_w);
+  for (const WaypointTime& w : twin.waypoint_times()) {
+    if (w.id == 4) continue;
+    EXPECT_TRUE(same_bits(traj.preview(w.time), twin.preview(w.time))) << "waypoint " << w.id;
+  }
+  int outside = 0;
+  for (double t = now - 2.0; t < now + 6.0; t += 0.01) {
+    if (t > bumps[0].start && t < bumps[0].end) continue;
+    ++outside;
+    EXPECT_TRUE(same_bits(traj.preview(t), twin.preview(t))) << "t = " << t;
+  }
+  EXPECT_GT(outside, 500);
+  EXPECT_FALSE(same_bits(traj.preview(t_w), twin.preview(t_w)));  // it did move something
+}
+
+TEST(DynamicBump, OverlappingModificationsKeepEveryWaypointHitAndTheLimits) {
+  DynamicTrajectory traj(start_state(), bump_options());
+  traj.set_waypoints(course());
+  const DynamicTrajectoryOptions& o = traj.options();
+  const dyntraj::DynamicLimits limits = o.allocation.limits;
+  // Early, wide moves of neighbouring waypoints: every window holds other waypoints.
+  const struct {
+    double t;
+    dyntraj::WaypointId id;
+    Vector3d move;
+  } moves[] = {{1.0, 3, {0, 0.4, 0}}, {1.3, 4, {0, -0.3, 0.2}}, {1.6, 3, {0.1, 0, -0.3}},
+               {2.0, 5, {0, 0.5, 0}},  {2.4, 4, {0, 0.2, 0}},   {2.8, 6, {0.2, 0.2, 0.2}}};
+  int checked = 0;
+  for (const auto& m : moves) {
+    fly_to(traj, m.t);
+    const Vector3d target = target_of(traj, m.id) + m.move;
+    const ModificationResult r = traj.modify_waypoint(m.id, target);
+    ASSERT_TRUE(r.accepted()) << r.reason;
+    ASSERT_EQ(r.outcome, ModificationOutcome::modifier);
+    ASSERT_TRUE(r.limit_action.has_value());
+    EXPECT_NE(*r.limit_action, LimitOutcome::rejected);
+    for (const WaypointTime& w : traj.waypoint_times()) {
+      const double miss = (traj.preview(w.time).position - target_of(traj, w.id)).norm();
+      if (w.id == m.id && r.limit_action == LimitOutcome::scaled) {
+        EXPECT_NEAR(miss, r.residual_miss, 1e-9) << "scaled: the miss is the one reported";
+      } else {
+        EXPECT_LE(miss, 1e-9) << "waypoint " << w.id << " after moving " << m.id;
+        ++checked;
+      }
+    }
+    const auto [v, a] = sampled_peaks(traj, m.t, m.t + 8.0);
+    EXPECT_LE(v, limits.velocity * (1.0 + o.limit_margin) * (1.0 + 1e-6)) << "after moving " << m.id;
+    EXPECT_LE(a, limits.acceleration * (1.0 + o.limit_margin) * (1.0 + 1e-6)) << "after moving " << m.id;
+  }
+  EXPECT_GT(checked, 20);
+  EXPECT_GT(traj.live_bumps().size(), std::size(moves));  // compensators were needed
+}
+
+TEST(DynamicBump, BeyondTheLimitsItWidensScalesOrRejectsAndSaysWhich) {
+  // A late 3 m move: the window before µ is too short for any amplitude near 3 m.
+  DynamicTrajectoryOptions o = bump_options();
+  DynamicTrajectory scaled(start_state(), o);
+  scaled.set_waypoints(course());
+  const double t_w = time_of(scaled, 2);
+  fly_to(scaled, t_w - 0.3);
+  const Vector3d target = target_of(scaled, 2) + Vector3d(0, 3, 0);
+  const ModificationResult r = scaled.modify_waypoint(2, target);
+  ASSERT_EQ(r.outcome, ModificationOutcome::modifier) << r.reason;
+  ASSERT_EQ(r.limit_action, LimitOutcome::scaled);
+  EXPECT_GT(r.residual_miss, 0.5);
+  EXPECT_NEAR((scaled.preview(t_w).position - target).norm(), r.residual_miss, 1e-6);
+  EXPECT_EQ(target_of(scaled, 2), target);  // the target is what was asked; the next regeneration
+  EXPECT_EQ(scaled.stats().modifiers_scaled, 1u);
+  const auto [v, a] = sampled_peaks(scaled, t_w - 0.3, t_w + 5.0);
+  EXPECT_LE(v, o.allocation.limits.velocity * (1.0 + o.limit_margin) * (1.0 + 1e-6));
+  EXPECT_LE(a, o.allocation.limits.acceleration * (1.0 + o.limit_margin) * (1.0 + 1e-6));
+
+  // Scaling not allowed: rejected, the reason names the limit, nothing changed.
+  o.bump_limits.allow_scaling = false;
+  DynamicTrajectory rejected(start_state(), o);
+  rejected.set_waypoints(course());
+  fly_to(rejected, t_w - 0.3);
+  const auto before = fingerprint(rejected);
+  const ModificationResult q = rejected.modify_waypoint(2, target);
+  EXPECT_EQ(q.outcome, ModificationOutcome::rejected);
+  EXPECT_EQ(q.limit_action, LimitOutcome::rejected);
+  EXPECT_NE(q.reason.find("limits"), std::string::npos) << q.reason;
+  EXPECT_TRUE(bitwise_equal(before, fingerprint(rejected)));
+  EXPECT_EQ(rejected.stats().modifiers_added, 0u);
+
+  // A moderate early move the symmetric window cannot take but a wider one after µ can.
+  o = bump_options();
+  DynamicTrajectory widened(start_state(), o);
+  widened.set_waypoints(course());
+  const double t_3 = time_of(widened, 3);
+  fly_to(widened, t_3 - 1.0);
+  const ModificationResult w = widened.modify_waypoint(3, target_of(widened, 3) + Vector3d(0, 0.6, 0));
+  ASSERT_EQ(w.outcome, ModificationOutcome::modifier) << w.reason;
+  EXPECT_EQ(w.limit_action, LimitOutcome::widened);
+  EXPECT_EQ(w.residual_miss, 0.0);
+  EXPECT_LE((widened.preview(t_3).position - target_of(widened, 3)).norm(), 1e-9);
+  EXPECT_EQ(widened.stats().modifiers_widened, 1u);
+  const auto [vw, aw] = sampled_peaks(widened, t_3 - 1.0, t_3 + 8.0);
+  EXPECT_LE(vw, o.allocation.limits.velocity * (1.0 + o.limit_margin) * (1.0 + 1e-6));
+  EXPECT_LE(aw, o.allocation.limits.acceleration * (1.0 + o.limit_margin) * (1.0 + 1e-6));
+}
+
+TEST(DynamicBump, BadInputIsRejectedUnchangedAndExpiredBumpsAreRetired) {
+  DynamicTrajectory traj(start_state(), bump_options());
+  traj.set_waypoints(course());
+  fly_to(traj, 1.0);
+  ASSERT_TRUE(traj.modify_waypoint(2, target_of(traj, 2) + Vector3d(0, 0.2, 0)).accepted());
+  const auto before = fingerprint(traj);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(traj.modify_waypoint(3, Vector3d(nan, 0, 0)).outcome, ModificationOutcome::rejected);
+  EXPECT_EQ(traj.modify_waypoint(99, Vector3d(1, 0, 0)).outcome, ModificationOutcome::rejected);
+  EXPECT_EQ(traj.modify_waypoint(3, Vector3d(1e300, 0, 0)).outcome, ModificationOutcome::rejected);
+  EXPECT_TRUE(bitwise_equal(before, fingerprint(traj)));
+  ASSERT_FALSE(traj.live_bumps().empty());
+  double last_end = 0.0;
+  for (const BumpModifier& b : traj.live_bumps()) last_end = std::max(last_end, b.end);
+  fly_to(traj, last_end + 0.05);
+  EXPECT_TRUE(traj.live_bumps().empty());
+}
+
+TEST(DynamicBump, EvaluateDoesNotAllocateAndRunsAreBitForBitRepeatable) {
+  const auto run = [] {
+    DynamicTrajectory traj(start_state(), bump_options());
+    traj.set_waypoints(course());
+    for (int k = 0; k < 5; ++k) {
+      fly_to(traj, 0.8 + 0.4 * k);
+      (void)traj.modify_waypoint(3 + k % 3, target_of(traj, 3 + k % 3) + Vector3d(0, 0.1 * (k - 2), 0.05));
+    }
+    return fingerprint(traj);
+  };
+  EXPECT_TRUE(bitwise_equal(run(), run()));
+
+  DynamicTrajectory traj(start_state(), bump_options());
+  traj.set_waypoints(course());
+  fly_to(traj, 1.0);
+  ASSERT_TRUE(traj.modify_waypoint(3, target_of(traj, 3) + Vector3d(0, 0.3, 0)).accepted());
+  const long allocations = dyntraj_test::g_allocations.load();
+  const long deallocations = dyntraj_test::g_deallocations.load();
+  double sum = 0.0;
+  for (int k = 0; k < 20000; ++k) sum += traj.evaluate(1.0 + k * 1e-4).position.x();
+  EXPECT_EQ(dyntraj_test::g_allocations.load(), allocations);
+  EXPECT_EQ(dyntraj_test::g_deallocations.load(), deallocations);
+  EXPECT_TRUE(std::isfinite(sum));
+}
+
+}  // namespace
