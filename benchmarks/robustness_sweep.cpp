@@ -269,10 +269,14 @@ int main(int argc, char** argv) {
       for (const int n : {3, 10, 100, 1000})
         for (const double scale : {1.0, 100.0, 1e4}) {
           const auto w = make_waypoints(Geometry::random, n, scale, s, rng);
-          const auto r =
-              dyntraj::solve_minimum_derivative(w, make_times(-1.0, n - 1, rng), minimize);
-          record(row, check(r.trajectory, w, s), 0.0,
-                 describe(Geometry::random, n, scale, -1.0, s));
+          const auto times = make_times(-1.0, n - 1, rng);
+          try {
+            const auto r = dyntraj::solve_minimum_derivative(w, times, minimize);
+            record(row, check(r.trajectory, w, s), 0.0,
+                   describe(Geometry::random, n, scale, -1.0, s));
+          } catch (const dyntraj::InvalidInput&) {
+            ++row.cases, ++row.invalid;  // the solver refusing what it cannot represent
+          }
         }
     }
     print(row);

@@ -860,7 +860,7 @@ ModificationResult DynamicTrajectory::add_bumps(Plan& plan, WaypointId id, doubl
       r.limit_action = LimitOutcome::within_limits;
       return r;
     }
-    std::vector<BumpModifier> existing(c.bumps.modifiers().begin(), c.bumps.modifiers().end());
+    std::vector<BumpModifier> existing = c.bumps.modifiers();
     for (BumpModifier& b : existing) {
       b.mu -= origin;
       b.start -= origin;
@@ -1017,8 +1017,7 @@ std::vector<BumpModifier> DynamicTrajectory::live_bumps() {
   process(now);
   const Plan* plan = live_plan(now);
   if (plan == nullptr) return {};
-  const auto m = plan->composition.bumps.modifiers();
-  return {m.begin(), m.end()};
+  return plan->composition.bumps.modifiers();
 }
 
 std::vector<GaussianModifier> DynamicTrajectory::live_modifiers() {
@@ -1027,8 +1026,7 @@ std::vector<GaussianModifier> DynamicTrajectory::live_modifiers() {
   process(now);
   const Plan* plan = live_plan(now);
   if (plan == nullptr) return {};
-  const auto m = plan->composition.modifiers.modifiers();
-  return {m.begin(), m.end()};
+  return plan->composition.modifiers.modifiers();
 }
 
 }  // namespace dyntraj

@@ -360,6 +360,7 @@ class Allocator {
     if (with_gradient) {
       gradient_.assign(n - 1, 0.0);
       adjoint_.assign(n, System::Rhs::Zero());
+      cost_products_.resize(n - 1);
     }
     bool any = false;
     for (int i = 0; i + 1 < n; ++i) {
@@ -367,6 +368,7 @@ class Allocator {
       double power[S];  // T^k
       const EndValues scaled = scaled_end_values(i, power);
       const EndValues y = cost_matrix * scaled;
+      if (with_gradient) cost_products_[i] = y;  // the implicit part below needs Q z̃ again
       double energy = 0.0, weighted = 0.0;  // z̃ᵀy, z̃ᵀK y
       for (int l = 0; l < kCount; ++l) {
         const double e = scaled.row(l).dot(y.row(l));
@@ -388,19 +390,19 @@ class Allocator {
         inverse_T_r /= T;
         const double inverse_limit_squared = 1.0 / (penalty_limit_[r] * penalty_limit_[r]);
         const Eigen::Matrix<double, kSamples, 3> d = inverse_T_r * weights.w[r].lazyProduct(scaled);
+        const Eigen::Matrix<double, kSamples, 1> x =
+            d.rowwise().squaredNorm() * inverse_limit_squared - Eigen::Matrix<double, kSamples, 1>::Ones();
+        if (!(x.maxCoeff() > 0.0)) continue;  // the common case: every sample within the limit
         Eigen::Matrix<double, kSamples, 3> slope;
-        bool violated = false;
         for (int k = 0; k < kSamples; ++k) {
-          const double x = d.row(k).squaredNorm() * inverse_limit_squared - 1.0;
-          if (x > 0.0) {
-            violated = true;
-            total += penalty(x);
-            slope.row(k) = penalty_slope(x) * 2.0 * inverse_limit_squared * d.row(k);
+          if (x[k] > 0.0) {
+            total += penalty(x[k]);
+            slope.row(k) = penalty_slope(x[k]) * 2.0 * inverse_limit_squared * d.row(k);
           } else {
             slope.row(k).setZero();
           }
         }
-        if (!with_gradient || !violated) continue;
+        if (!with_gradient) continue;
         segment_violated = any = true;
         const EndValues g = inverse_T_r * weights.w[r].transpose().lazyProduct(slope);  // ∂P/∂z̃
         for (int l = 0; l < kCount; ++l) {
@@ -423,7 +425,7 @@ class Allocator {
       // ∂Q(T)/∂T z, row j: T^{k(j)−2s} ((k(j)+1−2s) (Q z̃)_j + (Q K z̃)_j).
       double power[S];
       EndValues scaled = scaled_end_values(i, power);
-      const EndValues y = cost_matrix * scaled;
+      const EndValues& y = cost_products_[i];
       for (int l = 0; l < kCount; ++l) scaled.row(l) *= static_cast<double>(l % S);
       const EndValues yk = cost_matrix * scaled;
       double base = 1.0;  // T^{−2s}
@@ -576,7 +578,7 @@ class Allocator {
     result.evaluations = evaluations_;
     if (!feasible) result.status = AllocationStatus::infeasible;
     if (result.ok()) {
-      result.trajectory = system_.trajectory();
+      result.trajectory = system_.checked_trajectory();  // refuses what doubles cannot represent
       result.segment_times = T_;
       result.duration = result.trajectory.duration();
       result.cost = system_.cost();
@@ -605,6 +607,7 @@ class Allocator {
   std::vector<int> free_;  ///< indices of the segments the optimiser moves
   std::vector<double> gradient_;
   std::vector<typename System::Rhs> adjoint_;
+  std::vector<EndValues> cost_products_;  ///< Q z̃ per segment, from the last evaluate
   double cost_scale_ = 1.0, time_scale_ = 1.0, time_weight_ = 0.0;
   int evaluations_ = 0;
   nlopt_opt opt_ = nullptr;                  ///< the running optimiser, for nlopt_force_stop

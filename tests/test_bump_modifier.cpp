@@ -289,6 +289,44 @@ TEST(BumpModifierSet, MatchesBruteForceAndIsExactlyZeroOutsideEveryWindow) {
   }
 }
 
+// The packed, sorted storage: modifiers() is the stable sort of the adds by start (ties in
+// insertion order), bit for bit, and evaluate is exactly the plain in-order sum over the bumps
+// whose window contains t.
+TEST(BumpModifierSet, EqualsTheStableSortAndItsWindowedSumExactly) {
+  std::mt19937 rng(211);
+  std::vector<BumpModifier> added;
+  for (int i = 0; i < 300; ++i) {
+    BumpModifier b = random_bump(rng, 1e-2, 1.0);
+    if (i % 4 == 3) b.start = added[rng() % added.size()].start;  // a tie
+    if (!(b.start < b.mu)) b.start = b.mu - 0.5;
+    added.push_back(b);
+  }
+  BumpModifierSet set;
+  for (const BumpModifier& b : added) set.add(b);
+  std::vector<BumpModifier> sorted = added;
+  std::stable_sort(sorted.begin(), sorted.end(),
+                   [](const BumpModifier& a, const BumpModifier& b) { return a.start < b.start; });
+  const std::vector<BumpModifier> held = set.modifiers();
+  ASSERT_EQ(held.size(), sorted.size());
+  for (std::size_t i = 0; i < held.size(); ++i) {
+    EXPECT_EQ(held[i].amplitude, sorted[i].amplitude) << "index " << i;
+    EXPECT_EQ(held[i].mu, sorted[i].mu) << "index " << i;
+    EXPECT_EQ(held[i].start, sorted[i].start) << "index " << i;
+    EXPECT_EQ(held[i].end, sorted[i].end) << "index " << i;
+  }
+  std::uniform_real_distribution<double> time(-5.0, 35.0);
+  for (int sample = 0; sample < 600; ++sample) {
+    const BumpModifier& pick = sorted[rng() % sorted.size()];
+    const double t = sample % 3 == 0 ? time(rng) : sample % 3 == 1 ? pick.start : pick.mu;
+    State slow;
+    for (const BumpModifier& b : sorted)
+      if (b.start < t && t < b.end) slow = sum_states(slow, b.evaluate(t));
+    const State fast = set.evaluate(t);
+    for (int k = 0; k < 5; ++k)
+      EXPECT_EQ(fast.derivative(k), slow.derivative(k)) << "order " << k << " t " << t;
+  }
+}
+
 TEST(BumpModifierSet, EvaluateDoesNotAllocate) {
   std::mt19937 rng(210);
   BumpModifierSet set;

@@ -444,7 +444,8 @@ TEST_P(MaxNormRandom, RestrictedIntervalMatchesSampling) {
     EXPECT_LE(m.time, t1);
     EXPECT_GE(m.value, sampled_max(p, 1, t0, t1, 2000) * (1.0 - 1e-12));
     EXPECT_NEAR(m.value, p.evaluate(m.time, 1).norm(), 1e-9 * m.value);
-    EXPECT_LE(m.value, max_norm(p, 1).value * (1.0 + 1e-15));
+    // The two searches polish the same peak from different brackets: equal to a few ulps.
+    EXPECT_LE(m.value, max_norm(p, 1).value * (1.0 + 1e-13));
   }
 }
 

@@ -487,8 +487,9 @@ TEST_P(RandomProblems, CostGradientMatchesFiniteDifferences) {
     ASSERT_EQ(r.cost_gradient.size(), p.segment_times.size()) << p;
     if (test::condition_count(p) == p.s()) {  // J ≡ 0 near these times: the gradient is 0 too
       for (int i = 0; i < p.segment_count(); ++i)
+        // Rounding of zᵀQ′(T)z alone (entries up to 1e5 · 7/T for snap) is ~5e-11 of this scale.
         EXPECT_LE(std::abs(r.cost_gradient[i]),
-                  1e-11 * cost_scale(r.trajectory, p.s()) / p.segment_times[i])
+                  1e-10 * cost_scale(r.trajectory, p.s()) / p.segment_times[i])
             << p;
       continue;
     }
@@ -664,12 +665,21 @@ class MixedTimeScales : public ::testing::TestWithParam<MixedCase> {};
 // What the Hermite form guarantees by construction: positions and fixed derivatives met, orders
 // below s shared at every joint, every number finite (also when sampled, clamping included), and a
 // cost that is the integral of the trajectory it returns.
+// With abrupt times the solver may instead refuse, naming the disparity (README, Accuracy).
 TEST_P(MixedTimeScales, InterpolateShareLowOrdersAndStayFinite) {
   const MixedCase param = GetParam();
   std::mt19937 rng(param.seed);
   for (int k = 0; k < 10; ++k) {
     const Problem p = mixed_problem(rng, param);
-    const MinimumDerivativeResult r = solve(p);
+    std::optional<MinimumDerivativeResult> solved;
+    try {
+      solved = solve(p);
+    } catch (const InvalidInput& e) {
+      ASSERT_TRUE(param.abrupt) << e.what() << " " << p;
+      EXPECT_NE(std::string(e.what()).find("too disparate"), std::string::npos) << e.what();
+      continue;
+    }
+    const MinimumDerivativeResult& r = *solved;
     ASSERT_TRUE(all_finite(r)) << p;
     for (double t = -1.0; t < r.trajectory.duration() + 1.0; t += r.trajectory.duration() / 97.0) {
       const State state = r.trajectory.evaluate(t);
@@ -707,6 +717,8 @@ INSTANTIATE_TEST_SUITE_P(Seeded, MixedTimeScales, ::testing::ValuesIn(kMixedCase
 INSTANTIATE_TEST_SUITE_P(Seeded, MixedTimeScalesOptimality,
                          ::testing::ValuesIn(kMixedCases, kMixedCases + 5));
 // Known limitation, kept as the target: minimum snap with a 10 ms segment next to a 100 s one.
+// (solve_minimum_derivative now refuses such problems when README Accuracy's tolerances fail, as
+// this seed's first problem does; the measure here is stricter, local derivative scales.)
 // The velocity entries of the two segments' cost matrices differ by (1e4)^5 = 1e20, so forming the
 // Schur complement cancels the long segment's contribution below round-off; the derivatives at
 // such a waypoint then carry errors that show as jumps of orders 4..6 up to ~2e−3 and natural
@@ -715,6 +727,73 @@ INSTANTIATE_TEST_SUITE_P(Seeded, MixedTimeScalesOptimality,
 // --gtest_also_run_disabled_tests.
 INSTANTIATE_TEST_SUITE_P(DISABLED_AbruptSnap, MixedTimeScalesOptimality,
                          ::testing::Values(kMixedCases[5]));
+
+// ---------------------------------------------------------------------------------------------
+// Round-off limits (README, Accuracy; benchmarks/robustness_sweep.cpp).
+
+// The unit-segment tables are rationals (for minimum snap Q is all integers, 6·A too). Inverting M
+// and forming AᵀHA in double missed them by up to 3e-9, enough for order-6 jumps of 6e-8.
+TEST(HermiteTables, AreTheCorrectlyRoundedRationals) {
+  const auto& t = detail::hermite_tables<4>();
+  for (int j = 0; j < 8; ++j)
+    for (int l = 0; l < 8; ++l) {
+      EXPECT_EQ(t.cost(j, l), std::round(t.cost(j, l))) << j << ", " << l;
+      EXPECT_EQ(6.0 * t.coefficient_map(j, l), std::round(6.0 * t.coefficient_map(j, l))) << j << ", " << l;
+    }
+  EXPECT_EQ(t.cost(0, 0), 100800.0);
+  EXPECT_EQ(t.coefficient_map(7, 3), 1.0 / 6.0);
+}
+
+// README Accuracy's continuity measure: the jump of derivative k at any joint relative to the
+// largest |p^(k)| at five points of every segment.
+double worst_relative_jump(const PiecewisePolynomial& p, int order) {
+  double largest = 0.0, jump = 0.0;
+  for (int i = 0; i < p.segment_count(); ++i) {
+    const double T = p.segment_duration(i);
+    for (const double f : {0.0, 0.25, 0.5, 0.75, 1.0})
+      largest = std::max(largest, p.evaluate(p.segment_start(i) + f * T, order).norm());
+    if (i + 1 < p.segment_count())
+      jump = std::max(jump, (derivative_at(p, i, order, true) - derivative_at(p, i + 1, order, false)).norm());
+  }
+  return jump / largest;
+}
+
+// Robustness sweep, seed 7: collinear, 10 waypoints within 1 m, times walking over 0.04–6.9 s. With
+// the tables rounded in double its order-6 jump was 4.1e-8.
+TEST(MinimumDerivativeRoundOff, SweepCaseWithTimesAcrossTwoDecadesIsContinuousToOrderSix) {
+  const std::vector<Eigen::Vector3d> positions = {
+      {-0.67167248679798008, 0.62096993023813585, 0.49212713373555478},
+      {-0.553963184453522, 0.5121461527246729, 0.40588280675270333},
+      {-0.37144912615313352, 0.34340953736832663, 0.27215673914792815},
+      {-0.25290122463154557, 0.23381046403323102, 0.18529797965889896},
+      {-0.11476111669888871, 0.10609814162596989, 0.084084223390710811},
+      {0.041322101593328171, -0.03820281915376398, -0.030276254896190801},
+      {0.27609530874444793, -0.25525369578176982, -0.20229203309782917},
+      {0.36394459553140579, -0.3364715014233679, -0.26665825109386504},
+      {0.48749075912646672, -0.45069153290708863, -0.35717918290084005},
+      {0.65555828345204326, -0.60607214013321054, -0.48032043201568375}};
+  const std::vector<double> times = {1.0619019209095253,  1.3835874648552051,  0.33535392577765405,
+                                     0.85805493743970196, 0.27625361445486424, 0.038872062433634495,
+                                     0.20696175282522963, 0.76246329565473414, 6.8868875984140168};
+  std::vector<Waypoint> w;
+  for (const Eigen::Vector3d& x : positions) w.push_back(at(x));
+  w.front() = at_rest(w.front().position, Minimize::snap);
+  w.back() = at_rest(w.back().position, Minimize::snap);
+  const MinimumDerivativeResult r = solve_minimum_derivative(w, times, Minimize::snap);
+  for (int order = 1; order <= 6; ++order) EXPECT_LE(worst_relative_jump(r.trajectory, order), 1e-8) << order;
+}
+
+// 10 ms next to 100 s: the jerk the short segment forces onto the long one gives its polynomial
+// terms ~1e8 times its extent, so its end misses the last waypoint by ~1e-3 m in double. Refused,
+// with the reason, rather than returned; the same waypoints at 10 ms and 0.1 s solve.
+TEST(MinimumDerivativeRoundOff, TenMillisecondsNextToHundredSecondsIsRefusedNotWrong) {
+  const std::vector<Waypoint> w = {at_rest({0.0, 0.0, 0.0}, Minimize::snap), at({0.9, 0.4, -0.3}),
+                                   at_rest({0.2, -0.8, 0.6}, Minimize::snap)};
+  expect_invalid_input([&] { (void)solve_minimum_derivative(w, std::vector<double>{0.01, 100.0}); },
+                       "too disparate for minimum snap");
+  const MinimumDerivativeResult r = solve_minimum_derivative(w, std::vector<double>{0.01, 0.1});
+  EXPECT_LE((r.trajectory.evaluate(r.trajectory.duration(), 0) - w.back().position).norm(), 1e-9);
+}
 
 // ---------------------------------------------------------------------------------------------
 // Input validation: each violation is an InvalidInput naming the field.

@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
@@ -308,6 +309,126 @@ TEST(ModifierSet, EvaluateDoesNotAllocate) {
   const long after = g_allocations.load();
   EXPECT_EQ(after, before);
   EXPECT_TRUE(checksum.allFinite());
+}
+
+/// What ModifierSet must return, bit for bit: modifiers() in window-start order (ties in insertion
+/// order, i.e. a stable sort of the adds) and, at t, Σ m.evaluate(t) in that order over the
+/// modifiers whose window contains t.
+std::vector<GaussianModifier> stably_sorted(std::vector<GaussianModifier> modifiers) {
+  std::stable_sort(modifiers.begin(), modifiers.end(),
+                   [](const GaussianModifier& a, const GaussianModifier& b) {
+                     return a.window_start() < b.window_start();
+                   });
+  return modifiers;
+}
+
+State windowed_sum_in_order(const std::vector<GaussianModifier>& sorted, double t) {
+  State sum;
+  for (const GaussianModifier& m : sorted) {
+    if (!(m.window_start() <= t && t <= m.window_end())) continue;
+    const State s = m.evaluate(t);
+    for (int k = 0; k < 5; ++k) sum.derivative(k) += s.derivative(k);
+  }
+  return sum;
+}
+
+void expect_same_modifiers(const std::vector<GaussianModifier>& actual,
+                           const std::vector<GaussianModifier>& expected) {
+  ASSERT_EQ(actual.size(), expected.size());
+  for (std::size_t i = 0; i < actual.size(); ++i) {
+    EXPECT_EQ(actual[i].amplitude, expected[i].amplitude) << "index " << i;
+    EXPECT_EQ(actual[i].mu, expected[i].mu) << "index " << i;
+    EXPECT_EQ(actual[i].sigma, expected[i].sigma) << "index " << i;
+  }
+}
+
+// Random order (long insertion shifts) and arrival order (short ones), with repeated windows so
+// that ties occur: the packed, sorted storage gives back the modifiers exactly and sums exactly
+// what the plain loop over them sums.
+TEST(ModifierSet, EqualsTheStableSortAndItsWindowedSumExactly) {
+  std::mt19937 rng(23);
+  for (const bool time_ordered : {false, true}) {
+    std::vector<GaussianModifier> added;
+    for (int i = 0; i < 300; ++i) {
+      if (i % 5 == 4) {
+        GaussianModifier repeat = added[rng() % added.size()];  // same window, new amplitude
+        repeat.amplitude = random_vector(rng, 2.0);
+        added.push_back(repeat);
+      } else {
+        added.push_back(random_modifier(rng, 1e-2, 1.0));
+      }
+    }
+    if (time_ordered)
+      std::stable_sort(added.begin(), added.end(), [](const GaussianModifier& a, const GaussianModifier& b) {
+        return a.mu - GaussianModifier::kModificationSigmas * a.sigma <
+               b.mu - GaussianModifier::kModificationSigmas * b.sigma;
+      });
+    ModifierSet set;
+    for (const GaussianModifier& m : added) set.add(m);
+    const std::vector<GaussianModifier> sorted = stably_sorted(added);
+    expect_same_modifiers(set.modifiers(), sorted);
+    std::uniform_real_distribution<double> time(-5.0, 35.0);
+    for (int sample = 0; sample < 300; ++sample) {
+      // Every third time is a window edge, where inclusion is decided by one comparison.
+      const GaussianModifier& pick = sorted[rng() % sorted.size()];
+      const double t = sample % 3 == 0 ? time(rng) : (sample % 3 == 1 ? pick.window_start() : pick.window_end());
+      const State fast = set.evaluate(t);
+      const State slow = windowed_sum_in_order(sorted, t);
+      for (int k = 0; k < 5; ++k) EXPECT_EQ(fast.derivative(k), slow.derivative(k)) << "order " << k << " t " << t;
+    }
+  }
+}
+
+TEST(ModifierSet, TiesKeepInsertionOrder) {
+  ModifierSet set;
+  // Same µ and σ, hence the same window start; a later-starting and an earlier-starting one around.
+  set.add(GaussianModifier{Vector3d(1.0, 0.0, 0.0), 5.0, 0.5});
+  set.add(GaussianModifier{Vector3d(9.0, 0.0, 0.0), 9.0, 0.5});
+  set.add(GaussianModifier{Vector3d(2.0, 0.0, 0.0), 5.0, 0.5});
+  set.add(GaussianModifier{Vector3d(0.5, 0.0, 0.0), 1.0, 0.5});
+  set.add(GaussianModifier{Vector3d(3.0, 0.0, 0.0), 5.0, 0.5});
+  const std::vector<GaussianModifier> m = set.modifiers();
+  ASSERT_EQ(m.size(), 5u);
+  const double expected_x[] = {0.5, 1.0, 2.0, 3.0, 9.0};
+  for (std::size_t i = 0; i < m.size(); ++i) EXPECT_EQ(m[i].amplitude.x(), expected_x[i]) << "index " << i;
+}
+
+// Adding after remove_expired (which compacts in place) gives the set built from scratch.
+TEST(ModifierSet, AddAfterRemoveExpiredEqualsAFreshSet) {
+  std::mt19937 rng(24);
+  std::vector<GaussianModifier> first;
+  for (int i = 0; i < 150; ++i) first.push_back(random_modifier(rng, 1e-2, 1.0));
+  ModifierSet set;
+  for (const GaussianModifier& m : first) set.add(m);
+  const double t_remove = 15.0;
+  set.remove_expired(t_remove);
+  std::vector<GaussianModifier> expected;
+  for (const GaussianModifier& m : stably_sorted(first))
+    if (m.window_end() >= t_remove) expected.push_back(m);
+  std::vector<GaussianModifier> second;
+  for (int i = 0; i < 150; ++i) second.push_back(random_modifier(rng, 1e-2, 1.0));
+  for (const GaussianModifier& m : second) {
+    set.add(m);
+    expected.push_back(m);
+  }
+  ModifierSet fresh;
+  for (const GaussianModifier& m : expected) fresh.add(m);
+  expect_same_modifiers(set.modifiers(), fresh.modifiers());
+  for (double t = t_remove; t < 32.0; t += 0.0137) {
+    const State a = set.evaluate(t);
+    const State b = fresh.evaluate(t);
+    for (int k = 0; k < 5; ++k) EXPECT_EQ(a.derivative(k), b.derivative(k)) << "t " << t;
+  }
+}
+
+// The validation fast path sums the fields; when a valid modifier's sum overflows the full test
+// must still accept it.
+TEST(ModifierSet, AcceptsValidModifierWhoseFieldsSumPastDoubleMax) {
+  ModifierSet set;
+  const GaussianModifier far{Vector3d(1.0, -1.0, 1.0), 1.7e308, 1.0};
+  set.add(far);
+  ASSERT_EQ(set.size(), 1u);
+  expect_same_modifiers(set.modifiers(), {far});
 }
 
 TEST(GaussianModifierErrors, FromModificationNamesTheField) {

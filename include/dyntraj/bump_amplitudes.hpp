@@ -60,7 +60,7 @@ inline constexpr double kMinReciprocalCondition = 1e-12;
                        std::to_string(constraints.size()) + ") must have the same size");
   const auto n = static_cast<Eigen::Index>(bumps.size());
   for (Eigen::Index j = 0; j < n; ++j) {
-    const std::string index = "[" + std::to_string(j) + "]";
+    const std::string index = std::string(1, '[') + std::to_string(j) + ']';  // not "[" + …: GCC 12 -Wrestrict false positive
     detail::check_finite(constraints[j].time, "constraints" + index + ".time");
     detail::check_finite(constraints[j].correction, "constraints" + index + ".correction");
     BumpModifier unit = bumps[j];

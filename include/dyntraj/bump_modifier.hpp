@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <string>
 
@@ -23,16 +24,18 @@ inline constexpr double kBumpShape[10] = {1.0,    0.0,   0.0,    0.0,   0.0,
                                           -126.0, 420.0, -540.0, 315.0, -70.0};
 inline constexpr int kBumpCoefficients = 10;
 
-/// Adds A·d^k/dt^k b(u(t)) for k = 0..4 to `out`, u = (µ − t)/w_b before µ and (t − µ)/w_a after,
-/// zero unless start < t < end. With v = u(1 − u) and w = 1 − 2u the derivatives in u factor as
+/// d^k/dt^k b(u(t)) for k = 0..4 (the bump's k-th derivative is A·weights[k]), u = (µ − t)/w_b
+/// before µ and (t − µ)/w_a after, all zero unless start < t < end. With v = u(1 − u) and
+/// w = 1 − 2u the derivatives in u factor as
 ///   b = (1−u)⁵(1 + 5u + 15u² + 35u³ + 70u⁴),  b' = −630v⁴,  b'' = −2520v³w,
 ///   b''' = −2520v²(3 − 14v),  b'''' = −15120·v·w·(1 − 7v)
 /// so b(0) = 1 and b^(k)(0) = b^(k)(1) = 0 hold exactly in floating point (v = 0 there), and the
 /// chain rule multiplies b^(k) by (du/dt)^k = (∓1/w)^k.
-inline void add_bump(const Eigen::Vector3d& amplitude, double mu, double start, double end,
-                     double inverse_width_before, double inverse_width_after, double t,
-                     State& out) noexcept {
-  if (!(t > start && t < end)) return;  // exactly zero at and outside the ends (NaN included)
+[[nodiscard]] inline std::array<double, 5> bump_weights(double mu, double start, double end,
+                                                        double inverse_width_before,
+                                                        double inverse_width_after,
+                                                        double t) noexcept {
+  if (!(t > start && t < end)) return {};  // exactly zero at and outside the ends (NaN included)
   const bool before = t < mu;
   const double rate = before ? -inverse_width_before : inverse_width_after;  // du/dt
   const double u =
@@ -48,11 +51,17 @@ inline void add_bump(const Eigen::Vector3d& amplitude, double mu, double start, 
   const double b2 = -2520.0 * v2 * v * w * r2;
   const double b3 = -2520.0 * v2 * (3.0 - 14.0 * v) * r2 * rate;
   const double b4 = -15120.0 * v * w * (1.0 - 7.0 * v) * r2 * r2;
-  out.position += amplitude * b0;
-  out.velocity += amplitude * b1;
-  out.acceleration += amplitude * b2;
-  out.jerk += amplitude * b3;
-  out.snap += amplitude * b4;
+  return {b0, b1, b2, b3, b4};
+}
+
+/// Adds A·d^k/dt^k b(u(t)) for k = 0..4 to `out` (nothing outside the window).
+inline void add_bump(const Eigen::Vector3d& amplitude, double mu, double start, double end,
+                     double inverse_width_before, double inverse_width_after, double t,
+                     State& out) noexcept {
+  if (!(t > start && t < end)) return;
+  const std::array<double, 5> b =
+      bump_weights(mu, start, end, inverse_width_before, inverse_width_after, t);
+  for (int k = 0; k < 5; ++k) out.derivative(k) += amplitude * b[k];
 }
 
 }  // namespace detail

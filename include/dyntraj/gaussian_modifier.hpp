@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <string>
 
@@ -14,10 +15,11 @@ namespace dyntraj {
 
 namespace detail {
 
-/// Adds A·d^k/dt^k exp(−x²/2), x = (t − µ)/σ, for k = 0..4 to `out`: the Hermite form
-/// (−1)^k He_k(x)·g/σ^k shared by GaussianModifier and ModifierSet (one place for the math).
-inline void add_gaussian(const Eigen::Vector3d& amplitude, double mu, double inverse_sigma, double t,
-                         State& out) noexcept {
+/// d^k/dt^k exp(−x²/2), x = (t − µ)/σ, for k = 0..4 in the Hermite form (−1)^k He_k(x)·g/σ^k,
+/// g = exp(−x²/2): the modifier's k-th derivative is A·weights[k]. Shared by GaussianModifier and
+/// ModifierSet (one place for the math; scalars first, so A is touched once per derivative).
+[[nodiscard]] inline std::array<double, 5> gaussian_weights(double mu, double inverse_sigma,
+                                                            double t) noexcept {
   const double x = (t - mu) * inverse_sigma;
   const double x2 = x * x;
   const double g = std::exp(-0.5 * x2);
@@ -25,11 +27,15 @@ inline void add_gaussian(const Eigen::Vector3d& amplitude, double mu, double inv
   const double s2 = s1 * inverse_sigma;
   const double s3 = s2 * inverse_sigma;
   const double s4 = s3 * inverse_sigma;
-  out.position += amplitude * g;
-  out.velocity += amplitude * (-x * g * s1);
-  out.acceleration += amplitude * ((x2 - 1.0) * g * s2);
-  out.jerk += amplitude * (-(x2 - 3.0) * x * g * s3);
-  out.snap += amplitude * (((x2 - 6.0) * x2 + 3.0) * g * s4);
+  return {g, -x * g * s1, (x2 - 1.0) * g * s2, -(x2 - 3.0) * x * g * s3,
+          ((x2 - 6.0) * x2 + 3.0) * g * s4};
+}
+
+/// Adds A·d^k/dt^k exp(−x²/2), x = (t − µ)/σ, for k = 0..4 to `out`.
+inline void add_gaussian(const Eigen::Vector3d& amplitude, double mu, double inverse_sigma, double t,
+                         State& out) noexcept {
+  const std::array<double, 5> w = gaussian_weights(mu, inverse_sigma, t);
+  for (int k = 0; k < 5; ++k) out.derivative(k) += amplitude * w[k];
 }
 
 }  // namespace detail
@@ -94,10 +100,10 @@ inline void check_finite(double v, const std::string& name) {
   if (!std::isfinite(v)) throw InvalidInput(name + " is not finite");
 }
 
-/// Throws InvalidInput naming `name`.field unless A and µ are finite, σ is finite and > 0, the
-/// window ends are finite, and |A|_∞·max(1, σ⁻⁴) ≤ kMaxModifierPeak (so evaluation never overflows).
-/// Builds no string unless it throws, so a valid add() into reserved storage does not allocate.
-inline void check_modifier(const GaussianModifier& m, const char* name) {
+/// check_modifier's full test, kept out of line: returns if the modifier is valid, otherwise
+/// throws InvalidInput naming the field.
+[[gnu::cold, gnu::noinline]] inline void check_modifier_fields(const GaussianModifier& m,
+                                                              const char* name) {
   const bool amplitude_ok = m.amplitude.allFinite();
   const bool sigma_ok = std::isfinite(m.sigma) && m.sigma > 0.0;
   if (amplitude_ok && std::isfinite(m.mu) && sigma_ok && std::isfinite(m.window_start()) &&
@@ -113,6 +119,24 @@ inline void check_modifier(const GaussianModifier& m, const char* name) {
   if (!sigma_ok)
     throw InvalidInput(prefix + ".sigma must be finite and > 0, got " + std::to_string(m.sigma));
   throw InvalidInput(prefix + ".mu ± window is not finite");
+}
+
+/// Throws InvalidInput naming `name`.field unless A and µ are finite, σ is finite and > 0, the
+/// window ends are finite, and |A|_∞·max(1, σ⁻⁴) ≤ kMaxModifierPeak (so evaluation never overflows).
+/// Builds no string unless it throws, so a valid add() into reserved storage does not allocate.
+inline void check_modifier(const GaussianModifier& m, const char* name) {
+  // Fast path with one predictable branch, sufficient but not necessary: a sum is finite only if
+  // every term is (an infinity or NaN propagates; +inf − inf is NaN), and s − s == 0 iff s is
+  // finite. Any failure (also finite fields whose sum overflows) goes to the full test, which
+  // alone decides; so the accepted set and the messages are the full test's.
+  const Eigen::Vector3d& a = m.amplitude;
+  const double sum = a.x() + a.y() + a.z() + m.mu + m.sigma + m.window_start() + m.window_end();
+  const double inverse_sigma = 1.0 / m.sigma;
+  const double scale = std::max(1.0, inverse_sigma * inverse_sigma * inverse_sigma * inverse_sigma);
+  const double peak = std::max(std::abs(a.x()), std::max(std::abs(a.y()), std::abs(a.z()))) * scale;
+  if (((sum - sum) == 0.0) & (m.sigma > 0.0) & (peak <= kMaxModifierPeak)) [[likely]]
+    return;
+  check_modifier_fields(m, name);
 }
 
 }  // namespace detail

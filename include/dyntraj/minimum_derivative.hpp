@@ -146,7 +146,7 @@ MinimumDerivativeResult solve_banded(MinimumDerivativeSystem<S>& system, std::sp
   result.cost = system.cost();
   result.cost_gradient.resize(T.size());
   system.cost_gradient(result.cost_gradient);
-  result.trajectory = system.trajectory();
+  result.trajectory = system.checked_trajectory();
   return result;
 }
 
@@ -196,8 +196,10 @@ class MinimumDerivativeSolver {
 /// by a family of polynomials; the result is then the unique one of lowest degree (e.g. the
 /// straight line at constant speed through two free waypoints).
 ///
-/// Throws InvalidInput naming the field for bad input (see validate_minimum_derivative_input) and
-/// when the constraints do not determine a unique optimum.
+/// Throws InvalidInput naming the field for bad input (see validate_minimum_derivative_input),
+/// when the constraints do not determine a unique optimum, and when the result would miss README
+/// Accuracy's tolerances in double precision (segment times too disparate, detail::accuracy_problem):
+/// never a trajectory that is silently out of tolerance.
 [[nodiscard]] inline MinimumDerivativeResult solve_minimum_derivative(std::span<const Waypoint> waypoints,
                                                                       std::span<const double> segment_times,
                                                                       Minimize minimize = Minimize::snap) {

@@ -93,7 +93,9 @@ struct TimeAllocationResult {
 /// the path, README): the status is then `infeasible`, never a trajectory above a limit.
 ///
 /// Throws InvalidInput naming the field for malformed input (fewer than 2 waypoints, non-finite
-/// values, limits not > 0, a fixed derivative of order ≥ s, wrong fixed_segment_times size).
+/// values, limits not > 0, a fixed derivative of order ≥ s, wrong fixed_segment_times size), and
+/// when the chosen times give a trajectory doubles cannot represent to README Accuracy's
+/// tolerances ("too disparate": never seen from the allocator, checked all the same).
 [[nodiscard]] TimeAllocationResult allocate_times(std::span<const Waypoint> waypoints,
                                                   const TimeAllocationOptions& options);
 

@@ -347,9 +347,19 @@ class GoodInput(unittest.TestCase):
             return x is not None and (not isinstance(x, float) or math.isfinite(x))
         far = [{"position": [-1e6, 1e6, -1e6], "velocity": [1e6, 0, 0], "acceleration": [0, 0, -1e6]},
                {"position": [1e6, -1e6, 1e6]}, {"position": [0, 0, 0], "jerk": [1e6, 1e6, 1e6]}]
+        # Finite answers, or (where doubles cannot carry the solution: 1e6 m/s fixed at the start of a
+        # 1e6 s segment) exit 2 naming why; never a finite but wrong trajectory.
+        refused = 0
         for times in ([1e-3, 1e-3], [1e6, 1e6], [1e-3, 1e6]):
-            r = self.answer(problem(waypoints=far, segment_times=times, samples={"per_segment": 5}))
-            self.assertTrue(finite(r), times)
+            code, out, err = solve(problem(waypoints=far, segment_times=times, samples={"per_segment": 5}))
+            if code == 2:
+                self.assertIn("too disparate", err, times)
+                self.assertEqual(out, "")
+                refused += 1
+                continue
+            self.assertEqual(code, 0, err)
+            self.assertTrue(finite(json.loads(out)), times)
+        self.assertLess(refused, 3)
         for limits in ({"velocity": 1e-3, "acceleration": 1e-3}, {"velocity": 1e6, "acceleration": 1e6}):
             p = problem(segment_times=None, limits=limits, samples={"per_segment": 3})
             self.assertTrue(finite(self.answer(p)), limits)

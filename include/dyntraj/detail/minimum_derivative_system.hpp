@@ -3,6 +3,10 @@
 /// time allocation can reuse its factorisation for gradients (one adjoint solve, DESIGN.md).
 
 #include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
 #include <span>
 #include <string>
 #include <vector>
@@ -14,6 +18,45 @@
 #include "dyntraj/waypoint.hpp"
 
 namespace dyntraj::detail {
+
+/// Tolerance of README, Accuracy: the trajectory at every waypoint time within this of the
+/// waypoint, relative to max(1 m, largest |coordinate|).
+inline constexpr double kWaypointTolerance = 1e-9;
+
+/// Empty if the trajectory of a minimum-derivative solve (pieces of degree 2s − 1 through
+/// `positions`) passes its last waypoint within kWaypointTolerance when evaluated as its users do
+/// (Horner on the stored coefficients over the stored duration); otherwise why not. Every other
+/// waypoint is a segment's constant term, exact by construction. Round-off, not the method, is what
+/// can fail: with segment times spanning decades, the derivatives a short segment forces along the
+/// chain give the last polynomial terms c_j·T^j far above its extent, so the sum at its far end is
+/// not representable to the tolerance in double.
+/// (Continuity of the high derivatives is not checked here: derivatives that are ~0 everywhere
+/// have relative jumps of pure round-off, and no robust scale for them was found yet.)
+template <int S>
+std::string accuracy_problem(const PiecewisePolynomial& p, std::span<const Eigen::Vector3d> positions) {
+  static constexpr const char* kNames[] = {"", "", "acceleration", "jerk", "snap"};
+  const int last = p.segment_count() - 1;
+  if (last < 0) return {};
+  double scale = 1.0;
+  for (const Eigen::Vector3d& w : positions) scale = std::max(scale, w.cwiseAbs().maxCoeff());
+  const double T = p.segment_duration(last);
+  Eigen::Vector3d end;
+  for (int axis = 0; axis < 3; ++axis) {
+    const double* c = p.coefficients(last, axis);
+    double value = 0.0;
+    for (int j = 2 * S - 1; j >= 0; --j) value = value * T + c[j];
+    end[axis] = value;
+  }
+  const double error = (end - positions[last + 1]).norm() / scale;
+  if (error <= kWaypointTolerance) return {};
+  char text[400];
+  std::snprintf(text, sizeof text,
+                "segment_times: too disparate for minimum %s: the position at waypoint %d (t = %.9g s) "
+                "would be off by %.1e relative (tolerance %.0e) in double precision; keep the segment "
+                "times within fewer decades of each other, neighbours closer",
+                kNames[S], last + 1, p.duration(), error, kWaypointTolerance);
+  return std::string(text);
+}
 
 /// Unknowns: the derivatives of orders 1..s−1 at every waypoint, m = s−1 per waypoint, one column per
 /// axis (the three axes share one matrix). Segment i couples only waypoints i and i+1, so the normal
@@ -204,6 +247,17 @@ class MinimumDerivativeSystem {
       }
     }
     return PiecewisePolynomial(T_, kCount, std::move(coefficients));
+  }
+
+  /// `trajectory()` for results that leave the library: throws InvalidInput unless it meets README
+  /// Accuracy's waypoint tolerance (see accuracy_problem). Kept out of `solve`, which time
+  /// allocation calls ~50 times per generation; results that leave the library go through it.
+  [[nodiscard]] PiecewisePolynomial checked_trajectory() const {
+    PiecewisePolynomial p = trajectory();
+    if (const std::string problem = accuracy_problem<S>(p, origin_);
+        !problem.empty())
+      throw InvalidInput(problem);
+    return p;
   }
 
  private:
