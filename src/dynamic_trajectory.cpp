@@ -508,7 +508,11 @@ void DynamicTrajectory::run_job(Job& job) const {
   // 1. the limits less the margin (room for later regenerations and modifiers);
   // 2. the full limits, raised to a swapping state's own level if modifiers pushed it above them
   //    (a state cannot be undone at once; the regeneration never goes beyond it);
-  // 3. the old reference's timing, kept if its exact maxima stay within what modifiers may reach
+  // 3. the old reference's timing, each segment stretched just enough to meet those limits (exact
+  //    maxima; no optimiser): from a moving state the optimiser trades time for smoothness and may
+  //    answer with a detour of seconds, while a waypoint moved a second ahead usually needs only
+  //    its own segment a little longer;
+  // 4. the old reference's timing, kept if its exact maxima stay within what modifiers may reach
   //    (modifier_limit_factor·limits): inside a modifier's window the old F was no better.
   TimeAllocationOptions full = job.allocation;
   constexpr double kAbove = 1.0 + 1e-6;
@@ -546,7 +550,14 @@ void DynamicTrajectory::run_job(Job& job) const {
     job.result.reset();
     return false;
   };
-  if (!(options_.limit_margin > 0.0 && attempt(aimed)) && !attempt(full) && !job.previous_times.empty()) {
+  TimeAllocationOptions repaired = full;
+  repaired.max_evaluations = 0;
+  repaired.initial_segment_times = job.previous_times.empty() ? job.allocation.initial_segment_times
+                                                               : job.previous_times;
+  const bool have_warm_start = std::any_of(repaired.initial_segment_times.begin(),
+                                           repaired.initial_segment_times.end(), [](double T) { return T > 0.0; });
+  if (!(options_.limit_margin > 0.0 && attempt(aimed)) && !attempt(full) &&
+      !(have_warm_start && attempt(repaired)) && !job.previous_times.empty()) {
     TimeAllocationOptions previous = full;
     previous.fixed_segment_times = job.previous_times;
     const double factor = std::max(1.0, options_.modifier_limit_factor);
@@ -851,6 +862,7 @@ ModificationResult DynamicTrajectory::add_bumps(Plan& plan, WaypointId id, doubl
     corrections.push_back(w.id == id ? correction : Eigen::Vector3d::Zero());
   }
   LimitedBumps limited;
+  bool rescue = false;              // a scaled move the regeneration completes
   BumpModifierSet bumps = c.bumps;  // copy first: add may throw, state intact
   try {
     if (correction.isZero(0.0)) {  // already there: nothing to add
@@ -873,6 +885,24 @@ ModificationResult DynamicTrajectory::add_bumps(Plan& plan, WaypointId id, doubl
     if (policy.limits.jerk) *policy.limits.jerk *= 1.0 + options_.limit_margin;
     const double start = from - origin;
     limited = limit_aware_bumps(*c.base, existing, times, corrections, start, 0.0, policy);
+    // The waypoint beyond the stitching window: a regeneration (within the limits by construction)
+    // can still deliver what the bump may not.
+    const bool rescuable = options_.bump_rescue && options_.policy == ModificationPolicy::full &&
+                           t_w - now > options_.alpha * estimator_.estimate(regeneration_size());
+    if (limited.outcome == LimitOutcome::rejected && rescuable) {
+      commit_target();
+      ++stats_.bump_rescues;
+      ModificationResult r = make_result(ModificationOutcome::regenerate, now);
+      r.waypoint_time = t_w;
+      r.limit_action = LimitOutcome::rejected;
+      request_regeneration(now);
+      r.request = requests_;
+      return r;
+    }
+    if (limited.outcome == LimitOutcome::scaled && rescuable) {
+      ++stats_.bump_rescues;
+      rescue = true;
+    }
     if (limited.outcome == LimitOutcome::rejected) {
       ModificationResult r = reject(limited.reason, now);
       r.waypoint_time = t_w;
@@ -895,6 +925,10 @@ ModificationResult DynamicTrajectory::add_bumps(Plan& plan, WaypointId id, doubl
   ModificationResult r = modifier_added(plan, t_w, now);
   r.limit_action = limited.outcome;
   r.residual_miss = limited.residual_miss;
+  if (rescue) {
+    request_regeneration(now);
+    r.request = requests_;
+  }
   return r;
 }
 

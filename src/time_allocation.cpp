@@ -174,7 +174,10 @@ class Allocator {
     if (!options_.initial_segment_times.empty() && !have_feasible && !free_.empty()) {
       TimeAllocationResult scratch;
       if (enforce_limits(scratch)) warm = WarmCandidate{T_, scratch.time_scale, system_.cost(), free_duration()};
-      T_ = guess;
+      // Start the optimiser from the repaired warm start: from a warm start far above the limits
+      // (a waypoint moved a second ahead) the penalty's first steps overshoot, and the budget ends
+      // in a detour of seconds; from the repaired one only the J/T trade-off is left to optimise.
+      if (!warm) T_ = guess;
     }
     if (free_.empty()) {
       result.status = AllocationStatus::converged;
@@ -516,7 +519,7 @@ class Allocator {
     const double start_duration = free_duration();
     std::vector<double> closest = T_;
     double closest_worst = std::numeric_limits<double>::infinity();
-    for (int iteration = 0; iteration < 20; ++iteration) {
+    for (int iteration = 0; iteration < 15; ++iteration) {
       double worst = std::numeric_limits<double>::infinity();
       try {
         system_.solve(T_);
@@ -533,12 +536,7 @@ class Allocator {
         result.time_scale *= free_duration() / start_duration;
         return true;
       }
-      const bool uniform = iteration >= 15;  // the last resort
       for (int i : free_) {
-        if (uniform) {
-          T_[i] *= worst * (1.0 + 1e-9);
-          continue;
-        }
         if (!(ratio[i] > 1.0 + 1e-12)) {
           moved[i] = 0;
           continue;
@@ -553,6 +551,26 @@ class Allocator {
         // the free neighbours within the limits take half the step.
         for (int j : {i - 1, i + 1})
           if (j >= 0 && j < segments && is_free_[j] && !(ratio[j] > 1.0 + 1e-12)) T_[j] *= std::sqrt(step);
+      }
+    }
+    // The last resort: stretch the free segments of the closest times together. With fixed
+    // derivatives a stretch by the worst ratio r removes only part of the excess (measured: 40 %
+    // from a swapping state), so the per-segment steps approach the limits from above without
+    // reaching them; stretches by r, r², r⁴, … (at most fourfold) get past them.
+    if (std::isfinite(closest_worst) && closest_worst > 1.0) {
+      const std::vector<double> base = T_ = closest;
+      for (double stretch = closest_worst * (1.0 + 1e-9); stretch <= 4.0; stretch *= stretch) {
+        for (int i : free_) T_[i] = base[i] * stretch;
+        double worst = std::numeric_limits<double>::infinity();
+        try {
+          system_.solve(T_);
+          worst = free_limit_ratio(system_.trajectory(), options_.limits, is_free_, nullptr);
+        } catch (const InvalidInput&) {  // a degenerate time vector: try the next stretch
+        }
+        if (worst <= 1.0 + 1e-12) {
+          result.time_scale *= free_duration() / start_duration;
+          return true;
+        }
       }
     }
     T_ = closest;

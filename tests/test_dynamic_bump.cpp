@@ -258,6 +258,48 @@ TEST(DynamicBump, BeyondTheLimitsItWidensScalesOrRejectsAndSaysWhich) {
   EXPECT_LE(aw, o.allocation.limits.acceleration * (1.0 + o.limit_margin) * (1.0 + 1e-6));
 }
 
+// Policy full: a late move the bump must scale (or may not make at all) inside the security zone
+// (5 × 0.2 s) but beyond the stitching window (1.5 × 0.2 s) is completed by a regeneration:
+// after the swap the waypoint is hit exactly, within the limits. Without the rescue it stays missed.
+TEST(DynamicBump, AMoveTheLimitsCutIsCompletedByARegenerationWhenThereIsTime) {
+  for (const bool allow_scaling : {true, false}) {
+    for (const bool rescue : {true, false}) {
+      DynamicTrajectoryOptions o = bump_options();
+      o.policy = ModificationPolicy::full;
+      o.bump_limits.allow_scaling = allow_scaling;
+      o.bump_rescue = rescue;
+      DynamicTrajectory traj(start_state(), o);
+      traj.set_waypoints(course());
+      const double t_w = time_of(traj, 2);
+      fly_to(traj, t_w - 0.95);
+      ASSERT_TRUE(traj.in_security_zone() || t_w - traj.now() < traj.security_time());
+      const Vector3d target = target_of(traj, 2) + Vector3d(0, 1.0, 0);
+      const ModificationResult r = traj.modify_waypoint(2, target);
+      SCOPED_TRACE(testing::Message() << "allow_scaling " << allow_scaling << ", rescue " << rescue);
+      ASSERT_EQ(r.limit_action, allow_scaling ? LimitOutcome::scaled : LimitOutcome::rejected) << r.reason;
+      if (!rescue) {
+        EXPECT_EQ(r.request, 0u);
+        EXPECT_EQ(traj.stats().bump_rescues, 0u);
+        if (allow_scaling) EXPECT_GT((traj.preview(t_w).position - target).norm(), 0.1);
+        continue;
+      }
+      EXPECT_EQ(r.outcome, allow_scaling ? ModificationOutcome::modifier : ModificationOutcome::regenerate);
+      EXPECT_GT(r.request, 0u);
+      EXPECT_EQ(traj.stats().bump_rescues, 1u);
+      fly_to(traj, traj.now() + 0.5);  // past the stitching window: the regeneration is live
+      EXPECT_GE(traj.stats().swaps, 1u) << "regenerations " << traj.stats().regenerations << ", failed "
+                                        << traj.stats().failed << ", discarded " << traj.stats().discarded
+                                        << ": " << traj.stats().last_failure;
+      const double t_new = time_of(traj, 2);
+      EXPECT_LE((traj.preview(t_new).position - target).norm(), 1e-9);
+      // Within what the bump may use (a swapping state can carry a bump's 1 + limit_margin).
+      const auto [v, a] = sampled_peaks(traj, traj.now(), t_new + 3.0);
+      EXPECT_LE(v, o.allocation.limits.velocity * (1.0 + o.limit_margin) * (1.0 + 1e-6));
+      EXPECT_LE(a, o.allocation.limits.acceleration * (1.0 + o.limit_margin) * (1.0 + 1e-6));
+    }
+  }
+}
+
 TEST(DynamicBump, BadInputIsRejectedUnchangedAndExpiredBumpsAreRetired) {
   DynamicTrajectory traj(start_state(), bump_options());
   traj.set_waypoints(course());

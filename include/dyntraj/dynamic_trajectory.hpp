@@ -102,6 +102,12 @@ struct DynamicTrajectoryOptions {
   /// them, and aiming at the limits themselves then rejects every move whose window covers that
   /// peak (measured in the race: 323 of 551 moves, 2 gates missed at 20 m/s, 1 s delay).
   BumpLimitOptions bump_limits{.limits = {}, .margin = 0.0};
+  /// Bumps under policy `full`: a move the limit policy had to scale down or reject inside the
+  /// security zone still requests a regeneration when the waypoint lies beyond the stitching
+  /// window (α·T_computation, well inside T_security = C_security·T_computation), so the rest of
+  /// the move arrives within the limits before the waypoint does. The scaled bump stays live until
+  /// the swap; a rejected move's target is kept for the regeneration (outcome regenerate).
+  bool bump_rescue = true;
   /// The base planner; empty = allocate_times. Its results are checked before use (status ok, one
   /// finite segment per gap, passing every waypoint, leaving the fixed start state exactly).
   BaseGenerator generator;
@@ -147,6 +153,7 @@ struct DynamicTrajectoryStats {
   std::uint64_t rejected = 0;              ///< modifications rejected
   std::uint64_t modifiers_widened = 0;     ///< bump modifications whose window was widened
   std::uint64_t modifiers_scaled = 0;      ///< bump modifications scaled down (waypoint missed)
+  std::uint64_t bump_rescues = 0;          ///< scaled or rejected bump moves handed to a regeneration
   std::string last_failure;                ///< why the latest failed computation failed
 };
 
