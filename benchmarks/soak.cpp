@@ -23,6 +23,8 @@
 #include <cstring>
 #include <numbers>
 #include <string>
+#include <map>
+#include <string>
 #include <vector>
 
 #include "dyntraj/dynamic_trajectory.hpp"
@@ -66,6 +68,16 @@ double percentile(std::vector<float>& sorted, double q) {
   if (sorted.empty()) return 0.0;
   return sorted[std::min(sorted.size() - 1,
                          static_cast<std::size_t>(q * static_cast<double>(sorted.size())))];
+}
+
+/// A failure message with its numbers replaced by '#', so failures group by reason.
+std::string failure_class(const std::string& message) {
+  std::string out;
+  for (char c : message) {
+    const bool digit = (c >= '0' && c <= '9') || c == '.' || c == 'e' || c == '-';
+    if (!(digit && !out.empty() && out.back() == '#')) out += (c >= '0' && c <= '9') ? '#' : c;
+  }
+  return out;
 }
 
 struct Block {
@@ -132,6 +144,8 @@ int main(int argc, char** argv) {
   std::size_t passed_total = 0, passed_before = 0;
   bool finite = true;
   std::size_t round_robin = 0;
+  std::uint64_t failed_seen = 0;
+  std::map<std::string, std::size_t> failure_reasons;
   const long ticks = std::lround(duration * 1000.0);
   const long block_ticks = std::lround(kBlock * 1000.0);
   for (long tick = 1; tick <= ticks; ++tick) {
@@ -160,6 +174,12 @@ int main(int argc, char** argv) {
           lap.push_back({next_id, gate_position(gate_of(next_id), t)});
         passed_total += lap.size();
         (void)traj.append_waypoints(lap);
+      }
+      // Why regenerations fail, by reason (numbers stripped): polled here, so a burst between two
+      // polls counts once, under the latest reason.
+      if (const dyntraj::DynamicTrajectoryStats now_stats = traj.stats(); now_stats.failed != failed_seen) {
+        failed_seen = now_stats.failed;
+        ++failure_reasons[failure_class(now_stats.last_failure)];
       }
       block.modifiers = std::max(block.modifiers, traj.live_modifiers().size());
       block.waypoints = std::max(block.waypoints, traj.waypoints().size());
@@ -207,6 +227,8 @@ int main(int argc, char** argv) {
       static_cast<unsigned long long>(stats.failed),
       stats.last_failure.empty() ? "none" : stats.last_failure.c_str(),
       static_cast<unsigned long long>(stats.rejected));
+
+  for (const auto& [reason, count] : failure_reasons) std::printf("  failed (polled) %zu× %s\n", count, reason.c_str());
 
   // Growth: compare the last block with the second (the first includes start-up and first laps).
   bool ok = finite;

@@ -512,8 +512,9 @@ void DynamicTrajectory::run_job(Job& job) const {
   //    maxima; no optimiser): from a moving state the optimiser trades time for smoothness and may
   //    answer with a detour of seconds, while a waypoint moved a second ahead usually needs only
   //    its own segment a little longer;
-  // 4. the old reference's timing, kept if its exact maxima stay within what modifiers may reach
-  //    (modifier_limit_factor·limits): inside a modifier's window the old F was no better.
+  // 4. the same repair against what modifiers of this kind may reach (Gaussians:
+  //    modifier_limit_factor·limits; bumps: (1 + limit_margin)·limits): inside a modifier's window
+  //    the old F was no better. With an infinite factor, the old timing as it is.
   TimeAllocationOptions full = job.allocation;
   constexpr double kAbove = 1.0 + 1e-6;
   for (std::size_t i = 0; i < job.swap_count; ++i) {
@@ -556,19 +557,25 @@ void DynamicTrajectory::run_job(Job& job) const {
                                                                : job.previous_times;
   const bool have_warm_start = std::any_of(repaired.initial_segment_times.begin(),
                                            repaired.initial_segment_times.end(), [](double T) { return T > 0.0; });
-  if (!(options_.limit_margin > 0.0 && attempt(aimed)) && !attempt(full) &&
-      !(have_warm_start && attempt(repaired)) && !job.previous_times.empty()) {
-    TimeAllocationOptions previous = full;
-    previous.fixed_segment_times = job.previous_times;
-    const double factor = std::max(1.0, options_.modifier_limit_factor);
-    const double v_bound = std::max(full.limits.velocity, factor * job.allocation.limits.velocity);
-    const double a_bound = std::max(full.limits.acceleration, factor * job.allocation.limits.acceleration);
-    if (attempt(previous) && !(max_norm(job.result->trajectory, 1).value <= v_bound &&
-                               max_norm(job.result->trajectory, 2).value <= a_bound)) {
-      job.error = "no segment times within the limits from this state (also not the previous ones)";
-      job.result.reset();
+  // Attempt 4's bound: what the modifiers of this kind may put on the reference.
+  const double factor = options_.modifier_kind == ModifierKind::bump ? 1.0 + options_.limit_margin
+                                                                     : std::max(1.0, options_.modifier_limit_factor);
+  const auto bounded_attempt = [&] {
+    if (std::isfinite(factor)) {
+      TimeAllocationOptions bounded = repaired;
+      bounded.limits.velocity = std::max(full.limits.velocity, factor * job.allocation.limits.velocity);
+      bounded.limits.acceleration = std::max(full.limits.acceleration, factor * job.allocation.limits.acceleration);
+      if (bounded.limits.jerk) *bounded.limits.jerk = std::max(*full.limits.jerk, factor * *job.allocation.limits.jerk);
+      return have_warm_start && attempt(bounded);
     }
-  }
+    if (job.previous_times.empty()) return false;
+    TimeAllocationOptions previous = full;  // no bound: the old timing as it is
+    previous.fixed_segment_times = job.previous_times;
+    return attempt(previous);
+  };
+  if (!(options_.limit_margin > 0.0 && attempt(aimed)) && !attempt(full) &&
+      !(have_warm_start && attempt(repaired)) && !bounded_attempt() && job.result)
+    job.result->message += " (also not with the old timing repaired to " + format_number(factor) + "× the limits)";
   const double measured = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   const bool simulated = options_.mode == RegenerationMode::simulated_clock;
   const double base = simulated ? options_.simulated_computation_time.value_or(measured) : measured;
