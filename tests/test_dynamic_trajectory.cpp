@@ -365,6 +365,49 @@ INSTANTIATE_TEST_SUITE_P(Orders, Stitching,
                                   std::to_string(info.param.n_smooth);
                          });
 
+// From a moving state: a waypoint moved sideways by up to 1 m 0.6–1.2 s before it is reached,
+// beyond the security zone. The regeneration may arrive later, but must stay within the limits:
+// 30 of 32 such moves do (measured). The others need a loop of seconds (rejected as a detour) or
+// more than the limits allow, and get the old timing repaired to modifier_limit_factor·limits.
+// Before the allocator started from the warm start repaired to the limits, some of these
+// regenerations failed outright ("no segment times within the limits from this state").
+TEST(DynamicTrajectory, LateMovesBeyondTheSecurityZoneAreRegeneratedWithinTheLimits) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> lead(0.6, 1.2), side(-1.0, 1.0), computation(0.03, 0.1);
+  int within = 0;
+  for (int trial = 0; trial < 32; ++trial) {
+    DynamicTrajectoryOptions o = simulated(computation(rng));
+    DynamicTrajectory traj(start_state(), o);
+    traj.set_waypoints(course());
+    const dyntraj::WaypointId id = 2 + trial % 4;
+    const double t_w = time_of(traj, id);
+    fly_to(traj, t_w - lead(rng));
+    const Vector3d move(0.0, side(rng), 0.3 * side(rng));
+    const Vector3d target = target_of(traj, id) + move;
+    const auto r = traj.modify_waypoint(id, target);
+    SCOPED_TRACE(testing::Message() << "trial " << trial << ": waypoint " << id << " moved by " << move.transpose()
+                                    << " at " << traj.now() << " s, " << t_w - traj.now() << " s ahead");
+    ASSERT_EQ(r.outcome, ModificationOutcome::regenerate) << r.reason;
+    const double now = traj.now();
+    fly_to(traj, now + 0.5);
+    const auto stats = traj.stats();
+    ASSERT_TRUE(traj.swap_time(r.request).has_value())
+        << stats.regenerations << " regenerations, " << stats.failed << " failed: " << stats.last_failure;
+    expect_near(traj.preview(time_of(traj, id)).position, target, 1e-9, "moved waypoint");
+    double v = 0.0, a = 0.0;
+    for (double t = now; t <= now + 15.0; t += 1e-3) {
+      const State s = traj.preview(t);
+      v = std::max(v, s.velocity.norm());
+      a = std::max(a, s.acceleration.norm());
+    }
+    const auto& limits = o.allocation.limits;
+    EXPECT_LE(v, o.modifier_limit_factor * limits.velocity * (1.0 + 1e-6));
+    EXPECT_LE(a, o.modifier_limit_factor * limits.acceleration * (1.0 + 1e-6));
+    within += v <= limits.velocity * (1.0 + 1e-6) && a <= limits.acceleration * (1.0 + 1e-6) ? 1 : 0;
+  }
+  EXPECT_GE(within, 30);
+}
+
 TEST(DynamicTrajectory, SwapHappensAtTheFirstSwappingPointAfterTheComputation) {
   DynamicTrajectoryOptions o = simulated(0.2);
   o.n_smooth = 3;
