@@ -14,6 +14,7 @@
 #include "dyntraj/dyntraj.hpp"
 
 #include "allocation_counter.hpp"
+#include "dynamic_fixtures.hpp"
 
 namespace {
 
@@ -29,6 +30,7 @@ using dyntraj::State;
 using dyntraj::Waypoint;
 using dyntraj::WaypointTime;
 using Eigen::Vector3d;
+using namespace dyntraj::test;  // course, fly_to, time_of, target_of, fingerprint (dynamic_fixtures.hpp)
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
@@ -39,61 +41,6 @@ DynamicTrajectoryOptions simulated(double computation_time = 0.2) {
   o.mode = RegenerationMode::simulated_clock;
   o.simulated_computation_time = computation_time;
   return o;
-}
-
-State start_state() {
-  State s;
-  s.position = Vector3d(0, 0, 1);
-  return s;
-}
-
-std::vector<Waypoint> course() {
-  const double p[][3] = {{5, 0, 1}, {10, 3, 1}, {15, 0, 2}, {20, -3, 1}, {25, 0, 1}, {30, 2, 1.5}};
-  std::vector<Waypoint> w;
-  for (int i = 0; i < 6; ++i) w.push_back({i + 1, Vector3d(p[i][0], p[i][1], p[i][2])});
-  return w;
-}
-
-double time_of(DynamicTrajectory& traj, dyntraj::WaypointId id) {
-  for (const WaypointTime& w : traj.waypoint_times())
-    if (w.id == id) return w.time;
-  ADD_FAILURE() << "waypoint " << id << " has no time";
-  return kNaN;
-}
-
-Vector3d target_of(DynamicTrajectory& traj, dyntraj::WaypointId id) {
-  for (const Waypoint& w : traj.waypoints())
-    if (w.id == id) return w.position;
-  ADD_FAILURE() << "waypoint " << id << " is not active";
-  return Vector3d::Constant(kNaN);
-}
-
-/// Advances the simulated clock in control-loop steps, as a flight would.
-void fly_to(DynamicTrajectory& traj, double t, double dt = 0.01) {
-  for (double now = traj.now(); now < t; now = std::min(t, now + dt)) {
-    traj.set_time(std::min(t, now + dt));
-    (void)traj.evaluate(std::min(t, now + dt));
-  }
-}
-
-/// Everything observable about the reference and its waypoints, bit for bit.
-std::vector<double> fingerprint(DynamicTrajectory& traj) {
-  std::vector<double> f;
-  for (int k = 0; k <= 400; ++k) {
-    const State s = traj.preview(0.05 * k);
-    for (int order = 0; order <= 4; ++order)
-      for (int axis = 0; axis < 3; ++axis) f.push_back(s.derivative(order)[axis]);
-  }
-  for (const Waypoint& w : traj.waypoints()) {
-    f.push_back(static_cast<double>(w.id));
-    for (int axis = 0; axis < 3; ++axis) f.push_back(w.position[axis]);
-  }
-  for (const WaypointTime& w : traj.waypoint_times()) f.push_back(w.time);
-  return f;
-}
-
-bool bitwise_equal(const std::vector<double>& a, const std::vector<double>& b) {
-  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
 }
 
 void expect_near(const Vector3d& a, const Vector3d& b, double tolerance, const char* what) {
