@@ -124,6 +124,9 @@ struct DynamicTrajectory::Job {
   /// The segment times of the reference being replaced, for the same waypoints (empty: unknown).
   /// A feasible fallback when the allocation finds nothing: the old F met the limits on them.
   std::vector<double> previous_times;
+  /// What the last-resort fallback may reach, × limits: what modifiers may have put on the old F
+  /// (Gaussians: modifier_limit_factor, bumps: 1 + limit_margin); 1 + limit_margin without any.
+  double fallback_factor = 1.0;
   std::uint64_t epoch = 0;
   std::uint64_t covers = 0;
   double start_time = 0.0;
@@ -434,6 +437,12 @@ void DynamicTrajectory::start_job(double now) {
     }
   }
   if (options_.warm_start) job->allocation.initial_segment_times = job->previous_times;
+  const Plan* live = live_plan(now);
+  const bool gaussians = !at_window_end->composition.modifiers.empty() ||
+                         (live != nullptr && !live->composition.modifiers.empty());
+  job->fallback_factor = options_.modifier_kind == ModifierKind::gaussian && gaussians
+                             ? std::max(1.0, options_.modifier_limit_factor)
+                             : 1.0 + options_.limit_margin;
   if (!timing_known) job->previous_times.clear();
   job->epoch = epoch_;
   job->covers = requests_;
@@ -512,9 +521,10 @@ void DynamicTrajectory::run_job(Job& job) const {
   //    maxima; no optimiser): from a moving state the optimiser trades time for smoothness and may
   //    answer with a detour of seconds, while a waypoint moved a second ahead usually needs only
   //    its own segment a little longer;
-  // 4. the same repair against what modifiers of this kind may reach (Gaussians:
-  //    modifier_limit_factor·limits; bumps: (1 + limit_margin)·limits): inside a modifier's window
-  //    the old F was no better. With an infinite factor, the old timing as it is.
+  // 4. the old timing as it is, kept if its exact maxima stay within what modifiers may have put
+  //    on the old F (Job::fallback_factor: Gaussians modifier_limit_factor·limits, bumps or no
+  //    modifiers (1 + limit_margin)·limits): inside a modifier's window the old F was no better;
+  //    for bumps, failing that, the old timing repaired to that bound.
   TimeAllocationOptions full = job.allocation;
   constexpr double kAbove = 1.0 + 1e-6;
   for (std::size_t i = 0; i < job.swap_count; ++i) {
@@ -558,24 +568,37 @@ void DynamicTrajectory::run_job(Job& job) const {
   const bool have_warm_start = std::any_of(repaired.initial_segment_times.begin(),
                                            repaired.initial_segment_times.end(), [](double T) { return T > 0.0; });
   // Attempt 4's bound: what the modifiers of this kind may put on the reference.
-  const double factor = options_.modifier_kind == ModifierKind::bump ? 1.0 + options_.limit_margin
-                                                                     : std::max(1.0, options_.modifier_limit_factor);
+  const bool bumps = options_.modifier_kind == ModifierKind::bump;
+  const double factor = job.fallback_factor;
   const auto bounded_attempt = [&] {
-    if (std::isfinite(factor)) {
-      TimeAllocationOptions bounded = repaired;
-      bounded.limits.velocity = std::max(full.limits.velocity, factor * job.allocation.limits.velocity);
-      bounded.limits.acceleration = std::max(full.limits.acceleration, factor * job.allocation.limits.acceleration);
-      if (bounded.limits.jerk) *bounded.limits.jerk = std::max(*full.limits.jerk, factor * *job.allocation.limits.jerk);
-      return have_warm_start && attempt(bounded);
+    if (!job.previous_times.empty()) {  // 4a. the old timing as it is, if within the bound
+      TimeAllocationOptions previous = full;
+      previous.fixed_segment_times = job.previous_times;
+      if (attempt(previous)) {
+        const double v = max_norm(job.result->trajectory, 1).value, a = max_norm(job.result->trajectory, 2).value;
+        if (!std::isfinite(factor) || (v <= factor * job.allocation.limits.velocity * kAbove &&
+                                       a <= factor * job.allocation.limits.acceleration * kAbove))
+          return true;
+        job.error = "the old timing reaches " + format_number(v) + " m/s, " + format_number(a) + " m/s^2";
+        job.result.reset();
+      }
     }
-    if (job.previous_times.empty()) return false;
-    TimeAllocationOptions previous = full;  // no bound: the old timing as it is
-    previous.fixed_segment_times = job.previous_times;
-    return attempt(previous);
+    // 4b. bumps only: the old timing (or the guess) repaired to the bound. The repair may speed
+    // segments up to the bound, so it is only used where the bound is the limits plus the margin;
+    // for Gaussians (2× the limits) that would be a reference no vehicle built for the limits flies.
+    if (!bumps || !have_warm_start) return false;
+    TimeAllocationOptions bounded = repaired;
+    bounded.limits.velocity = std::max(full.limits.velocity, factor * job.allocation.limits.velocity);
+    bounded.limits.acceleration = std::max(full.limits.acceleration, factor * job.allocation.limits.acceleration);
+    if (bounded.limits.jerk) *bounded.limits.jerk = std::max(*full.limits.jerk, factor * *job.allocation.limits.jerk);
+    return attempt(bounded);
   };
   if (!(options_.limit_margin > 0.0 && attempt(aimed)) && !attempt(full) &&
-      !(have_warm_start && attempt(repaired)) && !bounded_attempt() && job.result)
-    job.result->message += " (also not with the old timing repaired to " + format_number(factor) + "× the limits)";
+      !(have_warm_start && attempt(repaired)) && !bounded_attempt()) {
+    std::string& why = job.result ? job.result->message : job.error;
+    why = "no segment times within the limits from this state, nor the old timing within " + format_number(factor) +
+          "× them (last attempt: " + why + ")";
+  }
   const double measured = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   const bool simulated = options_.mode == RegenerationMode::simulated_clock;
   const double base = simulated ? options_.simulated_computation_time.value_or(measured) : measured;

@@ -5,10 +5,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
 #include <random>
+#include <span>
 #include <vector>
 
 #include "dyntraj/dyntraj.hpp"
@@ -314,14 +316,14 @@ INSTANTIATE_TEST_SUITE_P(Orders, Stitching,
 
 // From a moving state: a waypoint moved sideways by up to 1 m 0.6–1.2 s before it is reached,
 // beyond the security zone. The regeneration may arrive later, but must stay within the limits:
-// 30 of 32 such moves do (measured). The others need a loop of seconds (rejected as a detour) or
-// more than the limits allow, and get the old timing repaired to modifier_limit_factor·limits.
-// Before the allocator started from the warm start repaired to the limits, some of these
-// regenerations failed outright ("no segment times within the limits from this state").
+// 30 of 32 such moves are flown so (measured). The other two would need more than the limits
+// allow from that state; their regeneration fails and the old reference, within the limits, stays
+// live (the target is kept for the next one). Before the allocator started from the warm start
+// repaired to the limits, regenerations like these failed or flew the old timing at up to 2× them.
 TEST(DynamicTrajectory, LateMovesBeyondTheSecurityZoneAreRegeneratedWithinTheLimits) {
   std::mt19937 rng(11);
   std::uniform_real_distribution<double> lead(0.6, 1.2), side(-1.0, 1.0), computation(0.03, 0.1);
-  int within = 0;
+  int flown = 0;
   for (int trial = 0; trial < 32; ++trial) {
     DynamicTrajectoryOptions o = simulated(computation(rng));
     DynamicTrajectory traj(start_state(), o);
@@ -337,22 +339,80 @@ TEST(DynamicTrajectory, LateMovesBeyondTheSecurityZoneAreRegeneratedWithinTheLim
     ASSERT_EQ(r.outcome, ModificationOutcome::regenerate) << r.reason;
     const double now = traj.now();
     fly_to(traj, now + 0.5);
-    const auto stats = traj.stats();
-    ASSERT_TRUE(traj.swap_time(r.request).has_value())
-        << stats.regenerations << " regenerations, " << stats.failed << " failed: " << stats.last_failure;
-    expect_near(traj.preview(time_of(traj, id)).position, target, 1e-9, "moved waypoint");
+    const bool swapped = traj.swap_time(r.request).has_value();
+    if (swapped) {
+      expect_near(traj.preview(time_of(traj, id)).position, target, 1e-9, "moved waypoint");
+      ++flown;
+    } else {
+      EXPECT_EQ(traj.stats().failed, 1u);
+      EXPECT_EQ(target_of(traj, id), target) << "the target is kept for the next regeneration";
+    }
     double v = 0.0, a = 0.0;
     for (double t = now; t <= now + 15.0; t += 1e-3) {
       const State s = traj.preview(t);
       v = std::max(v, s.velocity.norm());
       a = std::max(a, s.acceleration.norm());
     }
-    const auto& limits = o.allocation.limits;
-    EXPECT_LE(v, o.modifier_limit_factor * limits.velocity * (1.0 + 1e-6));
-    EXPECT_LE(a, o.modifier_limit_factor * limits.acceleration * (1.0 + 1e-6));
-    within += v <= limits.velocity * (1.0 + 1e-6) && a <= limits.acceleration * (1.0 + 1e-6) ? 1 : 0;
+    EXPECT_LE(v, o.allocation.limits.velocity * (1.0 + 1e-6)) << (swapped ? "flown" : "old reference");
+    EXPECT_LE(a, o.allocation.limits.acceleration * (1.0 + 1e-6)) << (swapped ? "flown" : "old reference");
   }
-  EXPECT_GE(within, 30);
+  EXPECT_GE(flown, 30);
+}
+
+// The last resort of a regeneration, the old timing as it is, may exceed the limits only as far
+// as modifiers may have pushed the old F: modifier_limit_factor (2×) with a live Gaussian, the
+// margin (1.05×) without any. Every other attempt is made to fail (a plugged-in planner), and a
+// waypoint 2.5 s ahead is moved 4 m sideways: its old timing then needs 1.26× the limits.
+// Before, a regen-only race flew such a fallback at 1.9× a_max without any modifier and the
+// vehicle lost the reference (race sweep, gate speed 0.5, 15 m/s, 1 s delay, seed 2).
+TEST(DynamicTrajectory, TheOldTimingFallbackIsBoundedByWhatModifiersMayHaveDone) {
+  double flown_peak_ratio = 0.0;  // of the fallback with a modifier live
+  for (const bool with_modifier : {true, false}) {
+    SCOPED_TRACE(with_modifier ? "with a live Gaussian modifier" : "without modifiers");
+    DynamicTrajectoryOptions o = simulated(0.3);
+    bool armed = false;
+    o.generator = [&armed](std::span<const Waypoint> w, const dyntraj::TimeAllocationOptions& a) {
+      const bool old_timing = !a.fixed_segment_times.empty() &&
+                              std::all_of(a.fixed_segment_times.begin(), a.fixed_segment_times.end(),
+                                          [](double T) { return T > 0.0; });
+      if (armed && !old_timing) {
+        dyntraj::TimeAllocationResult r;
+        r.status = dyntraj::AllocationStatus::infeasible;
+        r.message = "infeasible (injected)";
+        return r;
+      }
+      return dyntraj::allocate_times(w, a);
+    };
+    DynamicTrajectory traj(start_state(), o);
+    traj.set_waypoints(course());
+    fly_to(traj, time_of(traj, 3) - 1.2);
+    if (with_modifier) {  // waypoint 3, inside the security zone (1.5 s): a Gaussian
+      const auto r = traj.modify_waypoint(3, target_of(traj, 3) + Vector3d(0, 0.05, 0));
+      ASSERT_EQ(r.outcome, ModificationOutcome::modifier) << r.reason;
+    }
+    armed = true;
+    const double now = traj.now();
+    const auto r = traj.modify_waypoint(5, target_of(traj, 5) + Vector3d(0, 4.0, 0));
+    ASSERT_EQ(r.outcome, ModificationOutcome::regenerate) << r.reason;
+    fly_to(traj, now + 1.0);
+    double v = 0.0, a = 0.0;
+    for (double t = now; t <= now + 12.0; t += 1e-3) {
+      const State s = traj.preview(t);
+      v = std::max(v, s.velocity.norm());
+      a = std::max(a, s.acceleration.norm());
+    }
+    const double ratio = std::max(v / o.allocation.limits.velocity, a / o.allocation.limits.acceleration);
+    if (with_modifier) {
+      ASSERT_TRUE(traj.swap_time(r.request).has_value()) << traj.stats().last_failure;
+      flown_peak_ratio = ratio;
+      EXPECT_LE(ratio, o.modifier_limit_factor * (1.0 + 1e-6));
+    } else {
+      EXPECT_FALSE(traj.swap_time(r.request).has_value());
+      EXPECT_EQ(traj.stats().failed, 1u);
+      EXPECT_LE(ratio, 1.0 + 1e-6);  // the old reference, within the limits, stays live
+    }
+  }
+  EXPECT_GT(flown_peak_ratio, 1.0 + DynamicTrajectoryOptions{}.limit_margin) << "the case does not test the bound";
 }
 
 TEST(DynamicTrajectory, SwapHappensAtTheFirstSwappingPointAfterTheComputation) {

@@ -28,14 +28,17 @@ struct TimeAllocationOptions {
   /// maxima are the caller's responsibility and never make the result infeasible (they are still
   /// part of max_speed … max_jerk; free_max_speed … free_max_jerk leave them out).
   std::vector<double> fixed_segment_times;
-  /// Warm start. Per segment: a value > 0 is where the optimiser starts T_i (used as given, not
-  /// scaled), 0 takes the built-in estimate for that segment; ignored for fixed segments. Empty: the
-  /// built-in guess. A regeneration passes the timing of the trajectory it replaces, so a small move
-  /// of a waypoint changes the times a little instead of re-deriving them from scratch.
+  /// Warm start. Per segment: a value > 0 replaces the built-in estimate of T_i (not scaled), 0
+  /// keeps the estimate for that segment; ignored for fixed segments. Empty: the built-in guess.
+  /// The optimiser starts from the warm start repaired to the limits (each segment over a limit
+  /// stretched by its exact maxima) when that repair succeeds, else from the warm start as given.
+  /// A regeneration passes the timing of the trajectory it replaces, so a small move of a waypoint
+  /// changes the times a little instead of re-deriving them from scratch.
   std::vector<double> initial_segment_times;
   /// Objective evaluations allowed to the optimiser (each O(n)). 40 keeps 26 waypoints well under a
   /// millisecond; the duration then lies ~6 % (worst ~17 %) above the converged optimum on the
-  /// benchmark circuits (README). A hard cap over all passes; 0 returns the limit-scaled guess.
+  /// benchmark circuits (README). A hard cap over all passes; 0 returns the guess (with a warm start:
+  /// the warm start) repaired to the limits.
   int max_evaluations = 40;
   double max_wall_time = 0.0;  ///< [s] time budget of the optimiser over the whole call, 0 = none
 };
