@@ -124,8 +124,9 @@ struct DynamicTrajectory::Job {
   /// The segment times of the reference being replaced, for the same waypoints (empty: unknown).
   /// A feasible fallback when the allocation finds nothing: the old F met the limits on them.
   std::vector<double> previous_times;
-  /// What the last-resort fallback may reach, × limits: what modifiers may have put on the old F
-  /// (Gaussians: modifier_limit_factor, bumps: 1 + limit_margin); 1 + limit_margin without any.
+  /// How far above the limits (×) the last-resort fallback may go: as far as modifiers may have
+  /// pushed the old F, i.e. modifier_limit_factor while Gaussians are live, else 1 + limit_margin
+  /// (bumps never go beyond it).
   double fallback_factor = 1.0;
   std::uint64_t epoch = 0;
   std::uint64_t covers = 0;
@@ -567,18 +568,18 @@ void DynamicTrajectory::run_job(Job& job) const {
                                                                : job.previous_times;
   const bool have_warm_start = std::any_of(repaired.initial_segment_times.begin(),
                                            repaired.initial_segment_times.end(), [](double T) { return T > 0.0; });
-  // Attempt 4's bound: what the modifiers of this kind may put on the reference.
+  // Attempt 4's bound, never below a swapping state's own level (`full`).
   const bool bumps = options_.modifier_kind == ModifierKind::bump;
   const double factor = job.fallback_factor;
+  const double v_bound = std::max(full.limits.velocity, factor * job.allocation.limits.velocity);
+  const double a_bound = std::max(full.limits.acceleration, factor * job.allocation.limits.acceleration);
   const auto bounded_attempt = [&] {
     if (!job.previous_times.empty()) {  // 4a. the old timing as it is, if within the bound
       TimeAllocationOptions previous = full;
       previous.fixed_segment_times = job.previous_times;
       if (attempt(previous)) {
         const double v = max_norm(job.result->trajectory, 1).value, a = max_norm(job.result->trajectory, 2).value;
-        if (!std::isfinite(factor) || (v <= factor * job.allocation.limits.velocity * kAbove &&
-                                       a <= factor * job.allocation.limits.acceleration * kAbove))
-          return true;
+        if (v <= v_bound * kAbove && a <= a_bound * kAbove) return true;  // an infinite factor: any finite
         job.error = "the old timing reaches " + format_number(v) + " m/s, " + format_number(a) + " m/s^2";
         job.result.reset();
       }
@@ -588,8 +589,8 @@ void DynamicTrajectory::run_job(Job& job) const {
     // for Gaussians (2× the limits) that would be a reference no vehicle built for the limits flies.
     if (!bumps || !have_warm_start) return false;
     TimeAllocationOptions bounded = repaired;
-    bounded.limits.velocity = std::max(full.limits.velocity, factor * job.allocation.limits.velocity);
-    bounded.limits.acceleration = std::max(full.limits.acceleration, factor * job.allocation.limits.acceleration);
+    bounded.limits.velocity = v_bound;
+    bounded.limits.acceleration = a_bound;
     if (bounded.limits.jerk) *bounded.limits.jerk = std::max(*full.limits.jerk, factor * *job.allocation.limits.jerk);
     return attempt(bounded);
   };
