@@ -520,12 +520,7 @@ class Allocator {
     std::vector<double> closest = T_;
     double closest_worst = std::numeric_limits<double>::infinity();
     for (int iteration = 0; iteration < 15; ++iteration) {
-      double worst = std::numeric_limits<double>::infinity();
-      try {
-        system_.solve(T_);
-        worst = free_limit_ratio(system_.trajectory(), options_.limits, is_free_, &ratio);
-      } catch (const InvalidInput&) {  // a degenerate time vector: treat as a failed step
-      }
+      const double worst = solved_limit_ratio(&ratio);
       if (!std::isfinite(worst)) break;
       if (worst < closest_worst) {
         closest_worst = worst;
@@ -561,13 +556,7 @@ class Allocator {
       const std::vector<double> base = T_ = closest;
       for (double stretch = closest_worst * (1.0 + 1e-9); stretch <= 4.0; stretch *= stretch) {
         for (int i : free_) T_[i] = base[i] * stretch;
-        double worst = std::numeric_limits<double>::infinity();
-        try {
-          system_.solve(T_);
-          worst = free_limit_ratio(system_.trajectory(), options_.limits, is_free_, nullptr);
-        } catch (const InvalidInput&) {  // a degenerate time vector: try the next stretch
-        }
-        if (worst <= 1.0 + 1e-12) {
+        if (solved_limit_ratio(nullptr) <= 1.0 + 1e-12) {
           result.time_scale *= free_duration() / start_duration;
           return true;
         }
@@ -578,17 +567,24 @@ class Allocator {
     return false;
   }
 
+  /// Solves at T_ and returns free_limit_ratio of the result (per segment into `per_segment` if
+  /// given); +inf for a degenerate time vector, which callers treat as a failed step.
+  double solved_limit_ratio(std::vector<double>* per_segment) {
+    try {
+      system_.solve(T_);
+      return free_limit_ratio(system_.trajectory(), options_.limits, is_free_, per_segment);
+    } catch (const InvalidInput&) {
+      return std::numeric_limits<double>::infinity();
+    }
+  }
+
   /// Times within the limits with room to spare (the penalty aims inside them): one uniform
   /// compression of the free segments by the worst ratio, kept if the exact maxima still hold.
   void compress(double worst) {
     const std::vector<double> kept = T_;
     for (int i : free_) T_[i] *= worst * (1.0 + 1e-9);
-    try {
-      system_.solve(T_);
-      if (free_limit_ratio(system_.trajectory(), options_.limits, is_free_, nullptr) <= 1.0 + 1e-12) return;
-    } catch (const InvalidInput&) {  // keep the times that worked
-    }
-    T_ = kept;
+    if (solved_limit_ratio(nullptr) <= 1.0 + 1e-12) return;
+    T_ = kept;  // keep the times that worked
     system_.solve(T_);
   }
 
