@@ -21,9 +21,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <numbers>
-#include <string>
 #include <map>
+#include <numbers>
 #include <string>
 #include <vector>
 
