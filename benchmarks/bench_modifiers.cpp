@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <random>
+#include <span>
 #include <vector>
 
 #include "dyntraj/bump_limits.hpp"
@@ -106,6 +107,30 @@ void BM_CreateAndEvaluateModifiers(benchmark::State& state) {
   state.counters["candidates"] = candidates(modifiers, kEvaluationTime);
 }
 BENCHMARK(BM_CreateAndEvaluateModifiers)->Arg(1)->Arg(8)->Arg(64)->Arg(512)->Unit(benchmark::kNanosecond);
+
+/// As BM_CreateAndEvaluateModifiers, but the N modifiers are added in one call (ModifierSet::add
+/// of a span: one validation pass, one append, one sort), the set a flight stack builds when it
+/// receives several modifications at once.
+void BM_CreateBatchAndEvaluateModifiers(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const dyntraj::PiecewisePolynomial base = snap_trajectory();
+  const std::vector<GaussianModifier> modifiers = prepared_modifiers(n);
+  ModifierSet set;
+  set.reserve(modifiers.size());
+  volatile double evaluation_time = kEvaluationTime;  // see BM_CreateAndEvaluateModifiers
+  for (auto _ : state) {
+    const double t = evaluation_time;
+    set.clear();
+    set.add(std::span<const GaussianModifier>(modifiers));
+    dyntraj::State reference = base.evaluate(t);
+    const dyntraj::State sum = set.evaluate(t);
+    for (int k = 0; k < 5; ++k) reference.derivative(k) += sum.derivative(k);
+    benchmark::DoNotOptimize(reference);
+    benchmark::ClobberMemory();
+  }
+  state.counters["candidates"] = candidates(modifiers, kEvaluationTime);
+}
+BENCHMARK(BM_CreateBatchAndEvaluateModifiers)->Arg(1)->Arg(8)->Arg(64)->Arg(512)->Unit(benchmark::kNanosecond);
 
 /// Timed per iteration: F(t) = P(t) + Σ LGM(t) up to snap at one t; the set is built before the loop.
 void BM_EvaluateModifiers(benchmark::State& state) {
@@ -226,6 +251,28 @@ void BM_CreateAndEvaluateBumpModifiers(benchmark::State& state) {
   state.counters["candidates"] = bump_candidates(modifiers, kEvaluationTime);
 }
 BENCHMARK(BM_CreateAndEvaluateBumpModifiers)->Arg(1)->Arg(8)->Arg(64)->Arg(512)->Unit(benchmark::kNanosecond);
+
+/// As BM_CreateBatchAndEvaluateModifiers, with bumps.
+void BM_CreateBatchAndEvaluateBumpModifiers(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const dyntraj::PiecewisePolynomial base = snap_trajectory();
+  const std::vector<BumpModifier> modifiers = prepared_bumps(n);
+  BumpModifierSet set;
+  set.reserve(modifiers.size());
+  volatile double evaluation_time = kEvaluationTime;  // see BM_CreateAndEvaluateModifiers
+  for (auto _ : state) {
+    const double t = evaluation_time;
+    set.clear();
+    set.add(std::span<const BumpModifier>(modifiers));
+    dyntraj::State reference = base.evaluate(t);
+    const dyntraj::State sum = set.evaluate(t);
+    for (int k = 0; k < 5; ++k) reference.derivative(k) += sum.derivative(k);
+    benchmark::DoNotOptimize(reference);
+    benchmark::ClobberMemory();
+  }
+  state.counters["candidates"] = bump_candidates(modifiers, kEvaluationTime);
+}
+BENCHMARK(BM_CreateBatchAndEvaluateBumpModifiers)->Arg(1)->Arg(8)->Arg(64)->Arg(512)->Unit(benchmark::kNanosecond);
 
 /// As BM_EvaluateModifiers, with bumps.
 void BM_EvaluateBumpModifiers(benchmark::State& state) {

@@ -327,6 +327,107 @@ TEST(BumpModifierSet, EqualsTheStableSortAndItsWindowedSumExactly) {
   }
 }
 
+// add(span) is the one-by-one adds in one call, bit for bit, also into a non-empty set.
+TEST(BumpModifierSet, BatchAddEqualsAddingOneByOne) {
+  std::mt19937 rng(212);
+  std::vector<BumpModifier> held, batch;
+  for (int i = 0; i < 100; ++i) held.push_back(random_bump(rng, 1e-2, 1.0));
+  for (int i = 0; i < 300; ++i) {
+    BumpModifier b = random_bump(rng, 1e-2, 1.0);
+    if (i % 4 == 3) b.start = (i % 8 == 3 ? held[rng() % held.size()] : batch[rng() % batch.size()]).start;
+    if (!(b.start < b.mu)) b.start = b.mu - 0.5;
+    batch.push_back(b);
+  }
+  for (const bool start_empty : {true, false}) {
+    BumpModifierSet one_by_one, batched;
+    if (!start_empty)
+      for (const BumpModifier& b : held) {
+        one_by_one.add(b);
+        batched.add(b);
+      }
+    for (const BumpModifier& b : batch) one_by_one.add(b);
+    batched.add(std::span<const BumpModifier>(batch));
+    const std::vector<BumpModifier> a = batched.modifiers(), b = one_by_one.modifiers();
+    ASSERT_EQ(a.size(), b.size());
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      EXPECT_EQ(a[i].amplitude, b[i].amplitude) << "index " << i;
+      EXPECT_EQ(a[i].mu, b[i].mu) << "index " << i;
+      EXPECT_EQ(a[i].start, b[i].start) << "index " << i;
+      EXPECT_EQ(a[i].end, b[i].end) << "index " << i;
+    }
+    std::uniform_real_distribution<double> time(-5.0, 35.0);
+    for (int sample = 0; sample < 300; ++sample) {
+      const double t = time(rng);
+      const State x = batched.evaluate(t), y = one_by_one.evaluate(t);
+      for (int k = 0; k < 5; ++k) EXPECT_EQ(x.derivative(k), y.derivative(k)) << "order " << k << " t " << t;
+    }
+  }
+}
+
+TEST(BumpModifierSet, BatchAddNamesTheIndexAndFieldAndLeavesSetUnchanged) {
+  BumpModifierSet set;
+  set.add(BumpModifier{Vector3d(1.0, 0.0, 0.0), 1.0, 0.0, 2.0});
+  std::vector<BumpModifier> batch(5, BumpModifier{Vector3d(0.5, 0.0, 0.0), 3.0, 2.5, 4.0});
+  batch[2].end = 3.0;  // end == mu
+  try {
+    set.add(std::span<const BumpModifier>(batch));
+    ADD_FAILURE() << "no throw";
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("modifiers[2].end must be > mu"), std::string::npos) << e.what();
+  }
+  ASSERT_EQ(set.size(), 1u);
+  EXPECT_EQ(set.modifiers()[0].amplitude, Vector3d(1.0, 0.0, 0.0));
+  BumpModifierSet reserved;
+  reserved.reserve(4);
+  batch[2].end = 4.0;
+  const long before = g_allocations.load();
+  reserved.add(std::span<const BumpModifier>(batch).first(4));
+  EXPECT_EQ(g_allocations.load(), before);
+  EXPECT_EQ(reserved.size(), 4u);
+}
+
+// add() first tries a division-free test that must never accept what the full test rejects: near
+// its edges (narrow side about 1e-20, |A| about 1e100·w⁴ or 1e100, µ next to start or end) add
+// accepts exactly what detail::check_bump_fields accepts.
+TEST(BumpModifierSet, QuickValidationAcceptsExactlyWhatTheFullCheckAccepts) {
+  std::mt19937 rng(213);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  std::uniform_real_distribution<double> wobble(-1e-11, 1e-11);
+  int accepted = 0, rejected = 0;
+  for (int trial = 0; trial < 20000; ++trial) {
+    const int kind = trial % 3;
+    const double narrow = kind == 0 ? 1e-20 * std::exp(4.0 * (unit(rng) - 0.5))
+                          : kind == 1 ? std::exp(-40.0 * unit(rng))
+                                      : std::exp(40.0 * unit(rng));
+    BumpModifier m;
+    m.mu = 5.0 * unit(rng);
+    m.start = m.mu - (trial % 2 == 0 ? narrow : 2.0 * narrow + 1.0);
+    m.end = m.mu + (trial % 2 == 0 ? 3.0 * narrow + 1.0 : narrow);
+    const double w = std::min(m.width_before(), m.width_after());
+    const double bound = 1e100 * std::min(1.0, std::pow(w, 4));
+    m.amplitude = Vector3d(0.1, -0.2, 0.3) * unit(rng);
+    m.amplitude[trial % 3] = (trial % 5 < 2 ? 1.0 : -1.0) * bound * (1.0 + wobble(rng));
+    bool full = true;
+    try {
+      dyntraj::detail::check_bump_fields(m, "modifier");
+    } catch (const InvalidInput&) {
+      full = false;
+    }
+    BumpModifierSet set;
+    bool quick = true;
+    try {
+      set.add(m);
+    } catch (const InvalidInput&) {
+      quick = false;
+    }
+    EXPECT_EQ(quick, full) << "start " << m.start << " mu " << m.mu << " end " << m.end << " A "
+                           << m.amplitude.transpose();
+    (full ? accepted : rejected) += 1;
+  }
+  EXPECT_GT(accepted, 1000);
+  EXPECT_GT(rejected, 1000);
+}
+
 TEST(BumpModifierSet, EvaluateDoesNotAllocate) {
   std::mt19937 rng(210);
   BumpModifierSet set;

@@ -11,6 +11,7 @@
 #include <new>
 #include <ostream>
 #include <random>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -487,6 +488,128 @@ TEST(GaussianModifierErrors, AddNamesTheFieldAndLeavesSetUnchanged) {
     }
     EXPECT_EQ(set.size(), 1u);
   }
+}
+
+// add(span) is the one-by-one adds in one call: the same stored order (ties in insertion order)
+// and the same sums, bit for bit, into an empty set and into one that already holds modifiers.
+TEST(ModifierSet, BatchAddEqualsAddingOneByOne) {
+  std::mt19937 rng(25);
+  for (const bool time_ordered : {false, true}) {
+    std::vector<GaussianModifier> held, batch;
+    for (int i = 0; i < 120; ++i) held.push_back(random_modifier(rng, 1e-2, 1.0));
+    for (int i = 0; i < 300; ++i) {
+      if (i % 5 == 4) {
+        GaussianModifier repeat = i % 2 == 0 ? batch[rng() % batch.size()] : held[rng() % held.size()];
+        repeat.amplitude = random_vector(rng, 2.0);  // same window: a tie
+        batch.push_back(repeat);
+      } else {
+        batch.push_back(random_modifier(rng, 1e-2, 1.0));
+      }
+    }
+    if (time_ordered)
+      std::stable_sort(batch.begin(), batch.end(), [](const GaussianModifier& a, const GaussianModifier& b) {
+        return a.mu - GaussianModifier::kModificationSigmas * a.sigma <
+               b.mu - GaussianModifier::kModificationSigmas * b.sigma;
+      });
+    for (const bool start_empty : {true, false}) {
+      ModifierSet one_by_one, batched;
+      if (!start_empty)
+        for (const GaussianModifier& m : held) {
+          one_by_one.add(m);
+          batched.add(m);
+        }
+      for (const GaussianModifier& m : batch) one_by_one.add(m);
+      batched.add(std::span<const GaussianModifier>(batch));
+      expect_same_modifiers(batched.modifiers(), one_by_one.modifiers());
+      std::uniform_real_distribution<double> time(-5.0, 35.0);
+      for (int sample = 0; sample < 300; ++sample) {
+        const double t = time(rng);
+        const State a = batched.evaluate(t);
+        const State b = one_by_one.evaluate(t);
+        for (int k = 0; k < 5; ++k) EXPECT_EQ(a.derivative(k), b.derivative(k)) << "order " << k << " t " << t;
+      }
+    }
+  }
+  ModifierSet set;
+  set.add(std::span<const GaussianModifier>());
+  EXPECT_TRUE(set.empty());
+}
+
+TEST(GaussianModifierErrors, BatchAddNamesTheIndexAndFieldAndLeavesSetUnchanged) {
+  ModifierSet set;
+  set.add(GaussianModifier{Vector3d(1.0, 0.0, 0.0), 1.0, 0.1});
+  const double nan = std::nan("");
+  std::vector<GaussianModifier> batch(6, GaussianModifier{Vector3d(0.5, 0.0, 0.0), 2.0, 0.2});
+  batch[3].sigma = -0.1;
+  batch[5].mu = nan;  // only the first bad one is named
+  try {
+    set.add(std::span<const GaussianModifier>(batch));
+    ADD_FAILURE() << "no throw";
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("modifiers[3].sigma"), std::string::npos) << e.what();
+  }
+  expect_same_modifiers(set.modifiers(), {GaussianModifier{Vector3d(1.0, 0.0, 0.0), 1.0, 0.1}});
+  batch[3].sigma = 0.3;
+  try {
+    set.add(std::span<const GaussianModifier>(batch));
+    ADD_FAILURE() << "no throw";
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("modifiers[5].mu"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(set.size(), 1u);
+}
+
+TEST(ModifierSet, BatchAddIntoReservedStorageDoesNotAllocate) {
+  std::mt19937 rng(26);
+  std::vector<GaussianModifier> modifiers;
+  for (int i = 0; i < 256; ++i) modifiers.push_back(random_modifier(rng, 1e-3, 10.0));
+  ModifierSet set;
+  set.reserve(2 * modifiers.size());
+  const long before = g_allocations.load();
+  set.add(std::span<const GaussianModifier>(modifiers));
+  set.add(std::span<const GaussianModifier>(modifiers));
+  EXPECT_EQ(g_allocations.load(), before);
+  EXPECT_EQ(set.size(), 2 * modifiers.size());
+}
+
+// add() first tries a division-free test that must never accept what the full test rejects. Near
+// its edges (σ about 1e-20, |A| about 1e100·σ⁴, |A| about 1e100, huge µ and σ) add must accept
+// exactly what detail::check_modifier_fields accepts.
+TEST(ModifierSet, QuickValidationAcceptsExactlyWhatTheFullCheckAccepts) {
+  std::mt19937 rng(27);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  std::uniform_real_distribution<double> wobble(-1e-11, 1e-11);
+  int accepted = 0, rejected = 0;
+  for (int trial = 0; trial < 20000; ++trial) {
+    GaussianModifier m;
+    const int kind = trial % 4;
+    const double sigma = kind == 0 ? 1e-20 * std::exp(4.0 * (unit(rng) - 0.5))
+                         : kind == 1 ? std::exp(-40.0 * unit(rng))
+                         : kind == 2 ? std::exp(40.0 * unit(rng))
+                                     : 1e300 * std::exp(2.0 * (unit(rng) - 0.5));
+    m.sigma = sigma;
+    const double bound = 1e100 * std::min(1.0, std::pow(sigma, 4));
+    m.amplitude = Vector3d(0.1, -0.2, 0.3) * unit(rng);
+    m.amplitude[trial % 3] = (trial % 2 == 0 ? 1.0 : -1.0) * bound * (1.0 + wobble(rng));
+    m.mu = kind == 3 ? 1e300 * (unit(rng) - 0.5) * 4.0 : 10.0 * unit(rng);
+    bool full = true;
+    try {
+      dyntraj::detail::check_modifier_fields(m, "modifier");
+    } catch (const InvalidInput&) {
+      full = false;
+    }
+    ModifierSet set;
+    bool quick = true;
+    try {
+      set.add(m);
+    } catch (const InvalidInput&) {
+      quick = false;
+    }
+    EXPECT_EQ(quick, full) << "sigma " << m.sigma << " amplitude " << m.amplitude.transpose() << " mu " << m.mu;
+    (full ? accepted : rejected) += 1;
+  }
+  EXPECT_GT(accepted, 1000);  // both sides of every edge were reached
+  EXPECT_GT(rejected, 1000);
 }
 
 }  // namespace

@@ -8,6 +8,10 @@
 #include <cmath>
 #include <string>
 
+#if (defined(__x86_64__) || defined(_M_X64)) && !defined(DYNTRAJ_NO_SSE2)
+#include <emmintrin.h>
+#endif
+
 #include "dyntraj/error.hpp"
 #include "dyntraj/gaussian_modifier.hpp"  // detail::check_finite, detail::kMaxModifierPeak
 #include "dyntraj/state.hpp"
@@ -25,8 +29,7 @@ inline constexpr double kBumpShape[10] = {1.0,    0.0,   0.0,    0.0,   0.0,
 inline constexpr int kBumpCoefficients = 10;
 
 /// d^k/dt^k b(u(t)) for k = 0..4 (the bump's k-th derivative is A·weights[k]), u = (µ − t)/w_b
-/// before µ and (t − µ)/w_a after, all zero unless start < t < end. With v = u(1 − u) and
-/// w = 1 − 2u the derivatives in u factor as
+/// before µ and (t − µ)/w_a after, all zero unless start < t < end. With v = u(1 − u) and w = 1 − 2u the derivatives in u factor as
 ///   b = (1−u)⁵(1 + 5u + 15u² + 35u³ + 70u⁴),  b' = −630v⁴,  b'' = −2520v³w,
 ///   b''' = −2520v²(3 − 14v),  b'''' = −15120·v·w·(1 − 7v)
 /// so b(0) = 1 and b^(k)(0) = b^(k)(1) = 0 hold exactly in floating point (v = 0 there), and the
@@ -52,6 +55,18 @@ inline constexpr int kBumpCoefficients = 10;
   const double b3 = -2520.0 * v2 * (3.0 - 14.0 * v) * r2 * rate;
   const double b4 = -15120.0 * v * w * (1.0 - 7.0 * v) * r2 * r2;
   return {b0, b1, b2, b3, b4};
+}
+
+/// {1/a, 1/b}, the same bits as two divisions, in one two-wide division where SSE2 is baseline
+/// (a division occupies the divider for several cycles; an add into a BumpModifierSet needs both).
+[[nodiscard]] inline std::array<double, 2> reciprocals(double a, double b) noexcept {
+#if (defined(__x86_64__) || defined(_M_X64)) && !defined(DYNTRAJ_NO_SSE2)
+  std::array<double, 2> result;
+  _mm_storeu_pd(result.data(), _mm_div_pd(_mm_set1_pd(1.0), _mm_set_pd(b, a)));
+  return result;
+#else
+  return {1.0 / a, 1.0 / b};
+#endif
 }
 
 /// Adds A·d^k/dt^k b(u(t)) for k = 0..4 to `out` (nothing outside the window).
@@ -120,9 +135,32 @@ struct BumpModifier {
   /// Throws InvalidInput naming `name`.field unless the modifier is valid (see the class doc).
   /// Builds no string unless it throws.
   static void check(const BumpModifier& m, const char* name);
+
+  /// A sufficient condition for check to accept, without a division: every field finite, the
+  /// narrower side w ≥ 1e-20 (so w⁴ is normal) and |A|_∞ ≤ (1 − 1e-12)·1e100·min(1, w⁴) (the
+  /// factor covers both forms' roundings).
+  [[nodiscard]] static bool plainly_valid(const BumpModifier& m) noexcept;
 };
 
-inline void BumpModifier::check(const BumpModifier& m, const char* name) {
+inline bool BumpModifier::plainly_valid(const BumpModifier& m) noexcept {
+  constexpr double kPeak = detail::kMaxModifierPeak * (1.0 - 1e-12);
+  const Eigen::Vector3d& a = m.amplitude;
+  // A sum is finite only if every term is (an infinity or NaN propagates; +inf − inf is NaN), and
+  // s − s == 0 iff s is finite; so past that test the maxima below see no NaN.
+  const double sum = a.x() + a.y() + a.z() + m.mu + m.start + m.end;
+  const double narrow = std::min(m.width_before(), m.width_after());  // ≥ 1e-20 ⇒ start < µ < end
+  const double narrow2 = narrow * narrow;
+  const double narrow4 = narrow2 * narrow2;
+  const double peak = kPeak * (narrow4 < 1.0 ? narrow4 : 1.0);  // ≤ 1e100·min(1, w⁴)
+  const double largest = std::max(std::abs(a.x()), std::max(std::abs(a.y()), std::abs(a.z())));
+  return ((sum - sum) == 0.0) & (narrow >= 1e-20) & (largest <= peak);
+}
+
+namespace detail {
+
+/// BumpModifier::check's full test, kept out of line: returns if the modifier is valid, otherwise
+/// throws InvalidInput naming the field.
+[[gnu::cold, gnu::noinline]] inline void check_bump_fields(const BumpModifier& m, const char* name) {
   const bool finite = m.amplitude.allFinite() && std::isfinite(m.mu) && std::isfinite(m.start) &&
                       std::isfinite(m.end);
   if (finite && m.start < m.mu && m.mu < m.end) {
@@ -145,6 +183,16 @@ inline void BumpModifier::check(const BumpModifier& m, const char* name) {
                        ", mu " + std::to_string(m.mu));
   throw InvalidInput(prefix + ".end must be > mu, got end " + std::to_string(m.end) + ", mu " +
                      std::to_string(m.mu));
+}
+
+}  // namespace detail
+
+inline void BumpModifier::check(const BumpModifier& m, const char* name) {
+  // One predictable branch on the fast, division-free test; anything it does not accept goes to
+  // the full test, which alone decides, so the accepted set and the messages are the full test's.
+  if (plainly_valid(m)) [[likely]]
+    return;
+  detail::check_bump_fields(m, name);
 }
 
 inline BumpModifier BumpModifier::from_modification(

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <string>
 
+#include "dyntraj/detail/exp_nonpositive.hpp"
 #include "dyntraj/error.hpp"
 #include "dyntraj/state.hpp"
 
@@ -15,20 +16,26 @@ namespace dyntraj {
 
 namespace detail {
 
-/// d^k/dt^k exp(−x²/2), x = (t − µ)/σ, for k = 0..4 in the Hermite form (−1)^k He_k(x)·g/σ^k,
-/// g = exp(−x²/2): the modifier's k-th derivative is A·weights[k]. Shared by GaussianModifier and
-/// ModifierSet (one place for the math; scalars first, so A is touched once per derivative).
-[[nodiscard]] inline std::array<double, 5> gaussian_weights(double mu, double inverse_sigma,
-                                                            double t) noexcept {
-  const double x = (t - mu) * inverse_sigma;
+/// d^k/dt^k exp(−x²/2) for k = 0..4 given x = (t − µ)/σ, g = exp(−x²/2) and 1/σ, in the Hermite
+/// form (−1)^k He_k(x)·g/σ^k: the modifier's k-th derivative is A·weights[k]. ModifierSet computes
+/// x and g for a batch of modifiers at once and then calls this, GaussianModifier via
+/// gaussian_weights: one place for the math, so both give the same bits.
+[[nodiscard]] inline std::array<double, 5> gaussian_weights_from(double x, double g,
+                                                                 double inverse_sigma) noexcept {
   const double x2 = x * x;
-  const double g = std::exp(-0.5 * x2);
   const double s1 = inverse_sigma;
   const double s2 = s1 * inverse_sigma;
   const double s3 = s2 * inverse_sigma;
   const double s4 = s3 * inverse_sigma;
   return {g, -x * g * s1, (x2 - 1.0) * g * s2, -(x2 - 3.0) * x * g * s3,
           ((x2 - 6.0) * x2 + 3.0) * g * s4};
+}
+
+/// gaussian_weights_from at x = (t − µ)/σ (scalars first, so A is touched once per derivative).
+[[nodiscard]] inline std::array<double, 5> gaussian_weights(double mu, double inverse_sigma,
+                                                            double t) noexcept {
+  const double x = (t - mu) * inverse_sigma;
+  return gaussian_weights_from(x, exp_nonpositive(-0.5 * (x * x)), inverse_sigma);
 }
 
 /// Adds A·d^k/dt^k exp(−x²/2), x = (t − µ)/σ, for k = 0..4 to `out`.
@@ -121,20 +128,29 @@ inline void check_finite(double v, const std::string& name) {
   throw InvalidInput(prefix + ".mu ± window is not finite");
 }
 
+/// A sufficient condition for check_modifier_fields to accept, without a division: every field
+/// and both window ends finite, σ ≥ 1e-20 (so σ⁴ is normal) and |A|_∞ ≤ (1 − 1e-12)·1e100·
+/// min(1, σ⁴) (the factor covers the roundings of both forms).
+[[nodiscard]] inline bool modifier_plainly_valid(const GaussianModifier& m) noexcept {
+  constexpr double kPeak = kMaxModifierPeak * (1.0 - 1e-12);
+  const Eigen::Vector3d& a = m.amplitude;
+  // A sum is finite only if every term is (an infinity or NaN propagates; +inf − inf is NaN), and
+  // s − s == 0 iff s is finite; so past that test the maximum below sees no NaN.
+  const double sum = a.x() + a.y() + a.z() + m.mu + m.sigma + m.window_start() + m.window_end();
+  const double sigma2 = m.sigma * m.sigma;
+  const double sigma4 = sigma2 * sigma2;
+  const double peak = kPeak * (sigma4 < 1.0 ? sigma4 : 1.0);  // ≤ 1e100·min(1, σ⁴)
+  const double largest = std::max(std::abs(a.x()), std::max(std::abs(a.y()), std::abs(a.z())));
+  return ((sum - sum) == 0.0) & (m.sigma >= 1e-20) & (largest <= peak);
+}
+
 /// Throws InvalidInput naming `name`.field unless A and µ are finite, σ is finite and > 0, the
 /// window ends are finite, and |A|_∞·max(1, σ⁻⁴) ≤ kMaxModifierPeak (so evaluation never overflows).
 /// Builds no string unless it throws, so a valid add() into reserved storage does not allocate.
 inline void check_modifier(const GaussianModifier& m, const char* name) {
-  // Fast path with one predictable branch, sufficient but not necessary: a sum is finite only if
-  // every term is (an infinity or NaN propagates; +inf − inf is NaN), and s − s == 0 iff s is
-  // finite. Any failure (also finite fields whose sum overflows) goes to the full test, which
-  // alone decides; so the accepted set and the messages are the full test's.
-  const Eigen::Vector3d& a = m.amplitude;
-  const double sum = a.x() + a.y() + a.z() + m.mu + m.sigma + m.window_start() + m.window_end();
-  const double inverse_sigma = 1.0 / m.sigma;
-  const double scale = std::max(1.0, inverse_sigma * inverse_sigma * inverse_sigma * inverse_sigma);
-  const double peak = std::max(std::abs(a.x()), std::max(std::abs(a.y()), std::abs(a.z()))) * scale;
-  if (((sum - sum) == 0.0) & (m.sigma > 0.0) & (peak <= kMaxModifierPeak)) [[likely]]
+  // One predictable branch on the fast, division-free test; anything it does not accept goes to
+  // the full test, which alone decides, so the accepted set and the messages are the full test's.
+  if (modifier_plainly_valid(m)) [[likely]]
     return;
   check_modifier_fields(m, name);
 }

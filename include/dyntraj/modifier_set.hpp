@@ -8,6 +8,9 @@
 #include <cmath>
 #include <cstddef>
 #include <limits>
+#include <memory>
+#include <span>
+#include <string>
 #include <vector>
 
 #include "dyntraj/bump_modifier.hpp"
@@ -41,62 +44,102 @@ class DerivativeSums {
   std::array<double, 5> z_{};
 };
 
+/// The most modifiers BasicModifierSet::evaluate takes through each phase at once (see there).
+inline constexpr std::ptrdiff_t kEvaluationBatch = 32;
+
 }  // namespace detail
 
 /// What BasicModifierSet needs from a modifier kind: `Term`, the packed data the set stores and
-/// evaluate reads (with `start` = window_start() and `window_end`), `make_term` and its exact
-/// inverse `modifier`, `check` (throws InvalidInput naming the field, allocates nothing unless it
-/// throws) and `weights` (the five derivative weights at t, noexcept). The modifier itself
-/// provides window_start() and window_end().
+/// evaluate reads (with `start` = window_start()), `make_term` and its exact inverse `modifier`,
+/// `window_end`, `check` (throws InvalidInput naming the field, allocates nothing unless it
+/// throws), `plainly_valid` (a cheap sufficient condition for check to pass, noexcept) and
+/// `weights` (the five derivative weights at t of up to detail::kEvaluationBatch terms, noexcept).
+/// The modifier itself provides window_start() and window_end().
 template <class Modifier>
 struct ModifierTraits;
 
 template <>
 struct ModifierTraits<GaussianModifier> {
-  /// One cache line: what evaluate reads plus σ, so the modifier can be given back exactly.
+  /// A, µ, σ and the sort key: 48 bytes, because Gaussians arriving in time order are not in
+  /// window-start order (µ − Wσ) and an add moves the later-starting terms up; no 1/σ, so an add
+  /// does not divide (evaluate divides for the modifiers it sums, two at a time).
   struct Term {
     Eigen::Vector3d amplitude;  ///< A [m]
     double mu;                  ///< µ [s]
     double sigma;               ///< σ [s]
-    double inverse_sigma;       ///< 1/σ [1/s]
     double start;               ///< µ − Wσ [s]
-    double window_end;          ///< µ + Wσ [s]
   };
-  static_assert(sizeof(Term) == 64);
+  static_assert(sizeof(Term) == 48);
   [[nodiscard]] static Term make_term(const GaussianModifier& m) noexcept {
-    return {m.amplitude, m.mu, m.sigma, 1.0 / m.sigma, m.window_start(), m.window_end()};
+    return {m.amplitude, m.mu, m.sigma, m.window_start()};
   }
   [[nodiscard]] static GaussianModifier modifier(const Term& term) noexcept {
     return {term.amplitude, term.mu, term.sigma};
   }
+  /// Exactly GaussianModifier::window_end().
+  [[nodiscard]] static double window_end(const Term& term) noexcept {
+    return term.mu + GaussianModifier::kWindowSigmas * term.sigma;
+  }
   static void check(const GaussianModifier& m, const char* name) { detail::check_modifier(m, name); }
-  [[nodiscard]] static std::array<double, 5> weights(const Term& term, double t) noexcept {
-    return detail::gaussian_weights(term.mu, term.inverse_sigma, t);
+  [[nodiscard]] static bool plainly_valid(const GaussianModifier& m) noexcept {
+    return detail::modifier_plainly_valid(m);
+  }
+  /// weights[i] = detail::gaussian_weights(µ_i, 1/σ_i, t) for the terms[i], bit for bit, with the
+  /// divisions and the exps two at a time (detail::exp_nonpositive).
+  static void weights(const Term* const* terms, std::ptrdiff_t count, double t,
+                      std::array<double, 5>* weights) noexcept {
+    double inverse_sigma[detail::kEvaluationBatch];
+    double x[detail::kEvaluationBatch];
+    double exponent[detail::kEvaluationBatch];
+    double g[detail::kEvaluationBatch];
+    for (std::ptrdiff_t i = 0; i < count; ++i) {
+      inverse_sigma[i] = terms[i]->sigma;
+      x[i] = t - terms[i]->mu;
+    }
+    for (std::ptrdiff_t i = 0; i < count; ++i) {
+      inverse_sigma[i] = 1.0 / inverse_sigma[i];
+      x[i] *= inverse_sigma[i];
+      exponent[i] = -0.5 * (x[i] * x[i]);
+    }
+    detail::exp_nonpositive(exponent, g, count);
+    for (std::ptrdiff_t i = 0; i < count; ++i)
+      weights[i] = detail::gaussian_weights_from(x[i], g[i], inverse_sigma[i]);
   }
 };
 
 template <>
 struct ModifierTraits<BumpModifier> {
-  /// One cache line, both 1/w precomputed.
+  /// The modifier and both 1/w (64 bytes, one cache line): bumps arriving in time order are in
+  /// window-start order (start = t_mod), so an add rarely moves terms and the two divisions
+  /// (one divpd) are cheaper there than in every evaluate.
   struct Term {
     Eigen::Vector3d amplitude;    ///< A [m]
     double mu;                    ///< µ [s]
     double start;                 ///< window start [s]
-    double window_end;            ///< window end [s]
+    double end;                   ///< window end [s]
     double inverse_width_before;  ///< 1/(µ − start) [1/s]
     double inverse_width_after;   ///< 1/(end − µ) [1/s]
   };
   static_assert(sizeof(Term) == 64);
   [[nodiscard]] static Term make_term(const BumpModifier& m) noexcept {
-    return {m.amplitude, m.mu, m.start, m.end, 1.0 / m.width_before(), 1.0 / m.width_after()};
+    const std::array<double, 2> inverse = detail::reciprocals(m.width_before(), m.width_after());
+    return {m.amplitude, m.mu, m.start, m.end, inverse[0], inverse[1]};
   }
   [[nodiscard]] static BumpModifier modifier(const Term& term) noexcept {
-    return {term.amplitude, term.mu, term.start, term.window_end};
+    return {term.amplitude, term.mu, term.start, term.end};
   }
+  [[nodiscard]] static double window_end(const Term& term) noexcept { return term.end; }
   static void check(const BumpModifier& m, const char* name) { BumpModifier::check(m, name); }
-  [[nodiscard]] static std::array<double, 5> weights(const Term& term, double t) noexcept {
-    return detail::bump_weights(term.mu, term.start, term.window_end, term.inverse_width_before,
-                                term.inverse_width_after, t);
+  [[nodiscard]] static bool plainly_valid(const BumpModifier& m) noexcept {
+    return BumpModifier::plainly_valid(m);
+  }
+  static void weights(const Term* const* terms, std::ptrdiff_t count, double t,
+                      std::array<double, 5>* weights) noexcept {
+    for (std::ptrdiff_t i = 0; i < count; ++i) {
+      const Term& term = *terms[i];
+      weights[i] = detail::bump_weights(term.mu, term.start, term.end, term.inverse_width_before,
+                                        term.inverse_width_after, t);
+    }
   }
 };
 
@@ -113,7 +156,7 @@ struct ModifierTraits<BumpModifier> {
 /// Invariant: every modifier is valid (ModifierTraits<Modifier>::check); `terms_[i]` is
 /// ModifierTraits<Modifier>::make_term of the i-th modifier in window-start order (ties in
 /// insertion order); `widest_window_` ≥ the width of every window held. Only the terms are stored
-/// (one cache line each): modifiers() rebuilds the modifiers from them exactly.
+/// (ModifierTraits<Modifier>::Term, 48 or 64 bytes): modifiers() rebuilds the modifiers exactly.
 /// Thread-safety: const calls (evaluate, size, modifiers) may run concurrently; add, remove_expired,
 /// reserve and clear must not run concurrently with anything else on the same set. The usual
 /// pattern is to build a new set (or copy and add) off the real-time thread and publish it whole.
@@ -132,15 +175,33 @@ class BasicModifierSet {
   /// invalid; the set is then unchanged (also on std::bad_alloc).
   void add(const Modifier& modifier) {
     Traits::check(modifier, "modifier");
-    const Term term = Traits::make_term(modifier);
-    terms_.push_back(term);  // strong guarantee; the moves below cannot throw
-    // Move the new term down past the later starts, scanning from the back: modifiers arrive
-    // roughly in time order, so that is a few steps, cheaper than a binary search plus insert.
+    terms_.push_back(Traits::make_term(modifier));  // strong guarantee; the rest cannot throw
+    const Term* const added = &terms_.back();
+    widen_to(*added);  // before sink moves it
+    if (added != terms_.data() && added[-1].start > added->start) [[unlikely]]
+      sink(terms_.size() - 1);
+  }
+
+  /// Adds every modifier of `batch`, as if one by one in order (the same set, bit for bit), with
+  /// one validation pass, at most one allocation and one insertion pass. Throws InvalidInput
+  /// naming the first invalid one and its field ("modifiers[3].sigma ...") with the set unchanged
+  /// (also on std::bad_alloc); into storage reserved for them it does not allocate.
+  void add(std::span<const Modifier> batch) {
+    for (std::size_t i = 0; i < batch.size(); ++i)
+      if (!Traits::plainly_valid(batch[i])) [[unlikely]]
+        Traits::check(batch[i], ("modifiers[" + std::to_string(i) + "]").c_str());
+    if (terms_.capacity() - terms_.size() < batch.size())  // the only step that can throw
+      terms_.reserve(std::max(terms_.size() + batch.size(), 2 * terms_.capacity()));  // amortised
+    const std::size_t first_new = terms_.size();
+    for (const Modifier& m : batch) {
+      terms_.push_back(Traits::make_term(m));
+      widen_to(terms_.back());
+    }
+    // Insertion sort of the new ones into place: stable, in place, and close to linear for
+    // modifiers that arrive roughly in order.
     Term* const terms = terms_.data();
-    std::size_t i = terms_.size() - 1;
-    for (; i > 0 && terms[i - 1].start > term.start; --i) terms[i] = terms[i - 1];
-    terms[i] = term;
-    widest_window_ = std::max(widest_window_, term.window_end - term.start);
+    for (std::size_t i = std::max<std::size_t>(first_new, 1); i < terms_.size(); ++i)
+      if (terms[i - 1].start > terms[i].start) sink(i);
   }
 
   /// Reserves storage for n modifiers so the next adds up to n do not allocate.
@@ -152,9 +213,9 @@ class BasicModifierSet {
     std::size_t kept = 0;
     widest_window_ = 0.0;
     for (const Term& term : terms_) {
-      if (term.window_end < t) continue;
+      if (Traits::window_end(term) < t) continue;
       terms_[kept++] = term;
-      widest_window_ = std::max(widest_window_, term.window_end - term.start);
+      widest_window_ = std::max(widest_window_, Traits::window_end(term) - term.start);
     }
     terms_.resize(kept);
   }
@@ -183,30 +244,47 @@ class BasicModifierSet {
     // Every window containing t starts in [t − widest, t]; the margin of a few ulps keeps rounding
     // in the window ends and in this subtraction from skipping a window that contains t.
     const double margin = 8.0 * std::numeric_limits<double>::epsilon() * (std::abs(t) + widest_window_);
-    const auto first =
-        std::ranges::lower_bound(terms_, t - widest_window_ - margin, {}, &Term::start);
-    const auto last = std::ranges::upper_bound(first, terms_.end(), t, {}, &Term::start);
+    const Term* first = std::to_address(
+        std::ranges::lower_bound(terms_, t - widest_window_ - margin, {}, &Term::start));
+    const Term* const last = std::to_address(
+        std::ranges::upper_bound(first, std::to_address(terms_.end()), t, {}, &Term::start));
     // A batch at a time: (1) pick the candidates whose window has not ended (about half) without
-    // a branch per candidate, which would mispredict; (2) their weights, calling exp; (3) the sums,
-    // in order. Apart, (3) keeps the sums in registers: every SSE register is clobbered by a call.
-    constexpr std::ptrdiff_t kBatch = 32;
-    const Term* active[kBatch];
-    std::array<double, 5> weights[kBatch];
+    // a branch per candidate, which would mispredict; (2) their weights, two at a time where it
+    // pays (divisions, exp); (3) the sums, in order. Apart, (3) keeps the sums in registers:
+    // every SSE register is clobbered by a call.
+    const Term* active[detail::kEvaluationBatch];
+    std::array<double, 5> weights[detail::kEvaluationBatch];
     detail::DerivativeSums sums;
-    for (auto batch = first; batch < last;) {
-      const auto batch_end = batch + std::min(kBatch, last - batch);
+    while (first < last) {
+      const Term* const batch_end = first + std::min(detail::kEvaluationBatch, last - first);
       std::ptrdiff_t count = 0;
-      for (; batch < batch_end; ++batch) {
-        active[count] = &*batch;
-        count += t <= batch->window_end ? 1 : 0;
+      for (; first < batch_end; ++first) {
+        active[count] = first;
+        count += t <= Traits::window_end(*first) ? 1 : 0;
       }
-      for (std::ptrdiff_t k = 0; k < count; ++k) weights[k] = Traits::weights(*active[k], t);
+      Traits::weights(active, count, t, weights);
       for (std::ptrdiff_t k = 0; k < count; ++k) sums.add(active[k]->amplitude, weights[k]);
     }
     return sums.state();
   }
 
  private:
+  /// Keeps widest_window_ ≥ the term's window. A branch that is almost never taken rather than
+  /// std::max: the max would chain every add to the previous one through a store and a reload.
+  void widen_to(const Term& term) noexcept {
+    const double width = Traits::window_end(term) - term.start;
+    if (width > widest_window_) [[unlikely]]
+      widest_window_ = width;
+  }
+
+  /// Moves terms_[i] down past the earlier terms that start later (stable: not past equal starts).
+  void sink(std::size_t i) noexcept {
+    Term* const terms = terms_.data();
+    const Term term = terms[i];
+    for (; i > 0 && terms[i - 1].start > term.start; --i) terms[i] = terms[i - 1];
+    terms[i] = term;
+  }
+
   std::vector<Term> terms_;     ///< ascending start, ties in insertion order
   double widest_window_ = 0.0;  ///< ≥ every window_end − start [s]
 };
