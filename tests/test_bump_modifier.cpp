@@ -327,6 +327,48 @@ TEST(BumpModifierSet, EqualsTheStableSortAndItsWindowedSumExactly) {
   }
 }
 
+// add() first tries a division-free test that must never accept what the full test rejects: near
+// its edges (narrow side about 1e-20, |A| about 1e100·w⁴ or 1e100, µ next to start or end) add
+// accepts exactly what detail::check_bump_fields accepts.
+TEST(BumpModifierSet, QuickValidationAcceptsExactlyWhatTheFullCheckAccepts) {
+  std::mt19937 rng(213);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  std::uniform_real_distribution<double> wobble(-1e-11, 1e-11);
+  int accepted = 0, rejected = 0;
+  for (int trial = 0; trial < 20000; ++trial) {
+    const int kind = trial % 3;
+    const double narrow = kind == 0 ? 1e-20 * std::exp(4.0 * (unit(rng) - 0.5))
+                          : kind == 1 ? std::exp(-40.0 * unit(rng))
+                                      : std::exp(40.0 * unit(rng));
+    BumpModifier m;
+    m.mu = 5.0 * unit(rng);
+    m.start = m.mu - (trial % 2 == 0 ? narrow : 2.0 * narrow + 1.0);
+    m.end = m.mu + (trial % 2 == 0 ? 3.0 * narrow + 1.0 : narrow);
+    const double w = std::min(m.width_before(), m.width_after());
+    const double bound = 1e100 * std::min(1.0, std::pow(w, 4));
+    m.amplitude = Vector3d(0.1, -0.2, 0.3) * unit(rng);
+    m.amplitude[trial % 3] = (trial % 5 < 2 ? 1.0 : -1.0) * bound * (1.0 + wobble(rng));
+    bool full = true;
+    try {
+      dyntraj::detail::check_bump_fields(m, "modifier");
+    } catch (const InvalidInput&) {
+      full = false;
+    }
+    BumpModifierSet set;
+    bool quick = true;
+    try {
+      set.add(m);
+    } catch (const InvalidInput&) {
+      quick = false;
+    }
+    EXPECT_EQ(quick, full) << "start " << m.start << " mu " << m.mu << " end " << m.end << " A "
+                           << m.amplitude.transpose();
+    (full ? accepted : rejected) += 1;
+  }
+  EXPECT_GT(accepted, 1000);
+  EXPECT_GT(rejected, 1000);
+}
+
 TEST(BumpModifierSet, EvaluateDoesNotAllocate) {
   std::mt19937 rng(210);
   BumpModifierSet set;

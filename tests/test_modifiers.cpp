@@ -11,6 +11,7 @@
 #include <new>
 #include <ostream>
 #include <random>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -203,7 +204,7 @@ TEST_P(ModifierSetMatchesBruteForce, AtRandomTimes) {
   }
   ASSERT_EQ(set.size(), modifiers.size());
   for (std::size_t i = 1; i < set.size(); ++i)
-    EXPECT_LE(set.modifiers()[i - 1].window_start(), set.modifiers()[i].window_start());
+    EXPECT_LE(set.modifiers()[i - 1].switch_on_time(), set.modifiers()[i].switch_on_time());
   double tolerance[5] = {};
   for (const GaussianModifier& m : modifiers)
     for (int k = 0; k < 5; ++k) tolerance[k] += m.amplitude.norm() / std::pow(m.sigma, k);
@@ -317,7 +318,7 @@ TEST(ModifierSet, EvaluateDoesNotAllocate) {
 std::vector<GaussianModifier> stably_sorted(std::vector<GaussianModifier> modifiers) {
   std::stable_sort(modifiers.begin(), modifiers.end(),
                    [](const GaussianModifier& a, const GaussianModifier& b) {
-                     return a.window_start() < b.window_start();
+                     return a.switch_on_time() < b.switch_on_time();
                    });
   return modifiers;
 }
@@ -360,8 +361,7 @@ TEST(ModifierSet, EqualsTheStableSortAndItsWindowedSumExactly) {
     }
     if (time_ordered)
       std::stable_sort(added.begin(), added.end(), [](const GaussianModifier& a, const GaussianModifier& b) {
-        return a.mu - GaussianModifier::kModificationSigmas * a.sigma <
-               b.mu - GaussianModifier::kModificationSigmas * b.sigma;
+        return a.switch_on_time() < b.switch_on_time();
       });
     ModifierSet set;
     for (const GaussianModifier& m : added) set.add(m);
@@ -487,6 +487,46 @@ TEST(GaussianModifierErrors, AddNamesTheFieldAndLeavesSetUnchanged) {
     }
     EXPECT_EQ(set.size(), 1u);
   }
+}
+
+// add() first tries a division-free test that must never accept what the full test rejects. Near
+// its edges (σ about 1e-20, |A| about 1e100·σ⁴, |A| about 1e100, huge µ and σ) add must accept
+// exactly what detail::check_modifier_fields accepts.
+TEST(ModifierSet, QuickValidationAcceptsExactlyWhatTheFullCheckAccepts) {
+  std::mt19937 rng(27);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  std::uniform_real_distribution<double> wobble(-1e-11, 1e-11);
+  int accepted = 0, rejected = 0;
+  for (int trial = 0; trial < 20000; ++trial) {
+    GaussianModifier m;
+    const int kind = trial % 4;
+    const double sigma = kind == 0 ? 1e-20 * std::exp(4.0 * (unit(rng) - 0.5))
+                         : kind == 1 ? std::exp(-40.0 * unit(rng))
+                         : kind == 2 ? std::exp(40.0 * unit(rng))
+                                     : 1e300 * std::exp(2.0 * (unit(rng) - 0.5));
+    m.sigma = sigma;
+    const double bound = 1e100 * std::min(1.0, std::pow(sigma, 4));
+    m.amplitude = Vector3d(0.1, -0.2, 0.3) * unit(rng);
+    m.amplitude[trial % 3] = (trial % 2 == 0 ? 1.0 : -1.0) * bound * (1.0 + wobble(rng));
+    m.mu = kind == 3 ? 1e300 * (unit(rng) - 0.5) * 4.0 : 10.0 * unit(rng);
+    bool full = true;
+    try {
+      dyntraj::detail::check_modifier_fields(m, "modifier");
+    } catch (const InvalidInput&) {
+      full = false;
+    }
+    ModifierSet set;
+    bool quick = true;
+    try {
+      set.add(m);
+    } catch (const InvalidInput&) {
+      quick = false;
+    }
+    EXPECT_EQ(quick, full) << "sigma " << m.sigma << " amplitude " << m.amplitude.transpose() << " mu " << m.mu;
+    (full ? accepted : rejected) += 1;
+  }
+  EXPECT_GT(accepted, 1000);  // both sides of every edge were reached
+  EXPECT_GT(rejected, 1000);
 }
 
 }  // namespace
