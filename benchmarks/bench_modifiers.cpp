@@ -107,6 +107,29 @@ void BM_CreateAndEvaluateModifiers(benchmark::State& state) {
 }
 BENCHMARK(BM_CreateAndEvaluateModifiers)->Arg(1)->Arg(8)->Arg(64)->Arg(512)->Unit(benchmark::kNanosecond);
 
+/// The floor under any validated create: per iteration, clear a reserved vector and append the N
+/// prepared modifiers, each after the set's own division-free validity test
+/// (detail::modifier_plainly_valid), with no sort key, no window bookkeeping and no evaluation.
+/// BM_CreateAndEvaluateModifiers cannot be faster than this plus an evaluation.
+void BM_ValidatedCopyFloor(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const std::vector<GaussianModifier> modifiers = prepared_modifiers(n);
+  std::vector<GaussianModifier> copy;
+  copy.reserve(modifiers.size());
+  for (auto _ : state) {
+    copy.clear();
+    bool valid = true;
+    for (const GaussianModifier& m : modifiers) {
+      valid &= dyntraj::detail::modifier_plainly_valid(m);
+      copy.push_back(m);
+    }
+    benchmark::DoNotOptimize(valid);
+    benchmark::DoNotOptimize(copy.data());
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK(BM_ValidatedCopyFloor)->Arg(1)->Arg(8)->Arg(64)->Arg(512)->Unit(benchmark::kNanosecond);
+
 /// Timed per iteration: F(t) = P(t) + Σ LGM(t) up to snap at one t; the set is built before the loop.
 void BM_EvaluateModifiers(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
