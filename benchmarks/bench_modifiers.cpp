@@ -24,9 +24,7 @@
 namespace {
 
 using dyntraj::BumpModifier;
-using dyntraj::BumpModifierSet;
 using dyntraj::GaussianModifier;
-using dyntraj::ModifierSet;
 using dyntraj::Waypoint;
 
 constexpr int kWaypoints = 26;
@@ -50,45 +48,60 @@ dyntraj::PiecewisePolynomial snap_trajectory() {
   return dyntraj::solve_minimum_derivative(waypoints, times, dyntraj::Minimize::snap).trajectory;
 }
 
-/// n modifiers spread over the interior waypoint times (t_w = 1 .. 24 s), in arrival order.
-std::vector<GaussianModifier> prepared_modifiers(int n) {
+/// n modifiers of the kind (GaussianModifier or BumpModifier) spread over the interior waypoint
+/// times (t_w = 1 .. 24 s), in arrival order. Both kinds get the same moves (waypoint, lead,
+/// amplitude from the same seed); a bump is symmetric, switched on at t_mod, window
+/// (t_mod, t_w + lead): ±lead where the Gaussian's truncated window is ±8.5σ = ±2.43·lead.
+template <class Modifier>
+std::vector<Modifier> prepared(int n) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> move(-0.5, 0.5);
   std::uniform_real_distribution<double> lead(0.1, 1.0);
   struct Modification {
     double t_mod;
-    GaussianModifier modifier;
+    Modifier modifier;
   };
   std::vector<Modification> list;
   for (int j = 0; j < n; ++j) {
     const double t_w = 1.0 + j % (kWaypoints - 2);
     const double t_mod = t_w - lead(rng);
     const Eigen::Vector3d amplitude(move(rng), move(rng), move(rng));
-    list.push_back({t_mod, GaussianModifier::from_modification(Eigen::Vector3d::Zero(), amplitude, t_w, t_mod)});
+    list.push_back({t_mod, Modifier::from_modification(Eigen::Vector3d::Zero(), amplitude, t_w, t_mod)});
   }
   std::stable_sort(list.begin(), list.end(),
                    [](const Modification& a, const Modification& b) { return a.t_mod < b.t_mod; });
-  std::vector<GaussianModifier> modifiers;
+  std::vector<Modifier> modifiers;
   for (const Modification& m : list) modifiers.push_back(m.modifier);
   return modifiers;
 }
 
-int candidates(const std::vector<GaussianModifier>& modifiers, double t) {
-  return static_cast<int>(std::count_if(modifiers.begin(), modifiers.end(), [t](const GaussianModifier& m) {
+/// The number of windows containing t, i.e. modifiers actually summed.
+template <class Modifier>
+int candidates(const std::vector<Modifier>& modifiers, double t) {
+  return static_cast<int>(std::count_if(modifiers.begin(), modifiers.end(), [t](const Modifier& m) {
     return m.window_start() <= t && t <= m.window_end();
   }));
 }
 
+template <class Modifier>
+dyntraj::BasicModifierSet<Modifier> set_of(const std::vector<Modifier>& modifiers) {
+  dyntraj::BasicModifierSet<Modifier> set;
+  set.reserve(modifiers.size());
+  for (const Modifier& m : modifiers) set.add(m);
+  return set;
+}
+
 /// Timed per iteration: clear the set (capacity kept), add the N prepared modifiers one by one
-/// (validation + sorted insertion), then evaluate F(t) = P(t) + Σ LGM(t) with all derivatives up to
+/// (validation + sorted insertion), then evaluate F(t) = P(t) + Σ M(t) with all derivatives up to
 /// snap at one t. Not timed: solving the base trajectory, computing A, µ, σ, and the set's storage
 /// reservation (reserve(N) once before the loop; the paper's "generate" is creating the modifiers,
 /// not growing a container).
-void BM_CreateAndEvaluateModifiers(benchmark::State& state) {
+template <class Modifier>
+void BM_CreateAndEvaluate(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
   const dyntraj::PiecewisePolynomial base = snap_trajectory();
-  const std::vector<GaussianModifier> modifiers = prepared_modifiers(n);
-  ModifierSet set;
+  const std::vector<Modifier> modifiers = prepared<Modifier>(n);
+  dyntraj::BasicModifierSet<Modifier> set;
   set.reserve(modifiers.size());
   // Read through a volatile every iteration: DoNotOptimize(t) alone let GCC 12 hoist the sum out
   // of the loop in the sum-only benchmarks (7 ns for 55 Gaussians).
@@ -96,7 +109,7 @@ void BM_CreateAndEvaluateModifiers(benchmark::State& state) {
   for (auto _ : state) {
     const double t = evaluation_time;
     set.clear();
-    for (const GaussianModifier& m : modifiers) set.add(m);
+    for (const Modifier& m : modifiers) set.add(m);
     dyntraj::State reference = base.evaluate(t);
     const dyntraj::State sum = set.evaluate(t);
     for (int k = 0; k < 5; ++k) reference.derivative(k) += sum.derivative(k);
@@ -105,15 +118,14 @@ void BM_CreateAndEvaluateModifiers(benchmark::State& state) {
   }
   state.counters["candidates"] = candidates(modifiers, kEvaluationTime);
 }
-BENCHMARK(BM_CreateAndEvaluateModifiers)->Arg(1)->Arg(8)->Arg(64)->Arg(512)->Unit(benchmark::kNanosecond);
 
 /// The floor under any validated create: per iteration, clear a reserved vector and append the N
-/// prepared modifiers, each after the set's own division-free validity test
+/// prepared Gaussians, each after the set's own division-free validity test
 /// (detail::modifier_plainly_valid), with no sort key, no window bookkeeping and no evaluation.
 /// BM_CreateAndEvaluateModifiers cannot be faster than this plus an evaluation.
 void BM_ValidatedCopyFloor(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
-  const std::vector<GaussianModifier> modifiers = prepared_modifiers(n);
+  const std::vector<GaussianModifier> modifiers = prepared<GaussianModifier>(n);
   std::vector<GaussianModifier> copy;
   copy.reserve(modifiers.size());
   for (auto _ : state) {
@@ -128,19 +140,15 @@ void BM_ValidatedCopyFloor(benchmark::State& state) {
     benchmark::ClobberMemory();
   }
 }
-BENCHMARK(BM_ValidatedCopyFloor)->Arg(1)->Arg(8)->Arg(64)->Arg(512)->Unit(benchmark::kNanosecond);
 
-/// Timed per iteration: F(t) = P(t) + Σ LGM(t) up to snap at one t; the set is built before the loop.
-void BM_EvaluateModifiers(benchmark::State& state) {
+/// Timed per iteration: F(t) = P(t) + Σ M(t) up to snap at one t; the set is built before the loop.
+template <class Modifier>
+void BM_Evaluate(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
   const dyntraj::PiecewisePolynomial base = snap_trajectory();
-  const std::vector<GaussianModifier> modifiers = prepared_modifiers(n);
-  ModifierSet set;
-  set.reserve(modifiers.size());
-  for (const GaussianModifier& m : modifiers) set.add(m);
-  // Read through a volatile every iteration: DoNotOptimize(t) alone let GCC 12 hoist the sum out
-  // of the loop in the sum-only benchmarks (7 ns for 55 Gaussians).
-  volatile double evaluation_time = kEvaluationTime;
+  const std::vector<Modifier> modifiers = prepared<Modifier>(n);
+  const dyntraj::BasicModifierSet<Modifier> set = set_of(modifiers);
+  volatile double evaluation_time = kEvaluationTime;  // see BM_CreateAndEvaluate
   for (auto _ : state) {
     const double t = evaluation_time;
     dyntraj::State reference = base.evaluate(t);
@@ -150,18 +158,14 @@ void BM_EvaluateModifiers(benchmark::State& state) {
   }
   state.counters["candidates"] = candidates(modifiers, kEvaluationTime);
 }
-BENCHMARK(BM_EvaluateModifiers)->Arg(1)->Arg(8)->Arg(64)->Arg(512)->Unit(benchmark::kNanosecond);
 
-/// Timed per iteration: Σ LGM(t) alone (no base trajectory), the part the paper's table times.
-void BM_EvaluateModifierSumOnly(benchmark::State& state) {
+/// Timed per iteration: Σ M(t) alone (no base trajectory).
+template <class Modifier>
+void BM_EvaluateSumOnly(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
-  const std::vector<GaussianModifier> modifiers = prepared_modifiers(n);
-  ModifierSet set;
-  set.reserve(modifiers.size());
-  for (const GaussianModifier& m : modifiers) set.add(m);
-  // Read through a volatile every iteration: DoNotOptimize(t) alone let GCC 12 hoist the sum out
-  // of the loop in the sum-only benchmarks (7 ns for 55 Gaussians).
-  volatile double evaluation_time = kEvaluationTime;
+  const std::vector<Modifier> modifiers = prepared<Modifier>(n);
+  const dyntraj::BasicModifierSet<Modifier> set = set_of(modifiers);
+  volatile double evaluation_time = kEvaluationTime;  // see BM_CreateAndEvaluate
   for (auto _ : state) {
     const double t = evaluation_time;
     const dyntraj::State sum = set.evaluate(t);
@@ -169,16 +173,13 @@ void BM_EvaluateModifierSumOnly(benchmark::State& state) {
   }
   state.counters["candidates"] = candidates(modifiers, kEvaluationTime);
 }
-BENCHMARK(BM_EvaluateModifierSumOnly)->Arg(1)->Arg(8)->Arg(64)->Arg(512)->Unit(benchmark::kNanosecond);
 
-/// Reference point: the paper's O(N) evaluation, summing every modifier untruncated.
+/// Reference point: the paper's O(N) evaluation, summing every Gaussian untruncated.
 void BM_EvaluateAllModifiersBruteForce(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
   const dyntraj::PiecewisePolynomial base = snap_trajectory();
-  const std::vector<GaussianModifier> modifiers = prepared_modifiers(n);
-  // Read through a volatile every iteration: DoNotOptimize(t) alone let GCC 12 hoist the sum out
-  // of the loop in the sum-only benchmarks (7 ns for 55 Gaussians).
-  volatile double evaluation_time = kEvaluationTime;
+  const std::vector<GaussianModifier> modifiers = prepared<GaussianModifier>(n);
+  volatile double evaluation_time = kEvaluationTime;  // see BM_CreateAndEvaluate
   for (auto _ : state) {
     const double t = evaluation_time;
     dyntraj::State reference = base.evaluate(t);
@@ -189,107 +190,19 @@ void BM_EvaluateAllModifiersBruteForce(benchmark::State& state) {
     benchmark::DoNotOptimize(reference);
   }
 }
-BENCHMARK(BM_EvaluateAllModifiersBruteForce)->Arg(1)->Arg(8)->Arg(64)->Arg(512)->Unit(benchmark::kNanosecond);
 
-
-// ---------------------------------------------------------------------------------------------
-// The same harness for compact bump modifiers (bump_modifier.hpp): the same moves (waypoint, lead,
-// amplitude from the same seed), each a symmetric bump switched on at t_mod, window
-// (t_mod, t_w + lead) — ±lead where the Gaussian's truncated window is ±8.5σ = ±2.43·lead.
-
-/// n bumps for the same modifications as prepared_modifiers(n), in arrival order.
-std::vector<BumpModifier> prepared_bumps(int n) {
-  std::mt19937 rng(7);
-  std::uniform_real_distribution<double> move(-0.5, 0.5);
-  std::uniform_real_distribution<double> lead(0.1, 1.0);
-  struct Modification {
-    double t_mod;
-    BumpModifier modifier;
-  };
-  std::vector<Modification> list;
-  for (int j = 0; j < n; ++j) {
-    const double t_w = 1.0 + j % (kWaypoints - 2);
-    const double t_mod = t_w - lead(rng);
-    const Eigen::Vector3d amplitude(move(rng), move(rng), move(rng));
-    list.push_back({t_mod, BumpModifier::from_modification(Eigen::Vector3d::Zero(), amplitude, t_w, t_mod)});
-  }
-  std::stable_sort(list.begin(), list.end(),
-                   [](const Modification& a, const Modification& b) { return a.t_mod < b.t_mod; });
-  std::vector<BumpModifier> modifiers;
-  for (const Modification& m : list) modifiers.push_back(m.modifier);
-  return modifiers;
+// The paper's sizes for every benchmark above, under the names the README quotes.
+void sizes(benchmark::internal::Benchmark* b) {
+  b->Arg(1)->Arg(8)->Arg(64)->Arg(512)->Unit(benchmark::kNanosecond);
 }
-
-int bump_candidates(const std::vector<BumpModifier>& modifiers, double t) {
-  return static_cast<int>(std::count_if(modifiers.begin(), modifiers.end(), [t](const BumpModifier& m) {
-    return m.window_start() < t && t < m.window_end();
-  }));
-}
-
-/// As BM_CreateAndEvaluateModifiers, with bumps.
-void BM_CreateAndEvaluateBumpModifiers(benchmark::State& state) {
-  const int n = static_cast<int>(state.range(0));
-  const dyntraj::PiecewisePolynomial base = snap_trajectory();
-  const std::vector<BumpModifier> modifiers = prepared_bumps(n);
-  BumpModifierSet set;
-  set.reserve(modifiers.size());
-  // Read through a volatile every iteration: DoNotOptimize(t) alone let GCC 12 hoist the sum out
-  // of the loop in the sum-only benchmarks (7 ns for 55 Gaussians).
-  volatile double evaluation_time = kEvaluationTime;
-  for (auto _ : state) {
-    const double t = evaluation_time;
-    set.clear();
-    for (const BumpModifier& m : modifiers) set.add(m);
-    dyntraj::State reference = base.evaluate(t);
-    const dyntraj::State sum = set.evaluate(t);
-    for (int k = 0; k < 5; ++k) reference.derivative(k) += sum.derivative(k);
-    benchmark::DoNotOptimize(reference);
-    benchmark::ClobberMemory();
-  }
-  state.counters["candidates"] = bump_candidates(modifiers, kEvaluationTime);
-}
-BENCHMARK(BM_CreateAndEvaluateBumpModifiers)->Arg(1)->Arg(8)->Arg(64)->Arg(512)->Unit(benchmark::kNanosecond);
-
-/// As BM_EvaluateModifiers, with bumps.
-void BM_EvaluateBumpModifiers(benchmark::State& state) {
-  const int n = static_cast<int>(state.range(0));
-  const dyntraj::PiecewisePolynomial base = snap_trajectory();
-  const std::vector<BumpModifier> modifiers = prepared_bumps(n);
-  BumpModifierSet set;
-  set.reserve(modifiers.size());
-  for (const BumpModifier& m : modifiers) set.add(m);
-  // Read through a volatile every iteration: DoNotOptimize(t) alone let GCC 12 hoist the sum out
-  // of the loop in the sum-only benchmarks (7 ns for 55 Gaussians).
-  volatile double evaluation_time = kEvaluationTime;
-  for (auto _ : state) {
-    const double t = evaluation_time;
-    dyntraj::State reference = base.evaluate(t);
-    const dyntraj::State sum = set.evaluate(t);
-    for (int k = 0; k < 5; ++k) reference.derivative(k) += sum.derivative(k);
-    benchmark::DoNotOptimize(reference);
-  }
-  state.counters["candidates"] = bump_candidates(modifiers, kEvaluationTime);
-}
-BENCHMARK(BM_EvaluateBumpModifiers)->Arg(1)->Arg(8)->Arg(64)->Arg(512)->Unit(benchmark::kNanosecond);
-
-/// As BM_EvaluateModifierSumOnly, with bumps.
-void BM_EvaluateBumpModifierSumOnly(benchmark::State& state) {
-  const int n = static_cast<int>(state.range(0));
-  const std::vector<BumpModifier> modifiers = prepared_bumps(n);
-  BumpModifierSet set;
-  set.reserve(modifiers.size());
-  for (const BumpModifier& m : modifiers) set.add(m);
-  // Read through a volatile every iteration: DoNotOptimize(t) alone let GCC 12 hoist the sum out
-  // of the loop in the sum-only benchmarks (7 ns for 55 Gaussians).
-  volatile double evaluation_time = kEvaluationTime;
-  for (auto _ : state) {
-    const double t = evaluation_time;
-    const dyntraj::State sum = set.evaluate(t);
-    benchmark::DoNotOptimize(sum);
-  }
-  state.counters["candidates"] = bump_candidates(modifiers, kEvaluationTime);
-}
-BENCHMARK(BM_EvaluateBumpModifierSumOnly)->Arg(1)->Arg(8)->Arg(64)->Arg(512)->Unit(benchmark::kNanosecond);
+BENCHMARK(BM_CreateAndEvaluate<GaussianModifier>)->Name("BM_CreateAndEvaluateModifiers")->Apply(sizes);
+BENCHMARK(BM_ValidatedCopyFloor)->Apply(sizes);
+BENCHMARK(BM_Evaluate<GaussianModifier>)->Name("BM_EvaluateModifiers")->Apply(sizes);
+BENCHMARK(BM_EvaluateSumOnly<GaussianModifier>)->Name("BM_EvaluateModifierSumOnly")->Apply(sizes);
+BENCHMARK(BM_EvaluateAllModifiersBruteForce)->Apply(sizes);
+BENCHMARK(BM_CreateAndEvaluate<BumpModifier>)->Name("BM_CreateAndEvaluateBumpModifiers")->Apply(sizes);
+BENCHMARK(BM_Evaluate<BumpModifier>)->Name("BM_EvaluateBumpModifiers")->Apply(sizes);
+BENCHMARK(BM_EvaluateSumOnly<BumpModifier>)->Name("BM_EvaluateBumpModifierSumOnly")->Apply(sizes);
 
 /// Setup-time cost of one limit-aware move (bump_limits.hpp) on the 26-waypoint trajectory:
 /// waypoint 13 (t_w = 13 s) moved by (0.3, −0.2, 0.1)·range(0)/10 m, decided 0.6 s before, limits

@@ -21,6 +21,7 @@
 #include "dyntraj/minimum_derivative.hpp"
 #include "dyntraj/modifier_kind.hpp"
 #include "dyntraj/modifier_set.hpp"
+#include "modifier_fixtures.hpp"
 
 using dyntraj_test::g_allocations;
 
@@ -38,15 +39,8 @@ using Eigen::Vector3d;
 
 constexpr double kEps = std::numeric_limits<double>::epsilon();
 
-Vector3d random_vector(std::mt19937& rng, double half_range) {
-  std::uniform_real_distribution<double> u(-half_range, half_range);
-  return {u(rng), u(rng), u(rng)};
-}
-
-double log_uniform(std::mt19937& rng, double lo, double hi) {
-  std::uniform_real_distribution<double> u(std::log(lo), std::log(hi));
-  return std::exp(u(rng));
-}
+using dyntraj::test::log_uniform;
+using dyntraj::test::random_vector;
 
 BumpModifier random_bump(std::mt19937& rng, double width_lo, double width_hi) {
   std::uniform_real_distribution<double> mu(0.0, 30.0);
@@ -348,19 +342,9 @@ TEST(BumpModifierSet, QuickValidationAcceptsExactlyWhatTheFullCheckAccepts) {
     const double bound = 1e100 * std::min(1.0, std::pow(w, 4));
     m.amplitude = Vector3d(0.1, -0.2, 0.3) * unit(rng);
     m.amplitude[trial % 3] = (trial % 5 < 2 ? 1.0 : -1.0) * bound * (1.0 + wobble(rng));
-    bool full = true;
-    try {
-      dyntraj::detail::check_bump_fields(m, "modifier");
-    } catch (const InvalidInput&) {
-      full = false;
-    }
+    const bool full = dyntraj::test::accepts([&] { dyntraj::detail::check_bump_fields(m, "modifier"); });
     BumpModifierSet set;
-    bool quick = true;
-    try {
-      set.add(m);
-    } catch (const InvalidInput&) {
-      quick = false;
-    }
+    const bool quick = dyntraj::test::accepts([&] { set.add(m); });
     EXPECT_EQ(quick, full) << "start " << m.start << " mu " << m.mu << " end " << m.end << " A "
                            << m.amplitude.transpose();
     (full ? accepted : rejected) += 1;

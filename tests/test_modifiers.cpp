@@ -18,6 +18,7 @@
 #include "dyntraj/dyntraj.hpp"
 
 #include "allocation_counter.hpp"
+#include "modifier_fixtures.hpp"
 
 using dyntraj_test::g_allocations;
 
@@ -32,16 +33,8 @@ using Eigen::Vector3d;
 constexpr double kEps = std::numeric_limits<double>::epsilon();
 constexpr double kW = GaussianModifier::kWindowSigmas;
 
-Vector3d random_vector(std::mt19937& rng, double half_range) {
-  std::uniform_real_distribution<double> u(-half_range, half_range);
-  return {u(rng), u(rng), u(rng)};
-}
-
-/// σ log-uniform in [lo, hi].
-double log_uniform(std::mt19937& rng, double lo, double hi) {
-  std::uniform_real_distribution<double> u(std::log(lo), std::log(hi));
-  return std::exp(u(rng));
-}
+using dyntraj::test::log_uniform;
+using dyntraj::test::random_vector;
 
 GaussianModifier random_modifier(std::mt19937& rng, double sigma_lo, double sigma_hi) {
   std::uniform_real_distribution<double> mu(0.0, 30.0);
@@ -509,19 +502,9 @@ TEST(ModifierSet, QuickValidationAcceptsExactlyWhatTheFullCheckAccepts) {
     m.amplitude = Vector3d(0.1, -0.2, 0.3) * unit(rng);
     m.amplitude[trial % 3] = (trial % 2 == 0 ? 1.0 : -1.0) * bound * (1.0 + wobble(rng));
     m.mu = kind == 3 ? 1e300 * (unit(rng) - 0.5) * 4.0 : 10.0 * unit(rng);
-    bool full = true;
-    try {
-      dyntraj::detail::check_modifier_fields(m, "modifier");
-    } catch (const InvalidInput&) {
-      full = false;
-    }
+    const bool full = dyntraj::test::accepts([&] { dyntraj::detail::check_modifier_fields(m, "modifier"); });
     ModifierSet set;
-    bool quick = true;
-    try {
-      set.add(m);
-    } catch (const InvalidInput&) {
-      quick = false;
-    }
+    const bool quick = dyntraj::test::accepts([&] { set.add(m); });
     EXPECT_EQ(quick, full) << "sigma " << m.sigma << " amplitude " << m.amplitude.transpose() << " mu " << m.mu;
     (full ? accepted : rejected) += 1;
   }
