@@ -29,6 +29,7 @@
 #include "dense_reference.hpp"
 #include "dyntraj/error.hpp"
 #include "dyntraj/minimum_derivative.hpp"
+#include "expect_invalid_input.hpp"
 
 namespace dyntraj {
 
@@ -158,19 +159,7 @@ bool all_finite(const MinimumDerivativeResult& r) {
   return true;
 }
 
-template <typename F>
-void expect_invalid_input(F&& call, const std::string& needle) {
-  static_assert(std::is_base_of_v<std::invalid_argument, InvalidInput>);
-  try {
-    call();
-    ADD_FAILURE() << "no exception, expected InvalidInput mentioning \"" << needle << "\"";
-  } catch (const InvalidInput& e) {
-    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos)
-        << "message \"" << e.what() << "\" does not mention \"" << needle << "\"";
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "wrong exception type, message: " << e.what();
-  }
-}
+using test::expect_invalid_input;
 
 Waypoint at(const Eigen::Vector3d& position) {
   Waypoint w;

@@ -15,6 +15,7 @@
 
 #include "dyntraj/error.hpp"
 #include "dyntraj/piecewise_polynomial.hpp"
+#include "expect_invalid_input.hpp"
 
 namespace dyntraj {
 namespace {
@@ -62,19 +63,7 @@ void expect_state_eq(const State& actual, const State& expected) {
           << "order " << k << ", axis " << axis;
 }
 
-template <typename F>
-void expect_invalid_input(F&& make, const std::string& needle) {
-  static_assert(std::is_base_of_v<std::invalid_argument, InvalidInput>);
-  try {
-    make();
-    ADD_FAILURE() << "no exception, expected InvalidInput mentioning \"" << needle << "\"";
-  } catch (const InvalidInput& e) {
-    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos)
-        << "message \"" << e.what() << "\" does not mention \"" << needle << "\"";
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "wrong exception type: " << e.what();
-  }
-}
+using test::expect_invalid_input;
 
 TEST(PiecewisePolynomial, LayoutAndAccessors) {
   const PiecewisePolynomial p = three_segments();

@@ -20,6 +20,7 @@
 #include "dyntraj/feasibility.hpp"
 #include "dyntraj/minimum_derivative.hpp"
 #include "dyntraj/time_allocation.hpp"
+#include "expect_invalid_input.hpp"
 
 namespace dyntraj {
 namespace {
@@ -203,19 +204,7 @@ void expect_valid(const Case& c, const TimeAllocationResult& r) {
   }
 }
 
-template <class F>
-void expect_invalid_input(F&& call, const std::string& needle) {
-  static_assert(std::is_base_of_v<std::invalid_argument, InvalidInput>);
-  try {
-    call();
-    ADD_FAILURE() << "no exception, expected InvalidInput mentioning \"" << needle << "\"";
-  } catch (const InvalidInput& e) {
-    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos)
-        << "message \"" << e.what() << "\" does not mention \"" << needle << "\"";
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "wrong exception type, message: " << e.what();
-  }
-}
+using test::expect_invalid_input;
 
 /// A closed circuit of n waypoints around a 10 m × 6 m ellipse with random height and jitter.
 Case circuit(int n, unsigned seed) {
