@@ -173,6 +173,8 @@ DynamicTrajectory::DynamicTrajectory(const State& start, DynamicTrajectoryOption
           "options.modifier_neighbour_leak must be in (0, 1], got " + format_number(o.modifier_neighbour_leak));
   require(o.modifier_kind == ModifierKind::gaussian || o.modifier_kind == ModifierKind::bump,
           "options.modifier_kind must be gaussian or bump");
+  require(o.bump_start_back >= 1,
+          "options.bump_start_back must be >= 1, got " + std::to_string(o.bump_start_back));
   require(o.bump_limits.margin >= 0.0 && o.bump_limits.margin < 1.0,
           "options.bump_limits.margin must be in [0, 1), got " + format_number(o.bump_limits.margin));
   require(std::isfinite(o.bump_limits.max_width_after) && o.bump_limits.max_width_after > 0.0,
@@ -876,15 +878,25 @@ ModificationResult DynamicTrajectory::add_bumps(Plan& plan, WaypointId id, doubl
   // The limit policy composes the base with the bumps, so it works in the base's local time;
   // the bumps found are shifted back (the moved one's start to exactly `from`: no jump there).
   const double origin = c.base_start;
-  // The bump starts at t_mod or at the waypoint before this one, whichever is later: it is zero
-  // at its start either way (no jump at t_mod), and no waypoint then lies before µ inside its
-  // window, so the earlier ones need no compensating bumps and the limit check composes a few
-  // pieces, not the whole remaining flight (lgm-only race at 5 m/s: ~9 s per run otherwise).
+  // The bump starts at t_mod or at the `bump_start_back`-th waypoint before this one, whichever
+  // is later: it is zero at its start either way (no jump at t_mod). Waypoints before its start
+  // lie outside its window and need no compensating bumps, so the limit check composes a few
+  // pieces, not the whole remaining flight (lgm-only race at 5 m/s: ~9 s per run otherwise); the
+  // ones between its start and µ get compensating bumps (bump_amplitudes.hpp). Starting one
+  // waypoint further back widens the window before µ, where a late move's acceleration is
+  // (∝ 1/w², README: Modifier kinds).
   double from = now;
-  for (const WaypointTime& w : plan.times)
-    if (w.time < t_w) from = std::max(from, w.time);
-  for (const WaypointTime& w : passed_)
-    if (w.time < t_w) from = std::max(from, w.time);
+  {
+    std::vector<double> earlier;
+    for (const WaypointTime& w : plan.times)
+      if (w.time < t_w && w.time > now) earlier.push_back(w.time);
+    for (const WaypointTime& w : passed_)
+      if (w.time < t_w && w.time > now) earlier.push_back(w.time);
+    std::sort(earlier.begin(), earlier.end(), std::greater<>());
+    earlier.erase(std::unique(earlier.begin(), earlier.end()), earlier.end());
+    const auto back = static_cast<std::size_t>(options_.bump_start_back);
+    if (earlier.size() >= back) from = earlier[back - 1];
+  }
   std::vector<double> times;  // every waypoint this plan still has ahead: the moved one and the
   std::vector<Eigen::Vector3d> corrections;  // others, which must stay where F puts them
   for (const WaypointTime& w : plan.times) {
@@ -920,6 +932,15 @@ ModificationResult DynamicTrajectory::add_bumps(Plan& plan, WaypointId id, doubl
     // can still deliver what the bump may not.
     const bool rescuable = options_.bump_rescue && options_.policy == ModificationPolicy::full &&
                            t_w - now > options_.alpha * estimator_.estimate(regeneration_size());
+    if (limited.outcome == LimitOutcome::scaled && rescuable) {
+      // The regeneration starts from a state on this bump: scaled to the plain limits, not the
+      // 1 + limit_margin the bump may use, so that it can still find segment times within the
+      // limits from there (to 1.05·a_max it found none: a fixed derivative leaves no room).
+      BumpLimitOptions plain = policy;
+      plain.limits = options_.allocation.limits;
+      LimitedBumps within = limit_aware_bumps(*c.base, existing, times, corrections, start, 0.0, plain);
+      if (within.outcome == LimitOutcome::scaled) limited = std::move(within);
+    }
     if (limited.outcome == LimitOutcome::rejected && rescuable) {
       commit_target();
       ++stats_.bump_rescues;

@@ -123,11 +123,11 @@ TEST(BumpModifier, ExactlyZeroAtAndOutsideTheWindowEnds) {
 }
 
 // The one-sided limits at both ends are zero: near an end, ε = distance/width, derivative k is
-// A·126·5!/(5−k)!·ε^(5−k)/w^k to leading order (b = (1−u)⁵·P(u), P(1) = 126), so it vanishes at
+// A·800·5!/(5−k)!·ε^(5−k)/w^k to leading order (b = (1−u)⁵·P(u), P(1) = 800), so it vanishes at
 // the end for k ≤ 4. Checked as that bound (10 % slack for the next order) at ε = 1e-3 .. 1e-12.
 TEST(BumpModifier, DerivativesVanishAtTheEndsWithFifthOrderContact) {
   std::mt19937 rng(103);
-  const double factor[5] = {126.0, 126.0 * 5, 126.0 * 20, 126.0 * 60, 126.0 * 120};
+  const double factor[5] = {800.0, 800.0 * 5, 800.0 * 20, 800.0 * 60, 800.0 * 120};
   for (int trial = 0; trial < 500; ++trial) {
     const BumpModifier m = random_bump(rng, 1e-2, 10.0);
     for (const double epsilon : {1e-3, 1e-6, 1e-9, 1e-12}) {
@@ -150,29 +150,41 @@ TEST(BumpModifier, DerivativesVanishAtTheEndsWithFifthOrderContact) {
   }
 }
 
-// Derivative k against the central difference of derivative k − 1, step h = 1e-5 of the narrower
-// width; truncation ≤ h²/6·max|b^(k+2)| ≲ 1e-10·2e4 relative to |A|/w^k, rounding ~1e-11/1e-5.
+// Derivative k against the fourth-order central difference of derivative k − 1,
+// (8(f(t+h) − f(t−h)) − (f(t+2h) − f(t−2h)))/12h, step h = 1e-4 of the narrower width: truncation
+// ≤ h⁴/30·max|b^(k+4)| ≲ 1e-16/30·1e9 relative to |A|/w^k, rounding ~1e-10/1e-4. (The two-point
+// difference with h = 1e-5 has truncation h²/6·max|b^(6)|, ~1e-4 for the snap of the degree-13
+// shape.) Points whose stencil crosses µ or an end are skipped: b^(5) jumps there.
 TEST(BumpModifier, DerivativesMatchCentralFiniteDifferences) {
   std::mt19937 rng(104);
   std::uniform_real_distribution<double> where(-1.0, 1.0);
+  int checked = 0;
   for (int trial = 0; trial < 2000; ++trial) {
     const BumpModifier m = random_bump(rng, 1e-2, 5.0);
     const double x = where(rng);
     const double t = m.mu + (x < 0 ? x * m.width_before() : x * m.width_after());
     const double w = x < 0 ? m.width_before() : m.width_after();
-    const double h = 1e-5 * std::min(m.width_before(), m.width_after());
-    const State plus = m.evaluate(t + h), minus = m.evaluate(t - h), s = m.evaluate(t);
+    const double h = 1e-4 * std::min(m.width_before(), m.width_after());
+    if (std::abs(t - m.mu) < 3 * h || t - m.start < 3 * h || m.end - t < 3 * h) continue;
+    ++checked;
+    const State p1 = m.evaluate(t + h), m1 = m.evaluate(t - h), s = m.evaluate(t);
+    const State p2 = m.evaluate(t + 2 * h), m2 = m.evaluate(t - 2 * h);
     for (int k = 1; k <= 4; ++k) {
-      const Vector3d difference = (plus.derivative(k - 1) - minus.derivative(k - 1)) / (2 * h);
+      const Vector3d difference = (8.0 * (p1.derivative(k - 1) - m1.derivative(k - 1)) -
+                                   (p2.derivative(k - 1) - m2.derivative(k - 1))) /
+                                  (12 * h);
       const double scale = m.amplitude.norm() /
                            std::pow(std::min(w, std::min(m.width_before(), m.width_after())), k);
       EXPECT_LE((s.derivative(k) - difference).norm(), 1e-5 * scale) << "order " << k << " x " << x;
     }
   }
+  EXPECT_GT(checked, 1900);
 }
 
-// The peaks per metre of A the class doc quotes (and the argument for the shape): speed 2.461/w,
-// acceleration 9.372/w², jerk 78.75/w³, snap 622.5/w⁴, against the Gaussian with σ = w/3.5.
+// The peaks per metre of A the class doc quotes (and the argument for the shape): speed 2.145/w,
+// acceleration 6.096/w², jerk 65.37/w³, snap 1174/w⁴, against the Gaussian with σ = w/3.5. The
+// acceleration is the one the limits cut: it must stay well below the degree-9 smoothstep's
+// 9.372/w² that this shape replaced (race sweep, README: Modifier kinds).
 TEST(BumpModifier, PeakDerivativesPerMetreAsDocumented) {
   BumpModifier m{Vector3d(1.0, 0.0, 0.0), 0.0, -1.0, 1.0};
   double peak[5] = {};
@@ -180,13 +192,14 @@ TEST(BumpModifier, PeakDerivativesPerMetreAsDocumented) {
     const State s = m.evaluate(i * 5e-6);
     for (int k = 1; k < 5; ++k) peak[k] = std::max(peak[k], s.derivative(k).norm());
   }
-  EXPECT_NEAR(peak[1], 630.0 / 256.0, 1e-9);  // at u = 1/2 exactly
-  EXPECT_NEAR(peak[2], 9.372, 1e-3);
-  EXPECT_NEAR(peak[3], 78.75, 1e-6);  // at u = 1/2: 2520·(1/16)·0.5
-  EXPECT_NEAR(peak[4], 622.53, 1e-2);
+  EXPECT_NEAR(peak[1], 2.1451, 1e-4);
+  EXPECT_NEAR(peak[2], 6.0961, 1e-3);
+  EXPECT_LT(peak[2], 0.66 * 9.372);
+  EXPECT_NEAR(peak[3], 65.367, 1e-2);
+  EXPECT_NEAR(peak[4], 1173.76, 1e-1);
   const dyntraj::GaussianModifier g{Vector3d(1.0, 0.0, 0.0), 0.0, 1.0 / 3.5};
-  EXPECT_NEAR(g.evaluate(-g.sigma).velocity.norm(), 2.1229, 1e-4);  // 14 % below the bump
-  EXPECT_NEAR(g.evaluate(0.0).acceleration.norm(), 12.25, 1e-9);    // 31 % above it
+  EXPECT_NEAR(g.evaluate(-g.sigma).velocity.norm(), 2.1229, 1e-4);  // 1 % below the bump
+  EXPECT_NEAR(g.evaluate(0.0).acceleration.norm(), 12.25, 1e-9);    // twice the bump's
 }
 
 TEST(BumpModifier, FromModificationSwitchesOnAtModificationTime) {
@@ -394,7 +407,7 @@ void expect_smooth_switch_on(const Flight& flight, const std::vector<BumpModifie
     amplitude += b.amplitude.norm();
     width = std::min(width, b.width_before());
   }
-  const double factor[5] = {126.0, 630.0, 2520.0, 7560.0, 15120.0};
+  const double factor[5] = {800.0, 4000.0, 16000.0, 48000.0, 96000.0};
   const double epsilon = 1e-6;
   const double t = t_mod + epsilon * width;
   const State a = flight.set.evaluate(t), b = after.evaluate(t);
@@ -568,10 +581,18 @@ TEST(ComposeWithBumps, MatchesDirectEvaluation) {
       const double t = inside(rng);
       const State direct = sum_states(course.base.evaluate(t), all.evaluate(t));
       const State composed = f.evaluate(t - t0);
-      for (int k = 0; k < 5; ++k)
-        EXPECT_LE((composed.derivative(k) - direct.derivative(k)).norm(),
-                  1e-8 * (1.0 + direct.derivative(k).norm()))
+      // Rounding is relative to the terms summed: the shape's Taylor coefficients (monomials up
+      // to 1.2e5, alternating) cancel, so each bump counts with its own size |A|/w^k, and the
+      // degree-13 shape loses about one digit more than the degree-9 one did (1e-7, was 1e-8).
+      for (int k = 0; k < 5; ++k) {
+        double terms = 1.0 + direct.derivative(k).norm();
+        for (const BumpModifier& b : all.modifiers())
+          if (t > b.start && t < b.end)
+            terms += b.amplitude.norm() /
+                     std::pow(std::min(b.width_before(), b.width_after()), k);
+        EXPECT_LE((composed.derivative(k) - direct.derivative(k)).norm(), 1e-7 * terms)
             << "trial " << trial << " order " << k << " t " << t;
+      }
     }
   }
 }
@@ -600,11 +621,13 @@ TEST(PeakNorms, ExactAgainstDenseSampling) {
                                                           *peaks.jerk};
     for (int k = 1; k <= 3; ++k) {
       const auto& r = reported[k - 1];
-      EXPECT_NEAR(f(r.time).derivative(k).norm(), r.value, 1e-9 * (1.0 + r.value)) << "order " << k;
+      // 1e-8: the composition rounds the degree-13 shape's alternating monomial coefficients
+      // (up to 1.2e5) to ~3e-9 relative (1e-9 sufficed for the degree-9 smoothstep).
+      EXPECT_NEAR(f(r.time).derivative(k).norm(), r.value, 1e-8 * (1.0 + r.value)) << "order " << k;
       double sampled = 0.0;
       for (int i = 0; i <= 20000; ++i)
         sampled = std::max(sampled, f(t0 + (t1 - t0) * i / 20000.0).derivative(k).norm());
-      EXPECT_LE(sampled, r.value * (1 + 1e-9) + 1e-12) << "trial " << trial << " order " << k;
+      EXPECT_LE(sampled, r.value * (1 + 1e-8) + 1e-12) << "trial " << trial << " order " << k;
       // The grid (0.4 ms) misses a sharp peak by a little; it must not miss a different, higher
       // one.
       EXPECT_GE(sampled, r.value * (1 - 2e-2)) << "trial " << trial << " order " << k;
@@ -746,11 +769,12 @@ TEST(LimitAwareBumps, RespectLimitsOrSayWhy) {
 }
 
 // Straight flight at 1 m/s along x, waypoints every second; waypoint 5 pulled back 0.5 m, decided
-// 1 s before. Before µ the bump slows the vehicle, after µ it speeds it up by up to 2.461·0.5/w_a:
-// symmetric (w_a = 1 s) that is 2.23 m/s, over the 1.9 m/s limit, so the window after µ must
+// 1 s before. Before µ the bump slows the vehicle, after µ it speeds it up by up to 2.145·0.5/w_a:
+// symmetric (w_a = 1 s) that is 2.07 m/s, over the 1.9 m/s limit, so the window after µ must
 // widen. Waypoint 6 then lies inside it and is kept by a compensator that must undo most of the
-// move within 1 s, so the peak speed is not monotone in w_a (measured 1.895 / 1.823 / 1.841 /
-// 1.990 m/s at w_a = 1.5 / 1.7 / 2 / 2.5 s): the smallest sufficient width is ≈ 1.6 s.
+// move within 1 s, so the peak speed is not monotone in w_a (measured 1.914 / 1.877 / 1.847 /
+// 1.764 / 1.796 / 1.895 m/s at w_a = 1.2 / 1.3 / 1.4 / 1.7 / 2 / 2.5 s): the smallest sufficient
+// width is ≈ 1.35 s.
 TEST(LimitAwareBumps, WidensTheWindowAfterMuWhenThatSide) {
   const PiecewisePolynomial base({30.0}, 2, {0.0, 1.0, 0.0, 0.0, 0.0, 0.0});
   std::vector<double> times;
@@ -762,8 +786,8 @@ TEST(LimitAwareBumps, WidensTheWindowAfterMuWhenThatSide) {
   options.margin = 0.02;
   const auto result = dyntraj::limit_aware_bumps(base, {}, times, corrections, 4.0, 0.0, options);
   ASSERT_EQ(result.outcome, LimitOutcome::widened) << result.reason;
-  EXPECT_GT(result.width_after, 1.5);
-  EXPECT_LT(result.width_after, 1.7);
+  EXPECT_GT(result.width_after, 1.3);
+  EXPECT_LT(result.width_after, 1.4);
   EXPECT_EQ(result.bumps.size(), 2u);  // the move and waypoint 6's compensator
   EXPECT_LE(result.peaks.speed.value, 0.98 * 1.9 * (1 + 1e-12));
   EXPECT_GT(result.peaks.speed.value, 0.99 * 0.98 * 1.9);  // the smallest width: at the limit

@@ -80,10 +80,11 @@ TEST(DynamicBump, SwitchesOnWithoutAJumpUpToJerkAndLeavesThePastUntouched) {
       EXPECT_LE((at.derivative(order) - at_twin.derivative(order)).norm(), 1e-12 * amplitude)
           << "order " << order << " jumps at switch-on, lead " << lead;
     for (double t = 0.0; t <= now; t += 0.05) EXPECT_TRUE(same_bits(traj.preview(t), twin.preview(t))) << t;
-    // Just after t_mod the difference grows like (t − t_mod)^5 in position, ^2 in jerk: no step.
+    // Just after t_mod the difference grows like (t − t_mod)^5 in position, ^2 in jerk: no step
+    // (jerk ≈ 800·60·ε²/w³·|A|, ε = 1e-4/w: ~6e-3·|A| for w = 0.6 s, against ~100·|A| for a step).
     const State soon = traj.preview(now + 1e-4), soon_twin = twin.preview(now + 1e-4);
     EXPECT_LE((soon.position - soon_twin.position).norm(), 1e-12 * amplitude);
-    EXPECT_LE((soon.jerk - soon_twin.jerk).norm(), 1e-3 * amplitude);
+    EXPECT_LE((soon.jerk - soon_twin.jerk).norm(), 1e-2 * amplitude);
     EXPECT_LE((traj.preview(t_w).position - target).norm(), 1e-9 + r.residual_miss);
   }
 }
@@ -116,6 +117,44 @@ TEST(DynamicBump, IsExactlyZeroOutsideItsWindowAndOtherWaypointsAreUnchangedBitF
   }
   EXPECT_GT(outside, 500);
   EXPECT_FALSE(same_bits(traj.preview(t_w), twin.preview(t_w)));  // it did move something
+}
+
+// bump_start_back: the moved waypoint's bump starts at the bump_start_back-th waypoint before it
+// (default 2, a window before µ twice as wide, so a move needs about a quarter of the
+// acceleration), the waypoints in between stay hit through compensators, and nothing changes
+// before the start, bit for bit. With 1 it starts at the previous waypoint.
+TEST(DynamicBump, StartsBumpStartBackWaypointsEarlierAndKeepsTheOnesInBetweenHit) {
+  for (const int back : {2, 1}) {
+    DynamicTrajectoryOptions o = bump_options();
+    if (back != 2) o.bump_start_back = back;
+    ASSERT_EQ(o.bump_start_back, back);
+    DynamicTrajectory traj(start_state(), o);
+    DynamicTrajectory twin(start_state(), o);
+    traj.set_waypoints(course());
+    twin.set_waypoints(course());
+    const double t_w = time_of(traj, 5);
+    const double now = time_of(traj, 3) - 0.3;  // waypoints 3 and 4 lie between now and t_w
+    fly_to(traj, now);
+    fly_to(twin, now);
+    const ModificationResult r = traj.modify_waypoint(5, target_of(traj, 5) + Vector3d(0, 0.05, 0));
+    ASSERT_EQ(r.outcome, ModificationOutcome::modifier) << r.reason;
+    ASSERT_EQ(r.limit_action, LimitOutcome::within_limits);
+    const double expected_start = time_of(traj, back == 2 ? 3 : 4);
+    double start = std::numeric_limits<double>::quiet_NaN();
+    for (const BumpModifier& b : traj.live_bumps())
+      if (b.mu == t_w) start = b.start;
+    EXPECT_EQ(start, expected_start) << "back " << back;
+    for (const WaypointTime& w : traj.waypoint_times())
+      EXPECT_LE((traj.preview(w.time).position - target_of(traj, w.id)).norm(), 1e-9)
+          << "back " << back << " waypoint " << w.id;
+    for (double t = now - 1.0; t <= expected_start; t += 0.01)
+      EXPECT_TRUE(same_bits(traj.preview(t), twin.preview(t))) << "back " << back << " t " << t;
+    EXPECT_FALSE(same_bits(traj.preview(0.5 * (expected_start + t_w)),
+                           twin.preview(0.5 * (expected_start + t_w))));
+  }
+  DynamicTrajectoryOptions bad = bump_options();
+  bad.bump_start_back = 0;
+  EXPECT_THROW(DynamicTrajectory(start_state(), bad), dyntraj::InvalidInput);
 }
 
 TEST(DynamicBump, OverlappingModificationsKeepEveryWaypointHitAndTheLimits) {
@@ -188,13 +227,14 @@ TEST(DynamicBump, BeyondTheLimitsItWidensScalesOrRejectsAndSaysWhich) {
   EXPECT_TRUE(bitwise_equal(before, fingerprint(rejected)));
   EXPECT_EQ(rejected.stats().modifiers_added, 0u);
 
-  // A moderate early move the symmetric window cannot take but a wider one after µ can.
+  // A moderate early move the symmetric window cannot take but a wider one after µ can (0.8 m:
+  // the degree-13 shape takes 0.6 m symmetric).
   o = bump_options();
   DynamicTrajectory widened(start_state(), o);
   widened.set_waypoints(course());
   const double t_3 = time_of(widened, 3);
   fly_to(widened, t_3 - 1.0);
-  const ModificationResult w = widened.modify_waypoint(3, target_of(widened, 3) + Vector3d(0, 0.6, 0));
+  const ModificationResult w = widened.modify_waypoint(3, target_of(widened, 3) + Vector3d(0, 0.8, 0));
   ASSERT_EQ(w.outcome, ModificationOutcome::modifier) << w.reason;
   EXPECT_EQ(w.limit_action, LimitOutcome::widened);
   EXPECT_EQ(w.residual_miss, 0.0);

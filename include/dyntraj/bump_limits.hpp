@@ -26,7 +26,7 @@ namespace dyntraj {
 
 /// F = base + Σ bumps on [t0, t1] as one piecewise polynomial in local time t − t0.
 ///
-/// Each bump is a degree-9 polynomial on (start, µ) and on (µ, end), the base a polynomial per
+/// Each bump is a degree-13 polynomial on (start, µ) and on (µ, end), the base a polynomial per
 /// segment, so cutting [t0, t1] at every base breakpoint and every bump's start, µ and end leaves
 /// pieces on which F is one polynomial: its coefficients are the Taylor coefficients at the
 /// piece's start, c_j = f^(j)(s)/j!, summed over the base and the bumps active there. That makes

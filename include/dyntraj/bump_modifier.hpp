@@ -20,18 +20,28 @@ namespace dyntraj {
 
 namespace detail {
 
-/// The shape of one side, b(u) = 1 − S(u) for u ∈ [0, 1], S the C⁴ smoothstep
-/// S(u) = 126u⁵ − 420u⁶ + 540u⁷ − 315u⁸ + 70u⁹: the unique degree-9 polynomial with b(0) = 1,
-/// b(1) = 0 and derivatives 1..4 zero at both ends. Ascending coefficients in u (for Taylor
-/// shifts).
-inline constexpr double kBumpShape[10] = {1.0,    0.0,   0.0,    0.0,   0.0,
-                                          -126.0, 420.0, -540.0, 315.0, -70.0};
-inline constexpr int kBumpCoefficients = 10;
+/// The shape of one side, b(u) for u ∈ [0, 1] (u = 0 at µ, u = 1 at the window end):
+///   b(u) = (1 − u)⁵·(1 + 5u + 15u² + 35u³ + 70u⁴ + u⁵·r(u)),  r(u) = −695 + 3503u − 6316u² + 4182u³,
+/// i.e. the C⁴ smoothstep b₉ = 1 − (126u⁵ − 420u⁶ + 540u⁷ − 315u⁸ + 70u⁹) plus v⁵·r(u), v = u(1 − u).
+/// Any r keeps b(0) = 1, b(1) = 0 and derivatives 1..4 zero at both ends (v⁵ is flat to order 4
+/// there); this r (integer coefficients, degree 13 in all) minimises the peak |b''| with the
+/// contact constant b(u)/(1 − u)⁵ → 800 at u → 1 (so 1e-3 of a width after the switch-on the
+/// bump is 8e-13·|A|): peak |b''| 6.096 against 9.372 for b₉ (the lowest over degree-13
+/// polynomials of this form with that contact constant, to ~0.1 %; bang-bang would give 4). It
+/// also lowers the peak speed (2.145 against 2.461) and jerk (65.37 against 78.75); the snap
+/// is higher (1174 against 622.5). b is within [−2e-11, 1] (not exactly monotone: |b'| ≤ 1.4e-10
+/// where it rises). Ascending coefficients in u (for Taylor shifts), exact in double.
+inline constexpr double kBumpShape[14] = {1.0,       0.0,      0.0,       0.0,      0.0,
+                                          -821.0,    7398.0,   -31321.0,  78057.0,  -122645.0,
+                                          123190.0,  -76903.0, 27226.0,   -4182.0};
+inline constexpr int kBumpCoefficients = 14;
 
 /// d^k/dt^k b(u(t)) for k = 0..4 (the bump's k-th derivative is A·weights[k]), u = (µ − t)/w_b
-/// before µ and (t − µ)/w_a after, all zero unless start < t < end. With v = u(1 − u) and w = 1 − 2u the derivatives in u factor as
-///   b = (1−u)⁵(1 + 5u + 15u² + 35u³ + 70u⁴),  b' = −630v⁴,  b'' = −2520v³w,
-///   b''' = −2520v²(3 − 14v),  b'''' = −15120·v·w·(1 − 7v)
+/// before µ and (t − µ)/w_a after, all zero unless start < t < end. With v = u(1 − u),
+/// w = 1 − 2u and p(u) = −4105 + 27968u − 82745u² + 109248u³ − 54366u⁴ the derivatives in u
+/// factor as
+///   b' = v⁴p,  b'' = v³q₂,  b''' = v²q₃,  b'''' = v(2w·q₃ + v·q₃'),
+///   q₂ = 4w·p + v·p',  q₃ = 3w·q₂ + v·q₂'
 /// so b(0) = 1 and b^(k)(0) = b^(k)(1) = 0 hold exactly in floating point (v = 0 there), and the
 /// chain rule multiplies b^(k) by (du/dt)^k = (∓1/w)^k.
 [[nodiscard]] inline std::array<double, 5> bump_weights(double mu, double start, double end,
@@ -48,12 +58,26 @@ inline constexpr int kBumpCoefficients = 10;
   const double v = u * one_minus;
   const double w = 1.0 - 2.0 * u;
   const double v2 = v * v;
-  const double b0 = om2 * om2 * one_minus * (1.0 + u * (5.0 + u * (15.0 + u * (35.0 + u * 70.0))));
+  const double u2 = u * u;
+  const double b0 =
+      om2 * om2 * one_minus *
+      (1.0 + u * (5.0 + u * (15.0 + u * (35.0 + u * 70.0))) +
+       u2 * u2 * u * (-695.0 + u * (3503.0 + u * (-6316.0 + u * 4182.0))));
+  // p and its derivatives in u
+  const double p = -4105.0 + u * (27968.0 + u * (-82745.0 + u * (109248.0 + u * -54366.0)));
+  const double p1 = 27968.0 + u * (-165490.0 + u * (327744.0 + u * -217464.0));
+  const double p2 = -165490.0 + u * (655488.0 + u * -652392.0);
+  const double p3 = 655488.0 + u * -1304784.0;
+  const double q2 = 4.0 * w * p + v * p1;
+  const double q2d = -8.0 * p + 5.0 * w * p1 + v * p2;
+  const double q2dd = -18.0 * p1 + 6.0 * w * p2 + v * p3;
+  const double q3 = 3.0 * w * q2 + v * q2d;
+  const double q3d = -6.0 * q2 + 4.0 * w * q2d + v * q2dd;
   const double r2 = rate * rate;
-  const double b1 = -630.0 * v2 * v2 * rate;
-  const double b2 = -2520.0 * v2 * v * w * r2;
-  const double b3 = -2520.0 * v2 * (3.0 - 14.0 * v) * r2 * rate;
-  const double b4 = -15120.0 * v * w * (1.0 - 7.0 * v) * r2 * r2;
+  const double b1 = v2 * v2 * p * rate;
+  const double b2 = v2 * v * q2 * r2;
+  const double b3 = v2 * q3 * r2 * rate;
+  const double b4 = v * (2.0 * w * q3 + v * q3d) * r2 * r2;
   return {b0, b1, b2, b3, b4};
 }
 
@@ -84,20 +108,23 @@ inline void add_bump(const Eigen::Vector3d& amplitude, double mu, double start, 
 /// Plain data: amplitude A, centre µ and window (start, end) of one bump modifier,
 /// M(t) = A·b(t), b(µ) = 1, b(t) = 0 for t ≤ start and t ≥ end.
 ///
-/// Why this shape: each side is the C⁴ smoothstep from 1 at µ to 0 at the window end, flat to
-/// order 4 at *both* of its ends. So (1) a modifier started at t_mod = start changes nothing up to
-/// snap at t_mod (the Gaussian jumps by e^(−6.125) ≈ 0.22 % of A there), (2) it is exactly zero
-/// outside its window, so it cannot disturb waypoints outside it, (3) the two sides are
-/// independent: the window after µ can be widened (to respect limits) without breaking continuity
-/// at µ, and (4) velocity, acceleration, jerk and snap at the waypoint itself are untouched (a
-/// waypoint's fixed derivatives survive). It is a polynomial of degree 9 between breakpoints
-/// start, µ, end, so F = base + bumps is piecewise polynomial and feasibility.hpp's exact maxima
-/// apply. Per metre of A over a side of width w the peaks are 2.461/w (speed), 9.372/w²
-/// (acceleration), 78.75/w³ (jerk), 622.5/w⁴ (snap); the paper's Gaussian with σ = w/3.5 has
-/// 2.123/w, 12.25/w², 59.17/w³, 450.2/w⁴: the bump's peak speed is 16 % higher, its peak
-/// acceleration 23 % lower. The symmetric (1 − u²)⁵
-/// (2.081/w, 10/w²) is smaller still but needs equal widths for C² at µ and moves the
-/// acceleration at the waypoint by −10A/w².
+/// Why this shape: each side is the degree-13 polynomial of detail::kBumpShape from 1 at µ to 0 at
+/// the window end, flat to order 4 at *both* of its ends. So (1) a modifier started at t_mod =
+/// start changes nothing up to snap at t_mod (the Gaussian jumps by e^(−6.125) ≈ 0.22 % of A
+/// there), (2) it is exactly zero outside its window, so it cannot disturb waypoints outside it,
+/// (3) the two sides are independent: the window after µ can be widened (to respect limits)
+/// without breaking continuity at µ, and (4) velocity, acceleration, jerk and snap at the waypoint
+/// itself are untouched (a waypoint's fixed derivatives survive). It is a polynomial of degree 13
+/// between breakpoints start, µ, end, so F = base + bumps is piecewise polynomial and
+/// feasibility.hpp's exact maxima apply. Per metre of A over a side of width w the peaks are
+/// 2.145/w (speed), 6.096/w² (acceleration), 65.37/w³ (jerk), 1174/w⁴ (snap); the paper's
+/// Gaussian with σ = w/3.5 has 2.123/w, 12.25/w², 59.17/w³, 450.2/w⁴: the bump's peak speed is
+/// 1 % higher, its peak acceleration half. The acceleration is what the limits cut (a late move
+/// has a narrow window before µ): the C⁴ smoothstep of degree 9 that this shape replaced had
+/// 2.461/w, 9.372/w², 78.75/w³, 622.5/w⁴; in the race sweep this shape alone passes every gate
+/// at 15 m/s and at gate speed 0.5 where that one lost some (20 m/s at gate speed 0.1 still
+/// misses a few; README, "Modifier kinds"). The symmetric (1 − u²)⁵ (2.081/w, 10/w²) needs
+/// equal widths for C² at µ and moves the acceleration at the waypoint by −10A/w².
 ///
 /// A valid modifier has finite A, start < µ < end, all finite, and |A|_∞·max(1, w⁻⁴) ≤
 /// detail::kMaxModifierPeak for the narrower side w (BumpModifier::check and BasicModifierSet::add

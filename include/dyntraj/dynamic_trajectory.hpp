@@ -108,6 +108,13 @@ struct DynamicTrajectoryOptions {
   /// the move arrives within the limits before the waypoint does. The scaled bump stays live until
   /// the swap; a rejected move's target is kept for the regeneration (outcome regenerate).
   bool bump_rescue = true;
+  /// Bumps only: the moved waypoint's bump starts at the `bump_start_back`-th waypoint before it
+  /// (1 = the previous one), or at t_mod if that one is passed (never earlier than t_mod). The
+  /// waypoints between its start and µ get compensating bumps, so all stay hit. Why 2: a window
+  /// before µ of one waypoint spacing runs out of acceleration at 15–20 m/s, where successive
+  /// re-sends of a sliding gate stack in the same window (race sweep, README: Modifier kinds;
+  /// 20 m/s, lgm-only: 95.8 % → 98.3 % of the gates). ≥ 1.
+  int bump_start_back = 2;
   /// The base planner; empty = allocate_times. Its results are checked before use (status ok, one
   /// finite segment per gap, passing every waypoint, leaving the fixed start state exactly).
   BaseGenerator generator;
