@@ -131,6 +131,11 @@ struct DynamicTrajectory::Job {
   std::uint64_t epoch = 0;
   std::uint64_t covers = 0;
   double start_time = 0.0;
+  /// Waypoints moved by bumps while it ran (DynamicTrajectory::carry_over): its result gets the
+  /// same moves if it switches in no later than late_switch_on, when they start acting.
+  std::vector<WaypointId> late_moves;
+  double late_switch_on = std::numeric_limits<double>::infinity();
+  bool finished = false;  ///< finish_job ran (simulated clock: at once; the job then waits to be due)
   // Output.
   std::optional<TimeAllocationResult> result;
   std::string error;
@@ -461,6 +466,7 @@ void DynamicTrajectory::start_job(double now) {
   run_job(*job_);
   job_->ready_time = now + job_->charged;
   finish_job(*job_, job_->ready_time);
+  job_->finished = true;
 }
 
 namespace {
@@ -631,6 +637,11 @@ void DynamicTrajectory::finish_job(Job& job, double ready_time) {
     }
     switch_time = *swap;
   }
+  if (!job.late_moves.empty() && !(switch_time <= job.late_switch_on)) {  // a late move acts before the swap
+    ++stats_.discarded;
+    regeneration_wanted_ = true;
+    return;
+  }
   Plan plan;
   const TimeAllocationResult& r = *job.result;
   plan.composition.switch_time = switch_time;
@@ -645,6 +656,13 @@ void DynamicTrajectory::finish_job(Job& job, double ready_time) {
   }
   plan.dropped = job.dropped;
   plan.covers = job.covers;
+  double acts_from = job.late_switch_on;
+  for (WaypointId id : job.late_moves)
+    if (!move_later_plan(plan, id, acts_from)) {
+      ++stats_.discarded;
+      regeneration_wanted_ = true;
+      return;
+    }
   // A plan switching earlier carries newer information than any pending one switching later.
   std::erase_if(plans_, [&](const Plan& p) {
     const bool superseded = !p.live && p.composition.switch_time >= switch_time;
@@ -853,16 +871,18 @@ ModificationResult DynamicTrajectory::modify_waypoint(WaypointId id, const Eigen
   modifiers.add(m);
   plan.composition.modifiers = std::move(modifiers);
   commit_target();
-  return modifier_added(plan, t_w, now);
+  // A Gaussian is not exactly zero anywhere in its window, which starts before now: every later
+  // plan is stale.
+  return modifier_added(plan, id, t_w, -std::numeric_limits<double>::infinity(), now);
 }
 
-ModificationResult DynamicTrajectory::modifier_added(Plan& plan, double t_w, double now) {
+ModificationResult DynamicTrajectory::modifier_added(Plan& plan, WaypointId id, double t_w, double switch_on,
+                                                    double now) {
   Composition& c = plan.composition;
   c.end_position = c.base->evaluate(c.base->duration()).position + c.modifiers.evaluate(c.end_time).position +
                    c.bumps.evaluate(c.end_time).position;
   ++stats_.modifiers_added;
-  ++epoch_;              // regenerations sampled their swap states from F before this modifier
-  discard_pending(now);  // ... so pending ones are discarded and redone
+  carry_over(id, switch_on, now);
   publish();
   ModificationResult r = make_result(ModificationOutcome::modifier, now);
   r.waypoint_time = t_w;
@@ -870,14 +890,71 @@ ModificationResult DynamicTrajectory::modifier_added(Plan& plan, double t_w, dou
   return r;
 }
 
-ModificationResult DynamicTrajectory::add_bumps(Plan& plan, WaypointId id, double t_w, const Eigen::Vector3d& position,
-                                                double now, const std::function<void()>& commit_target) {
-  Composition& c = plan.composition;
-  const Eigen::Vector3d correction = position - c.evaluate(t_w).position;
-  if (!correction.allFinite()) return reject("position - F(t_w) is not finite (overflow)", now);
+bool DynamicTrajectory::move_later_plan(Plan& later, WaypointId id, double& acts_from) {
+  const double at = later.composition.switch_time;
+  const auto target = std::find_if(active_.begin(), active_.end(), [&](const Waypoint& w) { return w.id == id; });
+  const auto wt = std::find_if(later.times.begin(), later.times.end(), [&](const WaypointTime& w) { return w.id == id; });
+  if (!(at <= acts_from) || target == active_.end() || wt == later.times.end() || !(wt->time > at)) return false;
+  Composition& c = later.composition;
+  const Eigen::Vector3d correction = target->position - c.evaluate(wt->time).position;
+  if (correction.isZero(0.0)) return true;
+  try {
+    const BumpPlan moved = plan_bumps(later, id, wt->time, correction, at, margin_limits());
+    if (moved.limited.outcome == LimitOutcome::rejected) return false;
+    install_bumps(later, moved);
+    c.end_position = c.base->evaluate(c.base->duration()).position + c.modifiers.evaluate(c.end_time).position +
+                     c.bumps.evaluate(c.end_time).position;
+    acts_from = std::min(acts_from, moved.switch_on());
+    ++stats_.carried_over;
+    return true;
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
+DynamicLimits DynamicTrajectory::margin_limits() const {
+  DynamicLimits limits = options_.allocation.limits;
+  limits.velocity *= 1.0 + options_.limit_margin;
+  limits.acceleration *= 1.0 + options_.limit_margin;
+  if (limits.jerk) *limits.jerk *= 1.0 + options_.limit_margin;
+  return limits;
+}
+
+void DynamicTrajectory::carry_over(WaypointId id, double switch_on, double now) {
+  // Later plans, and the job in flight, were stitched to F as it was before this modifier. One
+  // that switches in before the modifier acts still matches F at its switch (a bump is exactly
+  // zero before its start), so it is kept and gets the same move, from its own switch on. Any
+  // other is stale: discarded and redone. Discarding every one (as before) starved regenerations
+  // while a gate kept sending moves: race 20 m/s, 1 s computation, 0 swaps in 22 regenerations.
+  auto pending = std::find_if(plans_.begin(), plans_.end(),
+                              [&](const Plan& p) { return p.composition.switch_time > now && !p.live; });
+  if (pending == plans_.begin()) pending = plans_.end();  // plans_[0] is (or was) live
+  double acts_from = switch_on;
+  bool stale = false;
+  for (; pending != plans_.end(); ++pending)
+    if (!move_later_plan(*pending, id, acts_from)) {
+      stale = true;
+      break;
+    }
+  if (stale) {
+    ++epoch_;  // the job in flight was stitched to the discarded plans, or to F before the modifier
+    discard_pending(now);
+    return;
+  }
+  if (job_ && !job_->finished) {  // it gets the move when it finishes, if it switches in before acts_from
+    job_->late_moves.push_back(id);
+    job_->late_switch_on = std::min(job_->late_switch_on, acts_from);
+  }
+}
+
+DynamicTrajectory::BumpPlan DynamicTrajectory::plan_bumps(const Plan& plan, WaypointId id, double t_w,
+                                                          const Eigen::Vector3d& correction, double now,
+                                                          const DynamicLimits& limits) const {
+  const Composition& c = plan.composition;
+  BumpPlan result;
   // The limit policy composes the base with the bumps, so it works in the base's local time;
   // the bumps found are shifted back (the moved one's start to exactly `from`: no jump there).
-  const double origin = c.base_start;
+  result.origin = c.base_start;
   // The bump starts at t_mod or at the `bump_start_back`-th waypoint before this one, whichever
   // is later: it is zero at its start either way (no jump at t_mod). Waypoints before its start
   // lie outside its window and need no compensating bumps, so the limit check composes a few
@@ -885,7 +962,7 @@ ModificationResult DynamicTrajectory::add_bumps(Plan& plan, WaypointId id, doubl
   // ones between its start and µ get compensating bumps (bump_amplitudes.hpp). Starting one
   // waypoint further back widens the window before µ, where a late move's acceleration is
   // (∝ 1/w², README: Modifier kinds).
-  double from = now;
+  result.from = now;
   {
     std::vector<double> earlier;
     for (const WaypointTime& w : plan.times)
@@ -895,18 +972,52 @@ ModificationResult DynamicTrajectory::add_bumps(Plan& plan, WaypointId id, doubl
     std::sort(earlier.begin(), earlier.end(), std::greater<>());
     earlier.erase(std::unique(earlier.begin(), earlier.end()), earlier.end());
     const auto back = static_cast<std::size_t>(options_.bump_start_back);
-    if (earlier.size() >= back) from = earlier[back - 1];
+    if (earlier.size() >= back) result.from = earlier[back - 1];
   }
   std::vector<double> times;  // every waypoint this plan still has ahead: the moved one and the
   std::vector<Eigen::Vector3d> corrections;  // others, which must stay where F puts them
   for (const WaypointTime& w : plan.times) {
     if (!(w.time > now)) continue;
-    times.push_back(w.time - origin);
+    times.push_back(w.time - result.origin);
     corrections.push_back(w.id == id ? correction : Eigen::Vector3d::Zero());
   }
-  LimitedBumps limited;
-  bool rescue = false;              // a scaled move the regeneration completes
-  BumpModifierSet bumps = c.bumps;  // copy first: add may throw, state intact
+  std::vector<BumpModifier> existing = c.bumps.modifiers();
+  for (BumpModifier& b : existing) {
+    b.mu -= result.origin;
+    b.start -= result.origin;
+    b.end -= result.origin;
+  }
+  BumpLimitOptions policy = options_.bump_limits;
+  policy.limits = limits;
+  result.limited = limit_aware_bumps(*c.base, existing, times, corrections, result.from - result.origin, 0.0, policy);
+  return result;
+}
+
+void DynamicTrajectory::install_bumps(Plan& plan, const BumpPlan& bumps) const {
+  BumpModifierSet set = plan.composition.bumps;  // copy first: add may throw, state intact
+  const double start = bumps.from - bumps.origin;
+  for (BumpModifier b : bumps.limited.bumps) {
+    b.start = b.start == start ? bumps.from : b.start + bumps.origin;
+    b.mu += bumps.origin;
+    b.end += bumps.origin;
+    set.add(b);
+  }
+  plan.composition.bumps = std::move(set);
+}
+
+double DynamicTrajectory::BumpPlan::switch_on() const {
+  double t = std::numeric_limits<double>::infinity();
+  for (const BumpModifier& b : limited.bumps) t = std::min(t, b.start + origin);
+  return std::max(t, from);
+}
+
+ModificationResult DynamicTrajectory::add_bumps(Plan& plan, WaypointId id, double t_w, const Eigen::Vector3d& position,
+                                                double now, const std::function<void()>& commit_target) {
+  Composition& c = plan.composition;
+  const Eigen::Vector3d correction = position - c.evaluate(t_w).position;
+  if (!correction.allFinite()) return reject("position - F(t_w) is not finite (overflow)", now);
+  BumpPlan planned;
+  bool rescue = false;  // a scaled move the regeneration completes
   try {
     if (correction.isZero(0.0)) {  // already there: nothing to add
       commit_target();
@@ -915,19 +1026,8 @@ ModificationResult DynamicTrajectory::add_bumps(Plan& plan, WaypointId id, doubl
       r.limit_action = LimitOutcome::within_limits;
       return r;
     }
-    std::vector<BumpModifier> existing = c.bumps.modifiers();
-    for (BumpModifier& b : existing) {
-      b.mu -= origin;
-      b.start -= origin;
-      b.end -= origin;
-    }
-    BumpLimitOptions policy = options_.bump_limits;
-    policy.limits = options_.allocation.limits;
-    policy.limits.velocity *= 1.0 + options_.limit_margin;
-    policy.limits.acceleration *= 1.0 + options_.limit_margin;
-    if (policy.limits.jerk) *policy.limits.jerk *= 1.0 + options_.limit_margin;
-    const double start = from - origin;
-    limited = limit_aware_bumps(*c.base, existing, times, corrections, start, 0.0, policy);
+    planned = plan_bumps(plan, id, t_w, correction, now, margin_limits());
+    LimitedBumps& limited = planned.limited;
     // The waypoint beyond the stitching window: a regeneration (within the limits by construction)
     // can still deliver what the bump may not.
     const bool rescuable = options_.bump_rescue && options_.policy == ModificationPolicy::full &&
@@ -936,10 +1036,8 @@ ModificationResult DynamicTrajectory::add_bumps(Plan& plan, WaypointId id, doubl
       // The regeneration starts from a state on this bump: scaled to the plain limits, not the
       // 1 + limit_margin the bump may use, so that it can still find segment times within the
       // limits from there (to 1.05·a_max it found none: a fixed derivative leaves no room).
-      BumpLimitOptions plain = policy;
-      plain.limits = options_.allocation.limits;
-      LimitedBumps within = limit_aware_bumps(*c.base, existing, times, corrections, start, 0.0, plain);
-      if (within.outcome == LimitOutcome::scaled) limited = std::move(within);
+      BumpPlan within = plan_bumps(plan, id, t_w, correction, now, options_.allocation.limits);
+      if (within.limited.outcome == LimitOutcome::scaled) planned = std::move(within);
     }
     if (limited.outcome == LimitOutcome::rejected && rescuable) {
       commit_target();
@@ -961,20 +1059,16 @@ ModificationResult DynamicTrajectory::add_bumps(Plan& plan, WaypointId id, doubl
       r.limit_action = LimitOutcome::rejected;
       return r;
     }
-    for (BumpModifier b : limited.bumps) {
-      b.start = b.start == start ? from : b.start + origin;
-      b.mu += origin;
-      b.end += origin;
-      bumps.add(b);
-    }
+    install_bumps(plan, planned);
   } catch (const std::exception& e) {
     return reject(e.what(), now);
   }
-  c.bumps = std::move(bumps);
   commit_target();
+  const LimitedBumps& limited = planned.limited;
   if (limited.outcome == LimitOutcome::widened) ++stats_.modifiers_widened;
+  if (limited.outcome == LimitOutcome::reshaped) ++stats_.modifiers_reshaped;
   if (limited.outcome == LimitOutcome::scaled) ++stats_.modifiers_scaled;
-  ModificationResult r = modifier_added(plan, t_w, now);
+  ModificationResult r = modifier_added(plan, id, t_w, planned.switch_on(), now);
   r.limit_action = limited.outcome;
   r.residual_miss = limited.residual_miss;
   if (rescue) {

@@ -639,7 +639,7 @@ TEST(PeakNorms, ExactAgainstDenseSampling) {
 // Limit policies
 
 struct PolicyCounts {
-  int within = 0, widened = 0, scaled = 0, rejected = 0;
+  int within = 0, widened = 0, reshaped = 0, scaled = 0, rejected = 0;
 };
 
 /// Max of ‖v‖, ‖a‖ of base + set over [t0, t1] by dense sampling (independent of the exact path).
@@ -689,6 +689,7 @@ TEST(LimitAwareBumps, RespectLimitsOrSayWhy) {
     options.max_width_after = 6.0;
     options.allow_widening = trial % 5 != 0;
     options.allow_scaling = trial % 7 != 0;
+    options.allow_reshaping = trial % 3 != 0;
     std::vector<Vector3d> corrections(times.size(), Vector3d::Zero());
     const Vector3d target =
         f(times[moved]).position + random_vector(rng, 1.0).normalized() * move(rng);
@@ -706,6 +707,9 @@ TEST(LimitAwareBumps, RespectLimitsOrSayWhy) {
         break;
       case LimitOutcome::widened:
         ++counts.widened;
+        break;
+      case LimitOutcome::reshaped:
+        ++counts.reshaped;
         break;
       case LimitOutcome::scaled:
         ++counts.scaled;
@@ -743,6 +747,11 @@ TEST(LimitAwareBumps, RespectLimitsOrSayWhy) {
       EXPECT_GT(result.width_after, times[moved] - t_mod) << where;
       EXPECT_LE(result.width_after, options.max_width_after) << where;
     }
+    if (result.outcome == LimitOutcome::reshaped) {
+      EXPECT_TRUE(options.allow_reshaping);
+      EXPECT_GE(result.peak_delay, 0.0) << where;
+      EXPECT_TRUE(result.peak_delay > 0.0 || result.width_after < times[moved] - t_mod) << where;
+    }
     if (result.outcome == LimitOutcome::scaled) {
       EXPECT_TRUE(options.allow_scaling);
       EXPECT_GT(result.amplitude_scale, 0.0);
@@ -760,10 +769,12 @@ TEST(LimitAwareBumps, RespectLimitsOrSayWhy) {
   }
   EXPECT_GT(counts.within, 0);
   EXPECT_GT(counts.widened, 0);
+  EXPECT_GT(counts.reshaped, 0);
   EXPECT_GT(counts.scaled, 0);
   EXPECT_GT(counts.rejected, 0);
   RecordProperty("within", counts.within);
   RecordProperty("widened", counts.widened);
+  RecordProperty("reshaped", counts.reshaped);
   RecordProperty("scaled", counts.scaled);
   RecordProperty("rejected", counts.rejected);
 }
@@ -795,8 +806,9 @@ TEST(LimitAwareBumps, WidensTheWindowAfterMuWhenThatSide) {
   for (const BumpModifier& b : result.bumps) set.add(b);
   for (std::size_t j = 0; j < times.size(); ++j)
     EXPECT_LE((set.evaluate(times[j]).position - corrections[j]).norm(), 1e-9) << "waypoint " << j;
-  // Without widening it scales instead, and says by how much it misses.
+  // Without widening or reshaping it scales instead, and says by how much it misses.
   options.allow_widening = false;
+  options.allow_reshaping = false;
   const auto scaled = dyntraj::limit_aware_bumps(base, {}, times, corrections, 4.0, 0.0, options);
   ASSERT_EQ(scaled.outcome, LimitOutcome::scaled);
   EXPECT_NEAR(scaled.residual_miss, 0.5 * (1.0 - scaled.amplitude_scale), 1e-12);

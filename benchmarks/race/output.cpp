@@ -110,6 +110,7 @@ void write_run(const RaceResult& r, const std::filesystem::path& dir, bool logs)
     << ", \"regenerations\": " << r.stats.regenerations << ", \"swaps\": " << r.stats.swaps
     << ", \"discarded\": " << r.stats.discarded << ", \"failed\": " << r.stats.failed
     << ", \"rejected\": " << r.stats.rejected << ", \"modifiers_widened\": " << r.stats.modifiers_widened
+        << ", \"modifiers_reshaped\": " << r.stats.modifiers_reshaped << ", \"carried_over\": " << r.stats.carried_over
     << ", \"modifiers_scaled\": " << r.stats.modifiers_scaled << ", \"modify_calls\": " << r.modify_calls
     << "}\n}\n";
   write_text(dir / "details.json", d.str());
@@ -205,7 +206,7 @@ std::string results_csv(std::span<const RaceResult> results) {
          "mean_speed,time_elapsed,gates_passed,gates_total,success,modifier,"
          "max_reference_acceleration,speed_overshoot,acceleration_overshoot,switch_on_jump_position,"
          "switch_on_jump_velocity,max_waypoint_miss,mean_waypoint_miss,modifiers_widened,"
-         "modifiers_scaled,rejected\n";
+         "modifiers_scaled,rejected,modifiers_reshaped,carried_over\n";
   for (const RaceResult& r : results) {
     const RaceConfig& c = r.config;
     out << format_number(c.speed_limit) << ','
@@ -219,7 +220,7 @@ std::string results_csv(std::span<const RaceResult> results) {
         << format_number(r.switch_on_jump_position) << ',' << format_number(r.switch_on_jump_velocity)
         << ',' << format_number(r.max_waypoint_miss) << ',' << format_number(r.mean_waypoint_miss)
         << ',' << r.stats.modifiers_widened << ',' << r.stats.modifiers_scaled << ','
-        << r.stats.rejected << '\n';
+        << r.stats.rejected << ',' << r.stats.modifiers_reshaped << ',' << r.stats.carried_over << '\n';
   }
   return out.str();
 }
@@ -300,7 +301,7 @@ std::string reference_tables(std::span<const RaceResult> results) {
   struct Cell {
     double success = 0.0, v_over = 0.0, a_over = 0.0, jump_p = 0.0, jump_v = 0.0, miss_max = 0.0,
            miss_mean = 0.0;
-    std::uint64_t widened = 0, scaled = 0, rejected = 0;
+    std::uint64_t widened = 0, reshaped = 0, scaled = 0, rejected = 0;
     int runs = 0;
   };
   std::map<std::tuple<int, double, double>, Cell> cells;  // strategy, speed, delay
@@ -316,6 +317,7 @@ std::string reference_tables(std::span<const RaceResult> results) {
     cell.miss_max = std::max(cell.miss_max, r.max_waypoint_miss);
     cell.miss_mean += r.mean_waypoint_miss;
     cell.widened += r.stats.modifiers_widened;
+    cell.reshaped += r.stats.modifiers_reshaped;
     cell.scaled += r.stats.modifiers_scaled;
     cell.rejected += r.stats.rejected;
     ++cell.runs;
@@ -332,18 +334,18 @@ std::string reference_tables(std::span<const RaceResult> results) {
   out << "Reference quality: v over / a over = worst max(0, peak/limit − 1) of the reference's speed / "
          "acceleration; jump = worst change of the reference's position [mm] / velocity [mm/s] "
          "when a modifier is added; miss = ‖F(t_pass) − target‖ at the gate waypoints [m], worst "
-         "and mean; widened / scaled / rejected: modifications, summed over seeds.\n";
+         "and mean; widened / reshaped / scaled / rejected: modifications, summed over seeds.\n";
   for (Strategy s : strategies) {
     out << "\n**Strategy " << to_string(s) << "**\n\n| speed limit | delay | success | v over | a over | "
-        << "jump p [mm] | jump v [mm/s] | miss max | miss mean | widened | scaled | rejected |\n"
-        << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+        << "jump p [mm] | jump v [mm/s] | miss max | miss mean | widened | reshaped | scaled | rejected |\n"
+        << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const auto& [key, c] : cells) {
       if (std::get<0>(key) != static_cast<int>(s)) continue;
       out << "| " << format_number(std::get<1>(key)) << " m/s | " << format_number(std::get<2>(key)) << " s | "
           << fmt("%.1f %%", 100.0 * c.success / c.runs) << " | " << fmt("%.1f %%", 100.0 * c.v_over) << " | "
           << fmt("%.1f %%", 100.0 * c.a_over) << " | " << fmt("%.3g", 1e3 * c.jump_p) << " | "
           << fmt("%.3g", 1e3 * c.jump_v) << " | " << fmt("%.3f", c.miss_max) << " | "
-          << fmt("%.4f", c.miss_mean / c.runs) << " | " << c.widened << " | " << c.scaled << " | "
+          << fmt("%.4f", c.miss_mean / c.runs) << " | " << c.widened << " | " << c.reshaped << " | " << c.scaled << " | "
           << c.rejected << " |\n";
     }
   }

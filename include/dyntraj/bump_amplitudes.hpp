@@ -123,8 +123,9 @@ inline constexpr double kMinReciprocalCondition = 1e-12;
 /// t_mod; moving one throws); `corrections[j]` is w̃_j − F(t_j) (zero for a waypoint that did not
 /// move).
 ///
-/// Every moved waypoint gets a bump centred at t_j with window (t_mod, t_j + w_a), w_a =
-/// `width_after`, or t_j − t_mod when `width_after` ≤ 0 (symmetric). A waypoint that did not move
+/// Every moved waypoint gets a bump centred at µ_j = t_j + `peak_delay`·(t_j − t_mod) with window
+/// (t_mod, µ_j + w_a), w_a = `width_after`, or µ_j − t_mod when `width_after` ≤ 0 (symmetric);
+/// with a delay its amplitude exceeds d_j (b(t_j) < 1) and F passes t_j at a changed velocity. A waypoint that did not move
 /// but lies inside one of those windows would be dragged along, so it gets a compensating bump
 /// whose window runs from its previous waypoint (or t_mod, whichever is later) to its next one
 /// (or as far again after it, for the last): such a window holds no other waypoint, so the
@@ -136,15 +137,18 @@ inline constexpr double kMinReciprocalCondition = 1e-12;
 /// couple. With no other waypoint inside the window this is the single bump of
 /// BumpModifier::from_modification. The price of keeping a waypoint close to a moved one is a
 /// sharp compensator (its window is the waypoint spacing); bump_limits.hpp checks what that costs.
-/// Throws InvalidInput for non-finite input, times not increasing or a size mismatch; a singular
+/// Throws InvalidInput for non-finite input, peak_delay outside [0, 4], times not increasing or a
+/// size mismatch; a singular
 /// system (two moved waypoints almost at the same time) comes back as `singular` with a reason.
 [[nodiscard]] inline AmplitudeSolution plan_waypoint_bumps(
     std::span<const double> waypoint_times, std::span<const Eigen::Vector3d> corrections,
-    double modification_time, double width_after = 0.0) {
+    double modification_time, double width_after = 0.0, double peak_delay = 0.0) {
   if (waypoint_times.size() != corrections.size())
     throw InvalidInput("waypoint_times and corrections must have the same size");
   detail::check_finite(modification_time, "modification_time");
   detail::check_finite(width_after, "width_after");
+  if (!(peak_delay >= 0.0 && peak_delay <= 4.0))
+    throw InvalidInput("peak_delay must be in [0, 4], got " + std::to_string(peak_delay));
   const std::size_t n = waypoint_times.size();
   for (std::size_t j = 0; j < n; ++j) {
     detail::check_finite(waypoint_times[j], "waypoint_times[" + std::to_string(j) + "]");
@@ -164,9 +168,9 @@ inline constexpr double kMinReciprocalCondition = 1e-12;
     if (corrections[j] != Eigen::Vector3d::Zero()) {
       const double t_j = waypoint_times[j];
       BumpModifier bump;
-      bump.mu = t_j;
+      bump.mu = t_j + peak_delay * (t_j - modification_time);
       bump.start = modification_time;
-      bump.end = t_j + (width_after > 0.0 ? width_after : t_j - modification_time);
+      bump.end = bump.mu + (width_after > 0.0 ? width_after : bump.mu - modification_time);
       bumps.push_back(bump);
       constraints.push_back({t_j, corrections[j]});
       constrained[j] = true;

@@ -139,6 +139,8 @@ struct BumpPeaks {
 enum class LimitOutcome {
   within_limits,  ///< the bumps as planned respect the limits
   widened,        ///< the window after µ was widened until they do; waypoints still hit exactly
+  reshaped,  ///< the moved bumps peak after µ (peak_delay) or are shorter after it (width_after);
+             ///< waypoints still hit exactly, the moved ones at a changed velocity
   scaled,    ///< amplitudes scaled down by amplitude_scale < 1; the moved waypoints are missed by
              ///< residual_miss
   rejected,  ///< no bumps; reason says why
@@ -150,6 +152,8 @@ enum class LimitOutcome {
       return "within_limits";
     case LimitOutcome::widened:
       return "widened";
+    case LimitOutcome::reshaped:
+      return "reshaped";
     case LimitOutcome::scaled:
       return "scaled";
     case LimitOutcome::rejected:
@@ -165,6 +169,7 @@ struct BumpLimitOptions {
   bool allow_widening = true;     ///< try wider windows after µ first
   double max_width_after = 10.0;  ///< widest window after µ tried [s]
   double width_tolerance = 0.01;  ///< relative precision of the smallest sufficient width
+  bool allow_reshaping = true;    ///< then try later peaks and shorter windows after µ
   bool allow_scaling = true;      ///< then scale the amplitudes down
   double scale_tolerance = 1e-4;  ///< precision of the largest sufficient amplitude scale
 };
@@ -174,6 +179,7 @@ struct LimitedBumps {
   LimitOutcome outcome = LimitOutcome::rejected;
   std::vector<BumpModifier> bumps;  ///< to add to the set (empty when rejected)
   double width_after = 0.0;         ///< window after µ used [s] (≤ 0: each bump symmetric)
+  double peak_delay = 0.0;  ///< moved bumps peak this many (t_j − t_mod) after t_j (reshaped)
   double amplitude_scale = 1.0;     ///< factor on the planned amplitudes, in [0, 1]
   /// max over moved waypoints of ‖w̃_j − F(t_j)‖ with the bumps [m]
   double residual_miss = 0.0;
@@ -193,12 +199,19 @@ struct LimitedBumps {
 ///     widest before-µ width of a moved waypoint) up to max_width_after, then bisected to
 ///     width_tolerance: the smallest width found that meets the limits → widened. This lowers only
 ///     the after-µ part: a violation before µ (t_w − t_mod too short) is not cured by it;
-///  3. if allowed, the amplitudes (of the plan with the lowest peak ratio seen) are scaled by the
+///  3. if allowed, the moved bumps are reshaped (plan_waypoint_bumps' peak_delay): peaks later than
+///     µ by f = ¼, ½, 1, 2 times t_j − t_mod, each with the window after the peak as wide as before
+///     it, half or a quarter of that; the first that meets the limits → reshaped. A later peak
+///     spreads the move over a longer rise (peak acceleration per metre 6.10/w² at f = 0, 3.33/w²
+///     at f = ½, for w = t_j − t_mod) and moves its braking past the waypoint; a shorter window
+///     after it keeps the bump off a peak of the trajectory there. Either changes the velocity at
+///     the waypoint, which still is hit exactly. (Race at 20 m/s: README, Modifier kinds.);
+///  4. if allowed, the amplitudes (of the plan with the lowest peak ratio seen) are scaled by the
 ///     largest s ∈ [0, 1] (to scale_tolerance) that meets the limits → scaled, with
 ///     residual_miss = (1 − s)·max‖d_j‖. Unmoved waypoints stay exact (their constraints are
 ///     zero, so s·A still meets them). The peaks are convex in s (‖v₀(t) + s·v_b(t)‖ is), so
 ///     the feasible s form an interval: bisection;
-///  4. otherwise (or if even s = 0 exceeds a limit: the trajectory was over them already, or the
+///  5. otherwise (or if even s = 0 exceeds a limit: the trajectory was over them already, or the
 ///     system is singular) → rejected with the reason.
 /// Throws InvalidInput for invalid limits or options, and as plan_waypoint_bumps.
 [[nodiscard]] inline LimitedBumps limit_aware_bumps(const PiecewisePolynomial& base,
@@ -256,8 +269,8 @@ struct LimitedBumps {
     double end = 0.0;
     double ratio = std::numeric_limits<double>::infinity();
   };
-  const auto trial = [&](double width) {
-    Trial t{plan_waypoint_bumps(waypoint_times, corrections, modification_time, width),
+  const auto trial = [&](double width, double delay = 0.0) {
+    Trial t{plan_waypoint_bumps(waypoint_times, corrections, modification_time, width, delay),
             {},
             0.0,
             std::numeric_limits<double>::infinity()};
@@ -288,6 +301,7 @@ struct LimitedBumps {
 
   Trial best = first;  // lowest ratio seen
   double best_width = width_after;
+  double best_delay = 0.0;
   if (options.allow_widening) {
     double w0 = width_after;
     if (!(w0 > 0.0))
@@ -326,6 +340,28 @@ struct LimitedBumps {
     }
   }
 
+  if (options.allow_reshaping) {
+    double rise = 0.0;  // t_j − t_mod of the moved waypoints, widest
+    for (std::size_t j = 0; j < waypoint_times.size(); ++j)
+      if (corrections[j] != Eigen::Vector3d::Zero())
+        rise = std::max(rise, waypoint_times[j] - modification_time);
+    for (const double delay : {0.0, 0.25, 0.5, 1.0, 2.0})
+      for (const double after : {1.0, 0.5, 0.25}) {
+        if (delay == 0.0 && after == 1.0) continue;  // the plan as asked
+        const double width = after * (1.0 + delay) * rise;
+        Trial t = trial(width, delay);
+        if (t.ratio < best.ratio) {
+          best = t;
+          best_width = width;
+          best_delay = delay;
+        }
+        if (t.ratio <= aim) {
+          result.peak_delay = delay;
+          return accept(t, LimitOutcome::reshaped, width);
+        }
+      }
+  }
+
   // s = 0: the trajectory without the new bumps, over the same window.
   const BumpPeaks unmodified =
       peak_norms(base, existing, {}, modification_time, best.end, with_jerk);
@@ -333,10 +369,12 @@ struct LimitedBumps {
   result.peaks = best.peaks;
   result.window_end = best.end;
   result.width_after = best_width;
+  result.peak_delay = best_delay;
   if (!options.allow_scaling || ratio(unmodified) > aim) {
     result.peaks = first.peaks;
     result.window_end = first.end;
     result.width_after = width_after;
+    result.peak_delay = 0.0;
     result.reason = ratio(unmodified) > aim
                         ? "limits already exceeded without the modifier: " + describe(unmodified)
                         : "modifier exceeds the limits: " + describe(first.peaks) +

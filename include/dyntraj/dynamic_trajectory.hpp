@@ -159,8 +159,12 @@ struct DynamicTrajectoryStats {
   std::uint64_t failed = 0;                ///< computations that threw or found no trajectory
   std::uint64_t rejected = 0;              ///< modifications rejected
   std::uint64_t modifiers_widened = 0;     ///< bump modifications whose window was widened
+  std::uint64_t modifiers_reshaped = 0;    ///< bump modifications reshaped (later peak, shorter after µ)
   std::uint64_t modifiers_scaled = 0;      ///< bump modifications scaled down (waypoint missed)
   std::uint64_t bump_rescues = 0;          ///< scaled or rejected bump moves handed to a regeneration
+  /// bump moves also applied to a regenerated plan that was pending or in flight (instead of
+  /// discarding it): it switches in before the move's bumps start acting
+  std::uint64_t carried_over = 0;
   std::string last_failure;                ///< why the latest failed computation failed
 };
 
@@ -304,7 +308,20 @@ class DynamicTrajectory {
   void check_new_waypoints(std::span<const Waypoint> waypoints, bool against_active) const;
   ModificationResult make_result(ModificationOutcome outcome, double now) const;
   ModificationResult reject(std::string reason, double now);
-  ModificationResult modifier_added(Plan& plan, double t_w, double now);
+  ModificationResult modifier_added(Plan& plan, WaypointId id, double t_w, double switch_on, double now);
+  void carry_over(WaypointId id, double switch_on, double now);
+  bool move_later_plan(Plan& later, WaypointId id, double& acts_from);
+  [[nodiscard]] DynamicLimits margin_limits() const;
+  /// Bumps for one move, in the plan's base time (origin), starting at `from`.
+  struct BumpPlan {
+    LimitedBumps limited;
+    double from = 0.0;
+    double origin = 0.0;
+    [[nodiscard]] double switch_on() const;  ///< when the bumps start acting (trajectory time)
+  };
+  [[nodiscard]] BumpPlan plan_bumps(const Plan& plan, WaypointId id, double t_w, const Eigen::Vector3d& correction,
+                                    double now, const DynamicLimits& limits) const;
+  void install_bumps(Plan& plan, const BumpPlan& bumps) const;
   ModificationResult add_bumps(Plan& plan, WaypointId id, double t_w, const Eigen::Vector3d& position,
                                double now, const std::function<void()>& commit_target);
 
