@@ -131,10 +131,9 @@ struct DynamicTrajectory::Job {
   std::uint64_t epoch = 0;
   std::uint64_t covers = 0;
   double start_time = 0.0;
-  /// Waypoints moved by bumps while it ran (DynamicTrajectory::carry_over): its result gets the
-  /// same moves if it switches in no later than late_switch_on, when they start acting.
-  std::vector<WaypointId> late_moves;
-  double late_switch_on = std::numeric_limits<double>::infinity();
+  /// Bump moves made while it ran (DynamicTrajectory::carry_over): the waypoint and the bumps
+  /// added to the plan it was stitched to. finish_job applies them to its result.
+  std::vector<std::pair<WaypointId, std::vector<BumpModifier>>> late_moves;
   bool finished = false;  ///< finish_job ran (simulated clock: at once; the job then waits to be due)
   // Output.
   std::optional<TimeAllocationResult> result;
@@ -637,11 +636,6 @@ void DynamicTrajectory::finish_job(Job& job, double ready_time) {
     }
     switch_time = *swap;
   }
-  if (!job.late_moves.empty() && !(switch_time <= job.late_switch_on)) {  // a late move acts before the swap
-    ++stats_.discarded;
-    regeneration_wanted_ = true;
-    return;
-  }
   Plan plan;
   const TimeAllocationResult& r = *job.result;
   plan.composition.switch_time = switch_time;
@@ -656,9 +650,8 @@ void DynamicTrajectory::finish_job(Job& job, double ready_time) {
   }
   plan.dropped = job.dropped;
   plan.covers = job.covers;
-  double acts_from = job.late_switch_on;
-  for (WaypointId id : job.late_moves)
-    if (!move_later_plan(plan, id, acts_from)) {
+  for (const auto& [id, added] : job.late_moves)
+    if (!move_later_plan(plan, id, added)) {
       ++stats_.discarded;
       regeneration_wanted_ = true;
       return;
@@ -871,18 +864,18 @@ ModificationResult DynamicTrajectory::modify_waypoint(WaypointId id, const Eigen
   modifiers.add(m);
   plan.composition.modifiers = std::move(modifiers);
   commit_target();
-  // A Gaussian is not exactly zero anywhere in its window, which starts before now: every later
-  // plan is stale.
-  return modifier_added(plan, id, t_w, -std::numeric_limits<double>::infinity(), now);
+  // A Gaussian is not exactly zero anywhere in its window, which starts before now: no bumps to
+  // carry over, every later plan is stale.
+  return modifier_added(plan, id, t_w, {}, now);
 }
 
-ModificationResult DynamicTrajectory::modifier_added(Plan& plan, WaypointId id, double t_w, double switch_on,
-                                                    double now) {
+ModificationResult DynamicTrajectory::modifier_added(Plan& plan, WaypointId id, double t_w,
+                                                    std::span<const BumpModifier> added, double now) {
   Composition& c = plan.composition;
   c.end_position = c.base->evaluate(c.base->duration()).position + c.modifiers.evaluate(c.end_time).position +
                    c.bumps.evaluate(c.end_time).position;
   ++stats_.modifiers_added;
-  carry_over(id, switch_on, now);
+  carry_over(id, added, now);
   publish();
   ModificationResult r = make_result(ModificationOutcome::modifier, now);
   r.waypoint_time = t_w;
@@ -890,25 +883,55 @@ ModificationResult DynamicTrajectory::modifier_added(Plan& plan, WaypointId id, 
   return r;
 }
 
-bool DynamicTrajectory::move_later_plan(Plan& later, WaypointId id, double& acts_from) {
+std::optional<std::vector<BumpModifier>> DynamicTrajectory::move_later_plan(Plan& later, WaypointId id,
+                                                                           std::span<const BumpModifier> added) {
   const double at = later.composition.switch_time;
+  Composition& c = later.composition;
   const auto target = std::find_if(active_.begin(), active_.end(), [&](const Waypoint& w) { return w.id == id; });
   const auto wt = std::find_if(later.times.begin(), later.times.end(), [&](const WaypointTime& w) { return w.id == id; });
-  if (!(at <= acts_from) || target == active_.end() || wt == later.times.end() || !(wt->time > at)) return false;
-  Composition& c = later.composition;
-  const Eigen::Vector3d correction = target->position - c.evaluate(wt->time).position;
-  if (correction.isZero(0.0)) return true;
+  if (target == active_.end() || wt == later.times.end() || !(wt->time > at)) return std::nullopt;
   try {
-    const BumpPlan moved = plan_bumps(later, id, wt->time, correction, at, margin_limits());
-    if (moved.limited.outcome == LimitOutcome::rejected) return false;
-    install_bumps(later, moved);
+    // Bumps already acting at `at` are copied as they are: F at the switch then matches the
+    // earlier plan's again, in every derivative. They were solved on the earlier plan's waypoint
+    // times, so the moves below re-aim this plan's waypoints from `at` on (bumps zero there).
+    BumpModifierSet set = c.bumps;
+    std::vector<BumpModifier> result;
+    for (const BumpModifier& b : added)
+      if (b.start < at && b.end > at) {
+        set.add(b);
+        result.push_back(b);
+      }
+    Plan copy;  // what plan_bumps reads: this plan with the copied bumps
+    copy.composition = c;
+    copy.composition.bumps = set;
+    copy.times = later.times;
+    // Corrections: the moved waypoint to its target; others inside a copied window back to where
+    // this plan put them.
+    std::vector<std::pair<WaypointId, Eigen::Vector3d>> moves;
+    for (const WaypointTime& w : later.times) {
+      if (!(w.time > at)) continue;
+      Eigen::Vector3d d = Eigen::Vector3d::Zero();
+      if (w.id == id) {
+        d = target->position - copy.composition.evaluate(w.time).position;
+      } else {
+        for (const BumpModifier& b : result)
+          if (w.time > b.start && w.time < b.end) d -= b.evaluate(w.time).position;
+      }
+      if (!d.isZero(0.0)) moves.emplace_back(w.id, d);
+    }
+    if (!moves.empty()) {
+      const BumpPlan moved = plan_bumps(copy, moves, at, margin_limits());
+      if (moved.limited.outcome == LimitOutcome::rejected) return std::nullopt;
+      const std::vector<BumpModifier> installed = install_bumps(copy, moved);
+      result.insert(result.end(), installed.begin(), installed.end());
+    }
+    c.bumps = std::move(copy.composition.bumps);
     c.end_position = c.base->evaluate(c.base->duration()).position + c.modifiers.evaluate(c.end_time).position +
                      c.bumps.evaluate(c.end_time).position;
-    acts_from = std::min(acts_from, moved.switch_on());
     ++stats_.carried_over;
-    return true;
+    return result;
   } catch (const std::exception&) {
-    return false;
+    return std::nullopt;
   }
 }
 
@@ -920,41 +943,48 @@ DynamicLimits DynamicTrajectory::margin_limits() const {
   return limits;
 }
 
-void DynamicTrajectory::carry_over(WaypointId id, double switch_on, double now) {
-  // Later plans, and the job in flight, were stitched to F as it was before this modifier. One
-  // that switches in before the modifier acts still matches F at its switch (a bump is exactly
-  // zero before its start), so it is kept and gets the same move, from its own switch on. Any
-  // other is stale: discarded and redone. Discarding every one (as before) starved regenerations
-  // while a gate kept sending moves: race 20 m/s, 1 s computation, 0 swaps in 22 regenerations.
+void DynamicTrajectory::carry_over(WaypointId id, std::span<const BumpModifier> added, double now) {
+  // Later plans, and the job in flight, were stitched to F as it was before this move. Each gets
+  // the same move (move_later_plan: the bumps acting at its switch copied, its waypoints re-aimed
+  // from there), so it still switches in without a jump. One that cannot take it (the waypoint
+  // is not ahead of its switch, or its limits reject the move) is discarded and redone, as every
+  // one was before: that starved regenerations while a gate kept sending moves (race 20 m/s,
+  // 1 s computation: 0 swaps in 22 regenerations). Gaussians (added empty) are never zero, so
+  // they always discard.
   auto pending = std::find_if(plans_.begin(), plans_.end(),
                               [&](const Plan& p) { return p.composition.switch_time > now && !p.live; });
   if (pending == plans_.begin()) pending = plans_.end();  // plans_[0] is (or was) live
-  double acts_from = switch_on;
-  bool stale = false;
-  for (; pending != plans_.end(); ++pending)
-    if (!move_later_plan(*pending, id, acts_from)) {
-      stale = true;
-      break;
-    }
+  bool stale = added.empty();
+  std::vector<BumpModifier> acting(added.begin(), added.end());
+  for (; !stale && pending != plans_.end(); ++pending) {
+    std::optional<std::vector<BumpModifier>> moved = move_later_plan(*pending, id, acting);
+    if (!moved) stale = true;
+    else acting = std::move(*moved);  // what the next plan, stitched to this one, must follow
+  }
   if (stale) {
-    ++epoch_;  // the job in flight was stitched to the discarded plans, or to F before the modifier
+    ++epoch_;  // the job in flight was stitched to the discarded plans, or to F before the move
     discard_pending(now);
     return;
   }
-  if (job_ && !job_->finished) {  // it gets the move when it finishes, if it switches in before acts_from
-    job_->late_moves.push_back(id);
-    job_->late_switch_on = std::min(job_->late_switch_on, acts_from);
-  }
+  if (job_ && !job_->finished) job_->late_moves.push_back({id, std::move(acting)});  // applied in finish_job
 }
 
-DynamicTrajectory::BumpPlan DynamicTrajectory::plan_bumps(const Plan& plan, WaypointId id, double t_w,
-                                                          const Eigen::Vector3d& correction, double now,
-                                                          const DynamicLimits& limits) const {
+DynamicTrajectory::BumpPlan DynamicTrajectory::plan_bumps(
+    const Plan& plan, std::span<const std::pair<WaypointId, Eigen::Vector3d>> moves, double now,
+    const DynamicLimits& limits) const {
   const Composition& c = plan.composition;
   BumpPlan result;
   // The limit policy composes the base with the bumps, so it works in the base's local time;
   // the bumps found are shifted back (the moved one's start to exactly `from`: no jump there).
   result.origin = c.base_start;
+  const auto correction_of = [&](WaypointId id) -> const Eigen::Vector3d* {
+    for (const auto& [moved, d] : moves)
+      if (moved == id) return &d;
+    return nullptr;
+  };
+  double t_w = std::numeric_limits<double>::infinity();  // the earliest moved waypoint
+  for (const WaypointTime& w : plan.times)
+    if (w.time > now && correction_of(w.id) != nullptr) t_w = std::min(t_w, w.time);
   // The bump starts at t_mod or at the `bump_start_back`-th waypoint before this one, whichever
   // is later: it is zero at its start either way (no jump at t_mod). Waypoints before its start
   // lie outside its window and need no compensating bumps, so the limit check composes a few
@@ -974,12 +1004,13 @@ DynamicTrajectory::BumpPlan DynamicTrajectory::plan_bumps(const Plan& plan, Wayp
     const auto back = static_cast<std::size_t>(options_.bump_start_back);
     if (earlier.size() >= back) result.from = earlier[back - 1];
   }
-  std::vector<double> times;  // every waypoint this plan still has ahead: the moved one and the
+  std::vector<double> times;  // every waypoint this plan still has ahead: the moved ones and the
   std::vector<Eigen::Vector3d> corrections;  // others, which must stay where F puts them
   for (const WaypointTime& w : plan.times) {
     if (!(w.time > now)) continue;
     times.push_back(w.time - result.origin);
-    corrections.push_back(w.id == id ? correction : Eigen::Vector3d::Zero());
+    const Eigen::Vector3d* d = correction_of(w.id);
+    corrections.push_back(d != nullptr ? *d : Eigen::Vector3d::Zero());
   }
   std::vector<BumpModifier> existing = c.bumps.modifiers();
   for (BumpModifier& b : existing) {
@@ -993,22 +1024,19 @@ DynamicTrajectory::BumpPlan DynamicTrajectory::plan_bumps(const Plan& plan, Wayp
   return result;
 }
 
-void DynamicTrajectory::install_bumps(Plan& plan, const BumpPlan& bumps) const {
+std::vector<BumpModifier> DynamicTrajectory::install_bumps(Plan& plan, const BumpPlan& bumps) const {
   BumpModifierSet set = plan.composition.bumps;  // copy first: add may throw, state intact
+  std::vector<BumpModifier> installed;
   const double start = bumps.from - bumps.origin;
   for (BumpModifier b : bumps.limited.bumps) {
     b.start = b.start == start ? bumps.from : b.start + bumps.origin;
     b.mu += bumps.origin;
     b.end += bumps.origin;
     set.add(b);
+    installed.push_back(b);
   }
   plan.composition.bumps = std::move(set);
-}
-
-double DynamicTrajectory::BumpPlan::switch_on() const {
-  double t = std::numeric_limits<double>::infinity();
-  for (const BumpModifier& b : limited.bumps) t = std::min(t, b.start + origin);
-  return std::max(t, from);
+  return installed;
 }
 
 ModificationResult DynamicTrajectory::add_bumps(Plan& plan, WaypointId id, double t_w, const Eigen::Vector3d& position,
@@ -1017,6 +1045,7 @@ ModificationResult DynamicTrajectory::add_bumps(Plan& plan, WaypointId id, doubl
   const Eigen::Vector3d correction = position - c.evaluate(t_w).position;
   if (!correction.allFinite()) return reject("position - F(t_w) is not finite (overflow)", now);
   BumpPlan planned;
+  std::vector<BumpModifier> added;  // as installed, trajectory time
   bool rescue = false;  // a scaled move the regeneration completes
   try {
     if (correction.isZero(0.0)) {  // already there: nothing to add
@@ -1026,7 +1055,8 @@ ModificationResult DynamicTrajectory::add_bumps(Plan& plan, WaypointId id, doubl
       r.limit_action = LimitOutcome::within_limits;
       return r;
     }
-    planned = plan_bumps(plan, id, t_w, correction, now, margin_limits());
+    const std::pair<WaypointId, Eigen::Vector3d> move{id, correction};
+    planned = plan_bumps(plan, {&move, 1}, now, margin_limits());
     LimitedBumps& limited = planned.limited;
     // The waypoint beyond the stitching window: a regeneration (within the limits by construction)
     // can still deliver what the bump may not.
@@ -1036,7 +1066,7 @@ ModificationResult DynamicTrajectory::add_bumps(Plan& plan, WaypointId id, doubl
       // The regeneration starts from a state on this bump: scaled to the plain limits, not the
       // 1 + limit_margin the bump may use, so that it can still find segment times within the
       // limits from there (to 1.05·a_max it found none: a fixed derivative leaves no room).
-      BumpPlan within = plan_bumps(plan, id, t_w, correction, now, options_.allocation.limits);
+      BumpPlan within = plan_bumps(plan, {&move, 1}, now, options_.allocation.limits);
       if (within.limited.outcome == LimitOutcome::scaled) planned = std::move(within);
     }
     if (limited.outcome == LimitOutcome::rejected && rescuable) {
@@ -1059,7 +1089,7 @@ ModificationResult DynamicTrajectory::add_bumps(Plan& plan, WaypointId id, doubl
       r.limit_action = LimitOutcome::rejected;
       return r;
     }
-    install_bumps(plan, planned);
+    added = install_bumps(plan, planned);
   } catch (const std::exception& e) {
     return reject(e.what(), now);
   }
@@ -1068,7 +1098,7 @@ ModificationResult DynamicTrajectory::add_bumps(Plan& plan, WaypointId id, doubl
   if (limited.outcome == LimitOutcome::widened) ++stats_.modifiers_widened;
   if (limited.outcome == LimitOutcome::reshaped) ++stats_.modifiers_reshaped;
   if (limited.outcome == LimitOutcome::scaled) ++stats_.modifiers_scaled;
-  ModificationResult r = modifier_added(plan, id, t_w, planned.switch_on(), now);
+  ModificationResult r = modifier_added(plan, id, t_w, added, now);
   r.limit_action = limited.outcome;
   r.residual_miss = limited.residual_miss;
   if (rescue) {

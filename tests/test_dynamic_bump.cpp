@@ -287,51 +287,61 @@ TEST(DynamicBump, AMoveTheLimitsCutIsCompletedByARegenerationWhenThereIsTime) {
   }
 }
 
-// A bump move made while a regenerated plan is pending no longer discards it when its bumps start
-// after that plan's switch: the plan gets the same move from its switch on. The reference stays
-// continuous across the swap, and the moved waypoint is hit on the new plan. (Discarding every
-// pending plan starved regenerations while a gate kept sending moves: README, Modifier kinds.)
-TEST(DynamicBump, AMoveThatActsAfterAPendingSwapIsCarriedOverInsteadOfDiscardingIt) {
-  for (const bool acts_after_the_swap : {true, false}) {
-    SCOPED_TRACE(testing::Message() << "acts after the swap " << acts_after_the_swap);
-    DynamicTrajectory traj(start_state(), bump_options());
-    traj.set_waypoints(course());
-    fly_to(traj, 1.0);
-    const ModificationResult appended = traj.append_waypoint({7, Vector3d(35, 0, 1)});
-    ASSERT_EQ(appended.outcome, ModificationOutcome::regenerate);
-    const std::optional<double> swap = traj.swap_time(appended.request);
-    ASSERT_TRUE(swap.has_value());
-    ASSERT_GT(*swap, traj.now());
-    // Waypoint 5 is seconds ahead: its bump starts two waypoints back, after the swap. Waypoint 1
-    // is close: its bump starts now, before the swap, so the pending plan is stale.
-    const dyntraj::WaypointId moved = acts_after_the_swap ? 5 : 1;
-    const Vector3d target = target_of(traj, moved) + Vector3d(0, 0.3, 0.1);
-    const ModificationResult r = traj.modify_waypoint(moved, target);
-    ASSERT_EQ(r.outcome, ModificationOutcome::modifier) << r.reason;
-    EXPECT_EQ(traj.stats().carried_over, acts_after_the_swap ? 1u : 0u);
-    EXPECT_EQ(traj.stats().discarded, acts_after_the_swap ? 0u : 1u);
-    const std::uint64_t swaps = traj.stats().swaps;
-    // Continuity across the swap, sampled as the controller sees it: no step larger than the
-    // limits allow (a stale swap state would jump by the bump's value there).
-    State previous = traj.evaluate(traj.now());
-    const double step = 1e-4;
-    double worst_position = 0.0, worst_velocity = 0.0;
-    for (double t = traj.now() + step; t <= *swap + 0.2; t += step) {
-      traj.set_time(t);
-      const State s = traj.evaluate(t);
-      worst_position = std::max(worst_position, (s.position - previous.position).norm());
-      worst_velocity = std::max(worst_velocity, (s.velocity - previous.velocity).norm());
-      previous = s;
-    }
-    const DynamicTrajectoryOptions o = bump_options();
-    EXPECT_LE(worst_position, o.allocation.limits.velocity * (1.0 + o.limit_margin) * step * (1.0 + 1e-3));
-    EXPECT_LE(worst_velocity, o.allocation.limits.acceleration * (1.0 + o.limit_margin) * step * (1.0 + 1e-3));
-    if (acts_after_the_swap) {  // the stale one is redone and swaps in later
+// A bump move made while a regenerated plan is pending no longer discards it: the plan gets the
+// same move (the bumps acting at its switch copied, its waypoints re-aimed from there). The
+// reference stays continuous across the swap and every waypoint is hit on the new plan. Waypoint 5
+// is seconds ahead (its bumps start after the swap); waypoint 1 is close (they act across it). A
+// Gaussian is never zero, so with the Gaussian kind the pending plan is still discarded and redone.
+// (Discarding every pending plan starved regenerations while a gate kept sending moves: README,
+// Modifier kinds.)
+TEST(DynamicBump, AMoveMadeWhileARegenerationIsPendingIsCarriedOverInsteadOfDiscardingIt) {
+  for (const ModifierKind kind : {ModifierKind::bump, ModifierKind::gaussian}) {
+    for (const dyntraj::WaypointId moved : {5, 1}) {
+      const bool bump = kind == ModifierKind::bump;
+      SCOPED_TRACE(testing::Message() << "bump " << bump << ", moved " << moved);
+      DynamicTrajectoryOptions o = bump_options();
+      o.modifier_kind = kind;
+      DynamicTrajectory traj(start_state(), o);
+      traj.set_waypoints(course());
+      fly_to(traj, 1.0);
+      const ModificationResult appended = traj.append_waypoint({7, Vector3d(35, 0, 1)});
+      ASSERT_EQ(appended.outcome, ModificationOutcome::regenerate);
+      const std::optional<double> swap = traj.swap_time(appended.request);
+      ASSERT_TRUE(swap.has_value());
+      ASSERT_GT(*swap, traj.now());
+      const Vector3d target = target_of(traj, moved) + Vector3d(0, 0.3, 0.1);
+      const ModificationResult r = traj.modify_waypoint(moved, target);
+      ASSERT_EQ(r.outcome, ModificationOutcome::modifier) << r.reason;
+      EXPECT_EQ(traj.stats().carried_over, bump ? 1u : 0u);
+      EXPECT_EQ(traj.stats().discarded, bump ? 0u : 1u);
+      if (bump) EXPECT_EQ(traj.swap_time(appended.request), swap);
+      const std::uint64_t swaps = traj.stats().swaps;
+      // Continuity across the swap, sampled as the controller sees it: no step larger than the
+      // limits allow (a stale swap state would jump by the bump's value there).
+      State previous = traj.evaluate(traj.now());
+      const double step = 1e-4;
+      double worst_position = 0.0, worst_velocity = 0.0;
+      for (double t = traj.now() + step; t <= *swap + 0.2; t += step) {
+        traj.set_time(t);
+        const State s = traj.evaluate(t);
+        worst_position = std::max(worst_position, (s.position - previous.position).norm());
+        worst_velocity = std::max(worst_velocity, (s.velocity - previous.velocity).norm());
+        previous = s;
+      }
+      // Gaussians may exceed the limits (modifier_limit_factor), bumps not.
+      const double over = bump ? 1.0 + o.limit_margin : o.modifier_limit_factor;
+      EXPECT_LE(worst_position, o.allocation.limits.velocity * over * step * (1.0 + 1e-3));
+      EXPECT_LE(worst_velocity, o.allocation.limits.acceleration * over * step * (1.0 + 1e-3));
+      if (!bump) continue;  // the Gaussian's regeneration is redone and swaps in later
       EXPECT_EQ(traj.stats().swaps, swaps + 1u);
       EXPECT_LE((traj.preview(time_of(traj, moved)).position - target).norm(), 1e-9);
       EXPECT_LE((traj.preview(time_of(traj, 7)).position - Vector3d(35, 0, 1)).norm(), 1e-9);
-      for (const dyntraj::WaypointId other : {2, 3, 4, 6})
-        EXPECT_LE((traj.preview(time_of(traj, other)).position - target_of(traj, other)).norm(), 1e-9) << other;
+      for (const dyntraj::WaypointId other : {1, 2, 3, 4, 5, 6})
+        if (other != moved && other != 1)  // 1 may be passed by now
+          EXPECT_LE((traj.preview(time_of(traj, other)).position - target_of(traj, other)).norm(), 1e-9) << other;
+      const auto [v, a] = sampled_peaks(traj, traj.now(), time_of(traj, 7));
+      EXPECT_LE(v, o.allocation.limits.velocity * (1.0 + o.limit_margin) * (1.0 + 1e-6));
+      EXPECT_LE(a, o.allocation.limits.acceleration * (1.0 + o.limit_margin) * (1.0 + 1e-6));
     }
   }
 }

@@ -169,7 +169,7 @@ struct BumpLimitOptions {
   bool allow_widening = true;     ///< try wider windows after µ first
   double max_width_after = 10.0;  ///< widest window after µ tried [s]
   double width_tolerance = 0.01;  ///< relative precision of the smallest sufficient width
-  bool allow_reshaping = true;    ///< then try later peaks and shorter windows after µ
+  bool allow_reshaping = false;   ///< then try later peaks and shorter windows after µ (off: README)
   bool allow_scaling = true;      ///< then scale the amplitudes down
   double scale_tolerance = 1e-4;  ///< precision of the largest sufficient amplitude scale
 };

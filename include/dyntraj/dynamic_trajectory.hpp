@@ -162,8 +162,8 @@ struct DynamicTrajectoryStats {
   std::uint64_t modifiers_reshaped = 0;    ///< bump modifications reshaped (later peak, shorter after µ)
   std::uint64_t modifiers_scaled = 0;      ///< bump modifications scaled down (waypoint missed)
   std::uint64_t bump_rescues = 0;          ///< scaled or rejected bump moves handed to a regeneration
-  /// bump moves also applied to a regenerated plan that was pending or in flight (instead of
-  /// discarding it): it switches in before the move's bumps start acting
+  /// bump moves also applied to a regenerated plan that was pending or in flight, instead of
+  /// discarding it (DynamicTrajectory::modify_waypoint)
   std::uint64_t carried_over = 0;
   std::string last_failure;                ///< why the latest failed computation failed
 };
@@ -308,20 +308,21 @@ class DynamicTrajectory {
   void check_new_waypoints(std::span<const Waypoint> waypoints, bool against_active) const;
   ModificationResult make_result(ModificationOutcome outcome, double now) const;
   ModificationResult reject(std::string reason, double now);
-  ModificationResult modifier_added(Plan& plan, WaypointId id, double t_w, double switch_on, double now);
-  void carry_over(WaypointId id, double switch_on, double now);
-  bool move_later_plan(Plan& later, WaypointId id, double& acts_from);
+  ModificationResult modifier_added(Plan& plan, WaypointId id, double t_w, std::span<const BumpModifier> added,
+                                    double now);
+  void carry_over(WaypointId id, std::span<const BumpModifier> added, double now);
+  std::optional<std::vector<BumpModifier>> move_later_plan(Plan& later, WaypointId id,
+                                                           std::span<const BumpModifier> added);
   [[nodiscard]] DynamicLimits margin_limits() const;
-  /// Bumps for one move, in the plan's base time (origin), starting at `from`.
+  /// Bumps for some moves, in the plan's base time (origin), starting at `from`.
   struct BumpPlan {
     LimitedBumps limited;
     double from = 0.0;
     double origin = 0.0;
-    [[nodiscard]] double switch_on() const;  ///< when the bumps start acting (trajectory time)
   };
-  [[nodiscard]] BumpPlan plan_bumps(const Plan& plan, WaypointId id, double t_w, const Eigen::Vector3d& correction,
+  [[nodiscard]] BumpPlan plan_bumps(const Plan& plan, std::span<const std::pair<WaypointId, Eigen::Vector3d>> moves,
                                     double now, const DynamicLimits& limits) const;
-  void install_bumps(Plan& plan, const BumpPlan& bumps) const;
+  std::vector<BumpModifier> install_bumps(Plan& plan, const BumpPlan& bumps) const;  ///< returns them, trajectory time
   ModificationResult add_bumps(Plan& plan, WaypointId id, double t_w, const Eigen::Vector3d& position,
                                double now, const std::function<void()>& commit_target);
 
