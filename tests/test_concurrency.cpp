@@ -1,5 +1,6 @@
 // One reader at full speed against two writers (modify and append) on the worker-thread
-// DynamicTrajectory for about two seconds. Labelled "concurrency": CI runs it under ThreadSanitizer,
+// DynamicTrajectory for about two seconds, once per modifier kind (bump moves are also carried
+// over to the regeneration in flight, on the writer's side of the worker). Labelled "concurrency": CI runs it under ThreadSanitizer,
 // which turns any data race between evaluate, the writers and the worker into a failure.
 
 #include <gtest/gtest.h>
@@ -22,8 +23,10 @@ using dyntraj::Waypoint;
 using Eigen::Vector3d;
 using Clock = std::chrono::steady_clock;
 
-TEST(Concurrency, ReaderNeverSeesATornOrNonFiniteStateWhileWritersWork) {
+void reader_against_writers(dyntraj::ModifierKind kind, dyntraj::ModificationPolicy policy) {
   DynamicTrajectoryOptions o;
+  o.modifier_kind = kind;
+  o.policy = policy;
   o.allocation.limits.velocity = 4.0;
   o.allocation.limits.acceleration = 4.0;
   o.security_factor = 2.0;
@@ -85,6 +88,18 @@ TEST(Concurrency, ReaderNeverSeesATornOrNonFiniteStateWhileWritersWork) {
   EXPECT_GT(stats.regenerations, 5u);
   EXPECT_GT(stats.swaps + stats.discarded, 0u);
   EXPECT_GT(stats.modifiers_added + stats.regenerations, 10u);
+  if (kind == dyntraj::ModifierKind::bump) EXPECT_GT(stats.carried_over, 0u);  // the path under test ran
+  testing::Test::RecordProperty("carried_over", static_cast<int>(stats.carried_over));
+  testing::Test::RecordProperty("discarded", static_cast<int>(stats.discarded));
+}
+
+TEST(Concurrency, ReaderNeverSeesATornOrNonFiniteStateWhileWritersWork) {
+  reader_against_writers(dyntraj::ModifierKind::gaussian, dyntraj::ModificationPolicy::full);
+}
+
+TEST(Concurrency, ReaderNeverSeesATornOrNonFiniteStateWhileWritersMoveBumps) {
+  // Every move a bump, so that moves land while the appends' regenerations run.
+  reader_against_writers(dyntraj::ModifierKind::bump, dyntraj::ModificationPolicy::modifiers_only);
 }
 
 }  // namespace

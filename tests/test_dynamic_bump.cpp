@@ -6,6 +6,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <condition_variable>
+#include <mutex>
+#include <optional>
+#include <span>
 #include <cstring>
 #include <limits>
 #include <vector>
@@ -343,6 +347,66 @@ TEST(DynamicBump, AMoveMadeWhileARegenerationIsPendingIsCarriedOverInsteadOfDisc
       EXPECT_LE(v, o.allocation.limits.velocity * (1.0 + o.limit_margin) * (1.0 + 1e-6));
       EXPECT_LE(a, o.allocation.limits.acceleration * (1.0 + o.limit_margin) * (1.0 + 1e-6));
     }
+  }
+}
+
+// The same on the worker thread: the regeneration is held in its planner while the move is made,
+// so the move lands in the job in flight, which finish_job then carries over.
+TEST(DynamicBump, AMoveMadeWhileARegenerationRunsOnTheWorkerIsCarriedOverToItsResult) {
+  for (const dyntraj::WaypointId moved : {5, 1}) {
+    SCOPED_TRACE(testing::Message() << "moved " << moved);
+    std::mutex gate;
+    std::condition_variable opened;
+    bool open = false, entered = false;
+    DynamicTrajectoryOptions o = bump_options();
+    o.mode = RegenerationMode::worker_thread;
+    o.simulated_computation_time.reset();
+    o.generator = [&](std::span<const Waypoint> w, const dyntraj::TimeAllocationOptions& a) {
+      if (w.size() > 7) {  // a regeneration (the first generation has the start + 6 waypoints)
+        std::unique_lock lock(gate);
+        entered = true;
+        opened.notify_all();
+        opened.wait(lock, [&] { return open; });
+      }
+      return dyntraj::allocate_times(w, a);
+    };
+    DynamicTrajectory traj(start_state(), o);
+    traj.set_waypoints(course());
+    fly_to(traj, 1.0);
+    const ModificationResult appended = traj.append_waypoint({7, Vector3d(35, 0, 1)});
+    ASSERT_EQ(appended.outcome, ModificationOutcome::regenerate);
+    {
+      std::unique_lock lock(gate);
+      opened.wait(lock, [&] { return entered; });
+    }
+    const Vector3d target = target_of(traj, moved) + Vector3d(0, 0.3, 0.1);
+    const ModificationResult r = traj.modify_waypoint(moved, target);
+    ASSERT_EQ(r.outcome, ModificationOutcome::modifier) << r.reason;
+    {
+      std::lock_guard lock(gate);
+      open = true;
+    }
+    opened.notify_all();
+    traj.wait_idle();
+    EXPECT_EQ(traj.stats().carried_over, 1u);
+    EXPECT_EQ(traj.stats().discarded, 0u);
+    const std::optional<double> swap = traj.swap_time(appended.request);
+    ASSERT_TRUE(swap.has_value());
+    State previous = traj.evaluate(traj.now());
+    const double step = 1e-4;
+    double worst_position = 0.0, worst_velocity = 0.0;
+    for (double t = traj.now() + step; t <= *swap + 0.2; t += step) {
+      traj.set_time(t);
+      const State s = traj.evaluate(t);
+      worst_position = std::max(worst_position, (s.position - previous.position).norm());
+      worst_velocity = std::max(worst_velocity, (s.velocity - previous.velocity).norm());
+      previous = s;
+    }
+    EXPECT_LE(worst_position, o.allocation.limits.velocity * (1.0 + o.limit_margin) * step * (1.0 + 1e-3));
+    EXPECT_LE(worst_velocity, o.allocation.limits.acceleration * (1.0 + o.limit_margin) * step * (1.0 + 1e-3));
+    EXPECT_GE(traj.stats().swaps, 1u);
+    EXPECT_LE((traj.preview(time_of(traj, moved)).position - target).norm(), 1e-9);
+    EXPECT_LE((traj.preview(time_of(traj, 7)).position - Vector3d(35, 0, 1)).norm(), 1e-9);
   }
 }
 
