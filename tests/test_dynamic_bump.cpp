@@ -63,6 +63,22 @@ std::pair<double, double> sampled_peaks(DynamicTrajectory& traj, double from, do
   return {v, a};
 }
 
+/// Flies to `until` in steps of `step` as the controller samples it; the largest step of the
+/// position and of the velocity. A jump (e.g. a stale swap state) shows as a step far beyond
+/// limit × step.
+std::pair<double, double> largest_steps(DynamicTrajectory& traj, double until, double step) {
+  State previous = traj.evaluate(traj.now());
+  double position = 0.0, velocity = 0.0;
+  for (double t = traj.now() + step; t <= until; t += step) {
+    traj.set_time(t);
+    const State s = traj.evaluate(t);
+    position = std::max(position, (s.position - previous.position).norm());
+    velocity = std::max(velocity, (s.velocity - previous.velocity).norm());
+    previous = s;
+  }
+  return {position, velocity};
+}
+
 TEST(DynamicBump, SwitchesOnWithoutAJumpUpToJerkAndLeavesThePastUntouched) {
   for (const double lead : {2.0, 1.0, 0.6}) {
     DynamicTrajectory traj(start_state(), bump_options());
@@ -322,16 +338,8 @@ TEST(DynamicBump, AMoveMadeWhileARegenerationIsPendingIsCarriedOverInsteadOfDisc
       const std::uint64_t swaps = traj.stats().swaps;
       // Continuity across the swap, sampled as the controller sees it: no step larger than the
       // limits allow (a stale swap state would jump by the bump's value there).
-      State previous = traj.evaluate(traj.now());
       const double step = 1e-4;
-      double worst_position = 0.0, worst_velocity = 0.0;
-      for (double t = traj.now() + step; t <= *swap + 0.2; t += step) {
-        traj.set_time(t);
-        const State s = traj.evaluate(t);
-        worst_position = std::max(worst_position, (s.position - previous.position).norm());
-        worst_velocity = std::max(worst_velocity, (s.velocity - previous.velocity).norm());
-        previous = s;
-      }
+      const auto [worst_position, worst_velocity] = largest_steps(traj, *swap + 0.2, step);
       // Gaussians may exceed the limits (modifier_limit_factor), bumps not.
       const double over = bump ? 1.0 + o.limit_margin : o.modifier_limit_factor;
       EXPECT_LE(worst_position, o.allocation.limits.velocity * over * step * (1.0 + 1e-3));
@@ -392,16 +400,8 @@ TEST(DynamicBump, AMoveMadeWhileARegenerationRunsOnTheWorkerIsCarriedOverToItsRe
     EXPECT_EQ(traj.stats().discarded, 0u);
     const std::optional<double> swap = traj.swap_time(appended.request);
     ASSERT_TRUE(swap.has_value());
-    State previous = traj.evaluate(traj.now());
     const double step = 1e-4;
-    double worst_position = 0.0, worst_velocity = 0.0;
-    for (double t = traj.now() + step; t <= *swap + 0.2; t += step) {
-      traj.set_time(t);
-      const State s = traj.evaluate(t);
-      worst_position = std::max(worst_position, (s.position - previous.position).norm());
-      worst_velocity = std::max(worst_velocity, (s.velocity - previous.velocity).norm());
-      previous = s;
-    }
+    const auto [worst_position, worst_velocity] = largest_steps(traj, *swap + 0.2, step);
     EXPECT_LE(worst_position, o.allocation.limits.velocity * (1.0 + o.limit_margin) * step * (1.0 + 1e-3));
     EXPECT_LE(worst_velocity, o.allocation.limits.acceleration * (1.0 + o.limit_margin) * step * (1.0 + 1e-3));
     EXPECT_GE(traj.stats().swaps, 1u);
