@@ -656,6 +656,11 @@ void DynamicTrajectory::finish_job(Job& job, double ready_time) {
       regeneration_wanted_ = true;
       return;
     }
+  if (!job.late_moves.empty() && !continues(plan)) {  // backstop: the moves were carried to the wrong plan
+    ++stats_.discarded;
+    regeneration_wanted_ = true;
+    return;
+  }
   // A plan switching earlier carries newer information than any pending one switching later.
   std::erase_if(plans_, [&](const Plan& p) {
     const bool superseded = !p.live && p.composition.switch_time >= switch_time;
@@ -935,6 +940,22 @@ std::optional<std::vector<BumpModifier>> DynamicTrajectory::move_later_plan(Plan
   }
 }
 
+bool DynamicTrajectory::continues(const Plan& later) const {
+  // The plan flown just before `later` switches in: the last one switching earlier.
+  const double at = later.composition.switch_time;
+  const Plan* before = nullptr;
+  for (const Plan& p : plans_)
+    if (&p != &later && p.composition.switch_time < at) before = &p;
+  if (before == nullptr) return false;
+  const State a = before->composition.evaluate(at);
+  const State b = later.composition.evaluate(at);
+  // Position and every derivative a swapping state fixes, to check_generated's tolerance.
+  const int fixed = std::min(order_of(options_.allocation.minimize), 4);
+  for (int k = 0; k < fixed; ++k)
+    if (!((a.derivative(k) - b.derivative(k)).norm() <= 1e-6 * (1.0 + a.derivative(k).norm()))) return false;
+  return true;
+}
+
 DynamicLimits DynamicTrajectory::margin_limits() const {
   DynamicLimits limits = options_.allocation.limits;
   limits.velocity *= 1.0 + options_.limit_margin;
@@ -958,7 +979,7 @@ void DynamicTrajectory::carry_over(WaypointId id, std::span<const BumpModifier> 
   std::vector<BumpModifier> acting(added.begin(), added.end());
   for (; !stale && pending != plans_.end(); ++pending) {
     std::optional<std::vector<BumpModifier>> moved = move_later_plan(*pending, id, acting);
-    if (!moved) stale = true;
+    if (!moved || !continues(*pending)) stale = true;
     else acting = std::move(*moved);  // what the next plan, stitched to this one, must follow
   }
   if (stale) {

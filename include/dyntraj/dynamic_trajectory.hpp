@@ -313,6 +313,8 @@ class DynamicTrajectory {
   void carry_over(WaypointId id, std::span<const BumpModifier> added, double now);
   std::optional<std::vector<BumpModifier>> move_later_plan(Plan& later, WaypointId id,
                                                            std::span<const BumpModifier> added);
+  /// Whether F is continuous where `later` switches in (position and the fixed derivatives).
+  [[nodiscard]] bool continues(const Plan& later) const;
   [[nodiscard]] DynamicLimits margin_limits() const;
   /// Bumps for some moves, in the plan's base time (origin), starting at `from`.
   struct BumpPlan {

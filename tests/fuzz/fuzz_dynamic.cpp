@@ -1,5 +1,5 @@
 /// libFuzzer target for DynamicTrajectory API sequences on the simulated clock: the bytes choose
-/// the options (limits, s = 2..4, N_smooth, policy, charged computation time) and a sequence of set
+/// the options (limits, s = 2..4, N_smooth, policy, modifier kind, charged computation time) and a sequence of set
 /// / append / modify / remove / advance / evaluate calls with values that include NaN, ±Inf, 1e300,
 /// denormals, duplicate and unknown ids. After every step:
 /// - evaluate is finite at the current time, a second ahead and at NaN / ±Inf (evaluate at a
@@ -7,11 +7,14 @@
 /// - a rejected modify / remove, or a setup call that threw InvalidInput, left the state
 ///   byte-identical (the sampled reference, the targets, their times, the passed waypoints); a
 ///   rejection names its reason; any other exception escapes and fails;
-/// - an accepted modifier puts its waypoint on the reference (F(t_w) = w̃);
+/// - an accepted modifier puts its waypoint on the reference (F(t_w) = w̃), unless a bump move
+///   was scaled to the limits (limit_action scaled: then it is missed by residual_miss) or a
+///   regeneration is pending (the move is carried over to it, which times the waypoint itself);
 /// - once the newest regeneration request is live and no modifier was added to that plan, every
 ///   active waypoint in it is on the reference at its time: no accepted move is lost. (A modifier
 ///   leaks into its neighbours, the paper's known weak point, so after one only its own waypoint
-///   is exact.)
+///   is exact. A bump move made while a regeneration is pending is carried over to it, where the
+///   limits may scale it: after one, this check waits for the next request.)
 /// - the active waypoints' times are finite, strictly increasing and in the future; the passed
 ///   ones' times never decrease, and set / append pass none at an earlier time (only one where
 ///   the vehicle is now).
@@ -170,18 +173,22 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
                    : policy == 1 ? dyntraj::ModificationPolicy::regenerate_only
                                  : dyntraj::ModificationPolicy::modifiers_only;
   // Minimum snap most of the time (the default), acceleration and jerk now and then.
-  const std::uint8_t order = in.byte() % 8;
+  const std::uint8_t order_and_kind = in.byte();
+  const std::uint8_t order = order_and_kind % 8;
+  // Bit 3 of the same byte picks the kind, so the committed seeds keep their other options.
+  options.modifier_kind = (order_and_kind >> 3) % 2 == 0 ? dyntraj::ModifierKind::gaussian : dyntraj::ModifierKind::bump;
   options.allocation.minimize = order == 0   ? dyntraj::Minimize::acceleration
                                 : order == 1 ? dyntraj::Minimize::jerk
                                              : dyntraj::Minimize::snap;
-  trace("options: v %.17g a %.17g charged %.17g n_smooth %d policy %d minimize %d\n",
+  trace("options: v %.17g a %.17g charged %.17g n_smooth %d policy %d minimize %d kind %s\n",
         options.allocation.limits.velocity, options.allocation.limits.acceleration,
         *options.simulated_computation_time, options.n_smooth, policy,
-        static_cast<int>(options.allocation.minimize));
+        static_cast<int>(options.allocation.minimize), std::string(to_string(options.modifier_kind)).c_str());
   DynamicTrajectory traj(State{}, options);
 
   std::uint64_t latest_request = 0;     // the newest regeneration request accepted
   std::optional<double> last_modifier;  // [s] when the latest modifier was accepted
+  bool bump_since_request = false;      // a bump move since latest_request (maybe scaled on it)
   for (int step = 0; step < 32 && !in.empty(); ++step) {
     const std::uint8_t op = in.byte() % 6;
     const std::vector<double> before = fingerprint(traj);
@@ -196,6 +203,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         if (r.outcome == ModificationOutcome::rejected)
           fail("a setup call rejected instead of throwing", step);
         latest_request = r.request;
+        bump_since_request = false;
         trace(" -> request %llu\n", static_cast<unsigned long long>(r.request));
         // Only a waypoint where the vehicle is now may pass at once, never one at an older time.
         const auto passed = traj.passed_waypoints();
@@ -235,11 +243,18 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         trace("  t_w %.17g", *r.waypoint_time);
         trace_point("F(t_w)", traj.preview(*r.waypoint_time).position);
         trace("\n");
-        if (!near(traj.preview(*r.waypoint_time).position, target))
+        const bool scaled = r.limit_action == dyntraj::LimitOutcome::scaled;
+        // A bump move is also carried over to a pending regeneration, which passes the waypoint
+        // at its own time: preview(t_w) then reads that plan, so only the live one is checked.
+        const auto swap = latest_request > 0 ? traj.swap_time(latest_request) : std::nullopt;
+        const bool pending = r.limit_action.has_value() && latest_request > 0 && !(swap && *swap <= traj.now());
+        if (!scaled && !pending && !near(traj.preview(*r.waypoint_time).position, target))
           fail("a modifier missed its waypoint", step);
         last_modifier = r.time;
+        bump_since_request = bump_since_request || r.limit_action.has_value();
       } else if (r.outcome == ModificationOutcome::regenerate) {
         latest_request = r.request;
+        bump_since_request = false;
       }
     } else if (op == 3) {
       const dyntraj::WaypointId id = in.byte() % 14;
@@ -251,6 +266,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         must_be_unchanged = true;
       } else {
         latest_request = r.request;
+        bump_since_request = false;
       }
     } else if (op == 4) {
       const double dt = in.byte() % 8 == 0 ? in.number(10.0) : 0.05 * in.byte();
@@ -290,7 +306,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     // before its swap made the pending result stale (redone from the targets); one added after sits
     // on it.
     const auto swap = latest_request > 0 ? traj.swap_time(latest_request) : std::nullopt;
-    if (swap && *swap <= now && !(last_modifier && *last_modifier >= *swap))
+    if (swap && *swap <= now && !(last_modifier && *last_modifier >= *swap) && !bump_since_request)
       for (const auto& w : times)
         for (const Waypoint& target : targets)
           if (target.id == w.id && !near(traj.preview(w.time).position, target.position))
