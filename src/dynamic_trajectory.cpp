@@ -89,6 +89,11 @@ State DynamicTrajectory::Composition::evaluate(double t) const noexcept {
   return s;
 }
 
+void DynamicTrajectory::Composition::refresh_end_position() {
+  end_position = base->evaluate(base->duration()).position + modifiers.evaluate(end_time).position +
+                 bumps.evaluate(end_time).position;
+}
+
 State DynamicTrajectory::Snapshot::evaluate(double t) const noexcept {
   if (compositions.empty()) return hold;
   std::size_t live = 0;
@@ -650,16 +655,15 @@ void DynamicTrajectory::finish_job(Job& job, double ready_time) {
   }
   plan.dropped = job.dropped;
   plan.covers = job.covers;
-  for (const auto& [id, added] : job.late_moves)
-    if (!move_later_plan(plan, id, added)) {
+  if (!job.late_moves.empty()) {  // bump moves made while it ran (carry_over)
+    bool carried = true;
+    for (const auto& [id, added] : job.late_moves) carried = carried && move_later_plan(plan, id, added);
+    if (!carried || !continues(plan)) {  // continues: the backstop against a move carried to the wrong plan
       ++stats_.discarded;
       regeneration_wanted_ = true;
       return;
     }
-  if (!job.late_moves.empty() && !continues(plan)) {  // backstop: the moves were carried to the wrong plan
-    ++stats_.discarded;
-    regeneration_wanted_ = true;
-    return;
+    stats_.carried_over += job.late_moves.size();
   }
   // A plan switching earlier carries newer information than any pending one switching later.
   std::erase_if(plans_, [&](const Plan& p) {
@@ -876,9 +880,7 @@ ModificationResult DynamicTrajectory::modify_waypoint(WaypointId id, const Eigen
 
 ModificationResult DynamicTrajectory::modifier_added(Plan& plan, WaypointId id, double t_w,
                                                     std::span<const BumpModifier> added, double now) {
-  Composition& c = plan.composition;
-  c.end_position = c.base->evaluate(c.base->duration()).position + c.modifiers.evaluate(c.end_time).position +
-                   c.bumps.evaluate(c.end_time).position;
+  plan.composition.refresh_end_position();
   ++stats_.modifiers_added;
   carry_over(id, added, now);
   publish();
@@ -899,17 +901,13 @@ std::optional<std::vector<BumpModifier>> DynamicTrajectory::move_later_plan(Plan
     // Bumps already acting at `at` are copied as they are: F at the switch then matches the
     // earlier plan's again, in every derivative. They were solved on the earlier plan's waypoint
     // times, so the moves below re-aim this plan's waypoints from `at` on (bumps zero there).
-    BumpModifierSet set = c.bumps;
+    Plan copy = later;  // changed first: add may throw, `later` intact
     std::vector<BumpModifier> result;
     for (const BumpModifier& b : added)
       if (b.start < at && b.end > at) {
-        set.add(b);
+        copy.composition.bumps.add(b);
         result.push_back(b);
       }
-    Plan copy;  // what plan_bumps reads: this plan with the copied bumps
-    copy.composition = c;
-    copy.composition.bumps = set;
-    copy.times = later.times;
     // Corrections: the moved waypoint to its target; others inside a copied window back to where
     // this plan put them.
     std::vector<std::pair<WaypointId, Eigen::Vector3d>> moves;
@@ -931,9 +929,7 @@ std::optional<std::vector<BumpModifier>> DynamicTrajectory::move_later_plan(Plan
       result.insert(result.end(), installed.begin(), installed.end());
     }
     c.bumps = std::move(copy.composition.bumps);
-    c.end_position = c.base->evaluate(c.base->duration()).position + c.modifiers.evaluate(c.end_time).position +
-                     c.bumps.evaluate(c.end_time).position;
-    ++stats_.carried_over;
+    c.refresh_end_position();
     return result;
   } catch (const std::exception&) {
     return std::nullopt;
@@ -977,7 +973,8 @@ void DynamicTrajectory::carry_over(WaypointId id, std::span<const BumpModifier> 
   if (pending == plans_.begin()) pending = plans_.end();  // plans_[0] is (or was) live
   bool stale = added.empty();
   std::vector<BumpModifier> acting(added.begin(), added.end());
-  for (; !stale && pending != plans_.end(); ++pending) {
+  std::uint64_t moved_plans = 0;
+  for (; !stale && pending != plans_.end(); ++pending, ++moved_plans) {
     std::optional<std::vector<BumpModifier>> moved = move_later_plan(*pending, id, acting);
     if (!moved || !continues(*pending)) stale = true;
     else acting = std::move(*moved);  // what the next plan, stitched to this one, must follow
@@ -987,6 +984,7 @@ void DynamicTrajectory::carry_over(WaypointId id, std::span<const BumpModifier> 
     discard_pending(now);
     return;
   }
+  stats_.carried_over += moved_plans;
   if (job_ && !job_->finished) job_->late_moves.push_back({id, std::move(acting)});  // applied in finish_job
 }
 

@@ -302,12 +302,12 @@ struct LimitedBumps {
   Trial best = first;  // lowest ratio seen
   double best_width = width_after;
   double best_delay = 0.0;
+  double rise = 0.0;  // t_j − t_mod of the moved waypoints, widest
+  for (std::size_t j = 0; j < waypoint_times.size(); ++j)
+    if (corrections[j] != Eigen::Vector3d::Zero())
+      rise = std::max(rise, waypoint_times[j] - modification_time);
   if (options.allow_widening) {
-    double w0 = width_after;
-    if (!(w0 > 0.0))
-      for (std::size_t j = 0; j < waypoint_times.size(); ++j)
-        if (corrections[j] != Eigen::Vector3d::Zero())
-          w0 = std::max(w0, waypoint_times[j] - modification_time);
+    const double w0 = width_after > 0.0 ? width_after : rise;
     double low = w0;  // infeasible
     std::optional<double> high;
     Trial feasible;
@@ -341,10 +341,6 @@ struct LimitedBumps {
   }
 
   if (options.allow_reshaping) {
-    double rise = 0.0;  // t_j − t_mod of the moved waypoints, widest
-    for (std::size_t j = 0; j < waypoint_times.size(); ++j)
-      if (corrections[j] != Eigen::Vector3d::Zero())
-        rise = std::max(rise, waypoint_times[j] - modification_time);
     for (const double delay : {0.0, 0.25, 0.5, 1.0, 2.0})
       for (const double after : {1.0, 0.5, 0.25}) {
         if (delay == 0.0 && after == 1.0) continue;  // the plan as asked

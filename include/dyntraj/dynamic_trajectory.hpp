@@ -272,6 +272,7 @@ class DynamicTrajectory {
     BumpModifierSet bumps;
     Eigen::Vector3d end_position = Eigen::Vector3d::Zero();
     [[nodiscard]] State evaluate(double t) const noexcept;
+    void refresh_end_position();  ///< after its modifiers changed: base end + modifiers there
   };
   struct Snapshot {
     State hold;                              ///< before any trajectory, and the finite fallback
