@@ -41,9 +41,10 @@ endif()
 if(DYNTRAJ_BUILD_TESTS)
   enable_testing()  # before any add_subdirectory that registers tests (tools/, examples/)
 endif()
-# The race simulator (benchmarks/race/): a library the tool's `race` command links.
-if(DYNTRAJ_BUILD_TOOLS OR DYNTRAJ_BUILD_BENCHMARKS)
-  add_subdirectory(benchmarks/race)
+# The race simulator (sim/): a library the tool's `race` command links.
+option(DYNTRAJ_BUILD_SIM "Build the race simulator (needed by the dyntraj program)" ${PROJECT_IS_TOP_LEVEL})
+if(DYNTRAJ_BUILD_SIM OR DYNTRAJ_BUILD_TOOLS)
+  add_subdirectory(sim)
 endif()
 if(DYNTRAJ_BUILD_TOOLS)
   add_subdirectory(tools)

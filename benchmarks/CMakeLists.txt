@@ -17,21 +17,21 @@ foreach(source ${DYNTRAJ_BENCHMARK_SOURCES})
 endforeach()
 
 # Not a Google Benchmark (scripts/bench.sh runs every bench_*): prints duration and cost against ρ
-# as a Markdown table (README, time allocation).
+# as a Markdown table (docs/time-allocation.md).
 add_executable(rho_curve rho_curve.cpp)
 target_link_libraries(rho_curve PRIVATE dyntraj::dyntraj)
 
 # Not a Google Benchmark: allocate_times against an independent re-implementation of the time-only
-# nonlinear optimisation of mav_trajectory_generation on the same circuits (README, time allocation).
+# nonlinear optimisation of mav_trajectory_generation on the same circuits (docs/time-allocation.md).
 add_executable(mav_comparison mav_comparison.cpp)
 target_link_libraries(mav_comparison PRIVATE dyntraj::dyntraj ${DYNTRAJ_NLOPT_TARGET})
 
 # Not a Google Benchmark, not in CI: one simulated hour of DynamicTrajectory at 1 kHz evaluate and
-# 30 Hz modifications, per-block latency, counts and RSS (scripts/soak.sh; README, Reliability).
+# 30 Hz modifications, per-block latency, counts and RSS (scripts/soak.sh; docs/reliability.md).
 add_executable(soak soak.cpp)
 target_link_libraries(soak PRIVATE dyntraj::dyntraj)
 
 # Not a Google Benchmark: solver and allocate_times over extreme scales, counts and worst errors as a
-# Markdown table (README, Reliability).
+# Markdown table (docs/reliability.md).
 add_executable(robustness_sweep robustness_sweep.cpp)
 target_link_libraries(robustness_sweep PRIVATE dyntraj::dyntraj)

@@ -18,8 +18,8 @@
 #include <thread>
 #include <vector>
 
-#include "circuit.hpp"
 #include "dyntraj/dynamic_trajectory.hpp"
+#include "support/random_circuit.hpp"
 
 namespace {
 
@@ -45,7 +45,9 @@ std::vector<dyntraj::Waypoint> course() {
 void report_percentiles(benchmark::State& state, std::vector<double>& ns) {
   if (ns.empty()) return;
   std::sort(ns.begin(), ns.end());
-  const auto at = [&](double q) { return ns[std::min(ns.size() - 1, static_cast<std::size_t>(q * ns.size()))]; };
+  const auto at = [&](double q) {
+    return ns[std::min(ns.size() - 1, static_cast<std::size_t>(q * ns.size()))];
+  };
   state.counters["p50_ns"] = at(0.50);
   state.counters["p99_ns"] = at(0.99);
   state.counters["p99.9_ns"] = at(0.999);
@@ -66,7 +68,8 @@ void evaluate_latency(benchmark::State& state, bool writer_running) {
         const auto ahead = traj.waypoints();
         if (ahead.size() > 2) {
           const dyntraj::Waypoint& far = ahead.back();
-          (void)traj.modify_waypoint(far.id, far.position + Eigen::Vector3d(0.0, (++k % 2 ? 0.05 : -0.05), 0.0));
+          (void)traj.modify_waypoint(
+              far.id, far.position + Eigen::Vector3d(0.0, (++k % 2 ? 0.05 : -0.05), 0.0));
         }
         std::this_thread::sleep_for(std::chrono::microseconds(200));
       }
@@ -80,7 +83,8 @@ void evaluate_latency(benchmark::State& state, bool writer_running) {
     const dyntraj::State s = traj.evaluate(t);
     const auto after = Clock::now();
     benchmark::DoNotOptimize(s);
-    if (ns.size() < ns.capacity()) ns.push_back(std::chrono::duration<double, std::nano>(after - before).count());
+    if (ns.size() < ns.capacity())
+      ns.push_back(std::chrono::duration<double, std::nano>(after - before).count());
     t += 1e-6;  // the reference advances (slowly: the course lasts well beyond the run)
   }
   stop = true;
@@ -105,7 +109,8 @@ void BM_ModifyInsideSecurityZone(benchmark::State& state) {
   dyntraj::State start;
   start.position = course().back().position;
   DynamicTrajectoryOptions o = options(dyntraj::RegenerationMode::simulated_clock);
-  o.policy = dyntraj::ModificationPolicy::modifiers_only;  // the zone of a 2 ms computation is 10 ms
+  o.policy =
+      dyntraj::ModificationPolicy::modifiers_only;  // the zone of a 2 ms computation is 10 ms
   std::unique_ptr<DynamicTrajectory> traj;
   dyntraj::WaypointTime target;
   Eigen::Vector3d position;
@@ -120,7 +125,8 @@ void BM_ModifyInsideSecurityZone(benchmark::State& state) {
       traj->set_time(target.time - 0.5);
       state.ResumeTiming();
     }
-    const auto r = traj->modify_waypoint(target.id, position + Eigen::Vector3d(0.0, (++k % 2 ? 0.05 : -0.05), 0.0));
+    const auto r = traj->modify_waypoint(
+        target.id, position + Eigen::Vector3d(0.0, (++k % 2 ? 0.05 : -0.05), 0.0));
     benchmark::DoNotOptimize(r);
     if (r.outcome != dyntraj::ModificationOutcome::modifier) {
       state.SkipWithError("the modification did not become a modifier");
@@ -144,7 +150,8 @@ void BM_RegenerationRequest(benchmark::State& state) {
   for (auto _ : state) {
     t += 0.01;  // past the previous job's ready time (2 ms): every request starts a regeneration
     traj.set_time(t);
-    const auto r = traj.modify_waypoint(id, far + Eigen::Vector3d(0.0, (++k % 2 ? 0.05 : -0.05), 0.0));
+    const auto r =
+        traj.modify_waypoint(id, far + Eigen::Vector3d(0.0, (++k % 2 ? 0.05 : -0.05), 0.0));
     benchmark::DoNotOptimize(r);
   }
   state.counters["regenerations"] = static_cast<double>(traj.stats().regenerations);

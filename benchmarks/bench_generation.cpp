@@ -10,8 +10,8 @@
 
 #include <vector>
 
-#include "circuit.hpp"
 #include "dyntraj/time_allocation.hpp"
+#include "support/random_circuit.hpp"
 
 namespace {
 

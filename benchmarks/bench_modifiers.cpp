@@ -37,7 +37,8 @@ dyntraj::PiecewisePolynomial snap_trajectory() {
   for (int i = 0; i < kWaypoints; ++i) {
     waypoints[i].id = i;
     if (i > 0)
-      waypoints[i].position = waypoints[i - 1].position + Eigen::Vector3d(step(rng), step(rng), step(rng));
+      waypoints[i].position =
+          waypoints[i - 1].position + Eigen::Vector3d(step(rng), step(rng), step(rng));
   }
   for (Waypoint* w : {&waypoints.front(), &waypoints.back()}) {
     w->velocity = Eigen::Vector3d::Zero();
@@ -66,7 +67,8 @@ std::vector<Modifier> prepared(int n) {
     const double t_w = 1.0 + j % (kWaypoints - 2);
     const double t_mod = t_w - lead(rng);
     const Eigen::Vector3d amplitude(move(rng), move(rng), move(rng));
-    list.push_back({t_mod, Modifier::from_modification(Eigen::Vector3d::Zero(), amplitude, t_w, t_mod)});
+    list.push_back(
+        {t_mod, Modifier::from_modification(Eigen::Vector3d::Zero(), amplitude, t_w, t_mod)});
   }
   std::stable_sort(list.begin(), list.end(),
                    [](const Modification& a, const Modification& b) { return a.t_mod < b.t_mod; });
@@ -195,12 +197,16 @@ void BM_EvaluateAllModifiersBruteForce(benchmark::State& state) {
 void sizes(benchmark::internal::Benchmark* b) {
   b->Arg(1)->Arg(8)->Arg(64)->Arg(512)->Unit(benchmark::kNanosecond);
 }
-BENCHMARK(BM_CreateAndEvaluate<GaussianModifier>)->Name("BM_CreateAndEvaluateModifiers")->Apply(sizes);
+BENCHMARK(BM_CreateAndEvaluate<GaussianModifier>)
+    ->Name("BM_CreateAndEvaluateModifiers")
+    ->Apply(sizes);
 BENCHMARK(BM_ValidatedCopyFloor)->Apply(sizes);
 BENCHMARK(BM_Evaluate<GaussianModifier>)->Name("BM_EvaluateModifiers")->Apply(sizes);
 BENCHMARK(BM_EvaluateSumOnly<GaussianModifier>)->Name("BM_EvaluateModifierSumOnly")->Apply(sizes);
 BENCHMARK(BM_EvaluateAllModifiersBruteForce)->Apply(sizes);
-BENCHMARK(BM_CreateAndEvaluate<BumpModifier>)->Name("BM_CreateAndEvaluateBumpModifiers")->Apply(sizes);
+BENCHMARK(BM_CreateAndEvaluate<BumpModifier>)
+    ->Name("BM_CreateAndEvaluateBumpModifiers")
+    ->Apply(sizes);
 BENCHMARK(BM_Evaluate<BumpModifier>)->Name("BM_EvaluateBumpModifiers")->Apply(sizes);
 BENCHMARK(BM_EvaluateSumOnly<BumpModifier>)->Name("BM_EvaluateBumpModifierSumOnly")->Apply(sizes);
 

@@ -24,7 +24,8 @@ std::vector<Waypoint> random_walk(int n, unsigned seed = 2024) {
   for (int i = 0; i < n; ++i) {
     waypoints[i].id = i;
     if (i > 0)
-      waypoints[i].position = waypoints[i - 1].position + Eigen::Vector3d(step(rng), step(rng), step(rng));
+      waypoints[i].position =
+          waypoints[i - 1].position + Eigen::Vector3d(step(rng), step(rng), step(rng));
   }
   for (Waypoint* w : {&waypoints.front(), &waypoints.back()}) {
     w->velocity = Eigen::Vector3d::Zero();
@@ -55,7 +56,12 @@ void BM_SolveMinimumSnap(benchmark::State& state) {
   state.SetLabel("item = waypoint");
 }
 BENCHMARK(BM_SolveMinimumSnap)
-    ->Arg(6)->Arg(14)->Arg(26)->Arg(100)->Arg(1000)->Arg(10000)
+    ->Arg(6)
+    ->Arg(14)
+    ->Arg(26)
+    ->Arg(100)
+    ->Arg(1000)
+    ->Arg(10000)
     ->Unit(benchmark::kMicrosecond);
 
 /// PiecewisePolynomial::evaluate(t) → State (p, v, a, j, s) of a 26-waypoint trajectory at
@@ -113,7 +119,11 @@ void BM_SolveMinimumSnapReusedSolver(benchmark::State& state) {
   state.SetLabel("item = waypoint");
 }
 BENCHMARK(BM_SolveMinimumSnapReusedSolver)
-    ->Arg(6)->Arg(26)->Arg(100)->Arg(1000)->Arg(10000)
+    ->Arg(6)
+    ->Arg(26)
+    ->Arg(100)
+    ->Arg(1000)
+    ->Arg(10000)
     ->Unit(benchmark::kMicrosecond);
 
 }  // namespace

@@ -1,7 +1,8 @@
 // dyntraj's allocate_times against an independent re-implementation of the time-only nonlinear
 // optimisation of ETH's mav_trajectory_generation (PolynomialOptimizationNonLinear with
 // optimize_time_only, written from its documented method, not from its code), on the seeded
-// circuits of circuit.hpp with v_max = a_max = 5, minimum snap, rest to rest. Prints Markdown.
+// circuits of support/random_circuit.hpp with v_max = a_max = 5, minimum snap, rest to rest. Prints
+// Markdown.
 //
 // The re-implemented method:
 //   - initial times T_i = 2 d_i / v · (1 + c · v / a · exp(−2 d_i / v)), c = 6.5 (their
@@ -17,8 +18,9 @@
 //     about 2n points is built: from 26 waypoints on, at the initial guess.
 // Deviations: J comes from dyntraj's solver (degree 2s − 1 = 7 with rest at the ends up to jerk),
 // where theirs uses degree-9 polynomials (N = 10) that also fix snap = 0 at the ends: the inner
-// minimum-snap solution differs near the ends only. Their maxima come from a polynomial root finder,
-// ours from feasibility.hpp; both are exact. Not run against their code (no ROS build here).
+// minimum-snap solution differs near the ends only. Their maxima come from a polynomial root
+// finder, ours from feasibility.hpp; both are exact. Not run against their code (no ROS build
+// here).
 //   mav_comparison [seeds = 5]
 
 #include <nlopt.h>
@@ -31,10 +33,10 @@
 #include <limits>
 #include <vector>
 
-#include "circuit.hpp"
 #include "dyntraj/feasibility.hpp"
 #include "dyntraj/minimum_derivative.hpp"
 #include "dyntraj/time_allocation.hpp"
+#include "support/random_circuit.hpp"
 
 namespace {
 
@@ -49,7 +51,8 @@ struct Outcome {
 /// The re-implemented mav_trajectory_generation time-only objective.
 class SquaredTimeObjective {
  public:
-  explicit SquaredTimeObjective(std::vector<dyntraj::Waypoint> waypoints) : waypoints_(std::move(waypoints)) {
+  explicit SquaredTimeObjective(std::vector<dyntraj::Waypoint> waypoints)
+      : waypoints_(std::move(waypoints)) {
     for (dyntraj::Waypoint* end : {&waypoints_.front(), &waypoints_.back()}) {
       end->velocity = end->acceleration = end->jerk = Eigen::Vector3d::Zero();
     }
@@ -63,7 +66,8 @@ class SquaredTimeObjective {
     for (double t : T) total += t;
     double soft = 0.0;
     for (int order : {1, 2}) {
-      const double violation = (dyntraj::max_norm(solved.trajectory, order).value - kLimit) / kLimit;
+      const double violation =
+          (dyntraj::max_norm(solved.trajectory, order).value - kLimit) / kLimit;
       soft += std::min(1e12, std::exp(kSoftWeight * violation));
     }
     return solved.cost + kTimePenalty * total * total + soft;
@@ -94,7 +98,10 @@ Outcome run_mav_method(const std::vector<dyntraj::Waypoint>& waypoints, double f
   }
   nlopt_opt opt = nlopt_create(NLOPT_LN_BOBYQA, segments);
   nlopt_set_min_objective(
-      opt, [](unsigned n, const double* x, double*, void* self) { return (*static_cast<SquaredTimeObjective*>(self))(x, n); },
+      opt,
+      [](unsigned n, const double* x, double*, void* self) {
+        return (*static_cast<SquaredTimeObjective*>(self))(x, n);
+      },
       &objective);
   nlopt_set_lower_bounds(opt, lower.data());
   nlopt_set_upper_bounds(opt, upper.data());
@@ -108,7 +115,8 @@ Outcome run_mav_method(const std::vector<dyntraj::Waypoint>& waypoints, double f
   const dyntraj::MinimumDerivativeResult solved =
       dyntraj::solve_minimum_derivative(objective.waypoints(), T, dyntraj::Minimize::snap);
   Outcome outcome;
-  outcome.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  outcome.wall_time =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   outcome.duration = solved.trajectory.duration();
   outcome.speed_ratio = dyntraj::max_norm(solved.trajectory, 1).value / kLimit;
   outcome.acceleration_ratio = dyntraj::max_norm(solved.trajectory, 2).value / kLimit;
@@ -126,7 +134,8 @@ Outcome run_dyntraj(const std::vector<dyntraj::Waypoint>& waypoints, int evaluat
     std::fprintf(stderr, "allocate_times: %s\n", r.message.c_str());
     std::exit(1);
   }
-  return {r.duration, r.max_speed / kLimit, r.max_acceleration / kLimit, r.wall_time, r.evaluations, r.segment_times};
+  return {r.duration,  r.max_speed / kLimit, r.max_acceleration / kLimit,
+          r.wall_time, r.evaluations,        r.segment_times};
 }
 
 }  // namespace
@@ -134,13 +143,18 @@ Outcome run_dyntraj(const std::vector<dyntraj::Waypoint>& waypoints, int evaluat
 int main(int argc, char** argv) {
   const int seeds = argc > 1 ? std::max(1, std::atoi(argv[1])) : 5;
   std::printf(
-      "Seeded circuits (circuit.hpp), v_max = a_max = 5, minimum snap. Durations in s, maxima relative "
+      "Seeded circuits (support/random_circuit.hpp), v_max = a_max = 5, minimum snap. Durations in "
+      "s, maxima "
+      "relative "
       "to the limits, wall time in ms (one run, machine shared).\n\n");
   std::printf(
-      "| waypoints | seed | mav README: duration | v/v_max | a/a_max | evaluations | mav converged: "
-      "duration | v/v_max | a/a_max | evaluations | ms | dyntraj default: duration | v/v_max | a/a_max | "
+      "| waypoints | seed | mav README: duration | v/v_max | a/a_max | evaluations | mav "
+      "converged: "
+      "duration | v/v_max | a/a_max | evaluations | ms | dyntraj default: duration | v/v_max | "
+      "a/a_max | "
       "ms | dyntraj 1000 evaluations: duration |\n");
-  std::printf("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+  std::printf(
+      "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
   for (int n : {6, 14, 26, 100}) {
     double ratio_readme = 0.0, ratio_converged = 0.0, ratio_stretched = 0.0, worst_violation = 0.0;
     for (int k = 0; k < seeds; ++k) {
@@ -150,24 +164,29 @@ int main(int argc, char** argv) {
       const Outcome converged_mav = run_mav_method(waypoints, 1e-8, -1.0, 20000);
       // What a user of the reference does to meet the limits: one uniform stretch of its times
       // (exact for rest-to-rest ends), by the exact maxima.
-      const double stretch = std::max({1.0, converged_mav.speed_ratio, std::sqrt(converged_mav.acceleration_ratio)});
+      const double stretch =
+          std::max({1.0, converged_mav.speed_ratio, std::sqrt(converged_mav.acceleration_ratio)});
       const Outcome ours = run_dyntraj(waypoints, 0);
       const Outcome converged = run_dyntraj(waypoints, 1000);
-      std::printf("| %d | %u | %.2f | %.3f | %.3f | %d | %.2f | %.3f | %.3f | %d | %.1f | %.2f | %.3f | %.3f | %.2f | %.2f |\n",
-                  n, seed, readme.duration, readme.speed_ratio, readme.acceleration_ratio, readme.evaluations,
-                  converged_mav.duration, converged_mav.speed_ratio, converged_mav.acceleration_ratio, converged_mav.evaluations,
-                  1e3 * converged_mav.wall_time, ours.duration, ours.speed_ratio, ours.acceleration_ratio,
-                  1e3 * ours.wall_time, converged.duration);
+      std::printf(
+          "| %d | %u | %.2f | %.3f | %.3f | %d | %.2f | %.3f | %.3f | %d | %.1f | %.2f | %.3f | "
+          "%.3f | %.2f | %.2f |\n",
+          n, seed, readme.duration, readme.speed_ratio, readme.acceleration_ratio,
+          readme.evaluations, converged_mav.duration, converged_mav.speed_ratio,
+          converged_mav.acceleration_ratio, converged_mav.evaluations,
+          1e3 * converged_mav.wall_time, ours.duration, ours.speed_ratio, ours.acceleration_ratio,
+          1e3 * ours.wall_time, converged.duration);
       ratio_readme += ours.duration / readme.duration;
       ratio_converged += ours.duration / converged_mav.duration;
       ratio_stretched += ours.duration / (converged_mav.duration * stretch);
       worst_violation = std::max({worst_violation, readme.speed_ratio, readme.acceleration_ratio,
                                   converged_mav.speed_ratio, converged_mav.acceleration_ratio});
     }
-    std::fprintf(stderr,
-                 "n = %d: mean dyntraj / mav duration: %.3f (README), %.3f (converged), %.3f (converged "
-                 "stretched to the limits); mav's worst max/limit %.3f\n",
-                 n, ratio_readme / seeds, ratio_converged / seeds, ratio_stretched / seeds, worst_violation);
+    std::fprintf(
+        stderr,
+        "n = %d: mean dyntraj / mav duration: %.3f (README), %.3f (converged), %.3f (converged "
+        "stretched to the limits); mav's worst max/limit %.3f\n",
+        n, ratio_readme / seeds, ratio_converged / seeds, ratio_stretched / seeds, worst_violation);
   }
   return 0;
 }

@@ -2,8 +2,8 @@
 // for one seeded 14-waypoint circuit (v_max = 5 m/s, a_max = 5 m/s², minimum snap), printed as a
 // Markdown table. Each ρ is run at the default budget (TimeAllocationOptions::max_evaluations) and
 // at 1000 evaluations, where every run converges, to show how far the default stops from the
-// optimum. "final stretch" is time_scale: the factor by which the last step slowed the free segments
-// to meet the limits.
+// optimum. "final stretch" is time_scale: the factor by which the last step slowed the free
+// segments to meet the limits.
 //   rho_curve [waypoints = 14] [seed = 2024]
 
 #include <cstdio>
@@ -11,8 +11,8 @@
 #include <string>
 #include <vector>
 
-#include "circuit.hpp"
 #include "dyntraj/time_allocation.hpp"
+#include "support/random_circuit.hpp"
 
 int main(int argc, char** argv) {
   const int n = argc > 1 ? std::atoi(argv[1]) : 14;

@@ -1,4 +1,4 @@
-// Numerical robustness sweep (README, Reliability): the solver with fixed segment times
+// Numerical robustness sweep (docs/reliability.md): the solver with fixed segment times
 // (solve_minimum_derivative) and allocate_times over extreme but legal inputs — coordinates up to
 // ±1e4 m, segment times 0.01–100 s, 2–10000 waypoints, nearly coincident (1e-6 m), duplicate,
 // collinear waypoints and sharp reversals, minimum acceleration, jerk and snap (s = 2, 3, 4), rest
@@ -103,7 +103,7 @@ std::vector<Waypoint> make_waypoints(Geometry g, int n, double scale, int s, std
 }
 
 /// Segment times: all `T`, or (T = 0) a log-uniform walk over [0.01, 100] s with neighbours within
-/// 10× of each other (the range README, Accuracy states), or (T < 0) 0.01 s next to 100 s.
+/// 10× of each other (the range docs/accuracy.md states), or (T < 0) 0.01 s next to 100 s.
 std::vector<double> make_times(double T, int segments, std::mt19937& rng) {
   std::vector<double> times(segments, T);
   if (T == 0.0) {
@@ -260,7 +260,7 @@ int main(int argc, char** argv) {
     print(row);
     rows.push_back(row);
   }
-  {  // The documented limit (README, Accuracy): 0.01 s next to 100 s, ratio 1e4. Not counted as
+  {  // The documented limit (docs/accuracy.md): 0.01 s next to 100 s, ratio 1e4. Not counted as
      // wrong.
     Row row{"fixed times", "0.01 s next to 100 s (documented limit)",
             "n 3–1000, random, scale 1–1e4 m, s 2–4"};
@@ -280,13 +280,14 @@ int main(int argc, char** argv) {
         }
     }
     print(row);
-    row.wrong = 0;  // reported, not failed: see README, Accuracy
+    row.wrong = 0;  // reported, not failed: see docs/accuracy.md
     rows.push_back(row);
   }
 
   // 2. allocate_times under v_max = a_max = 5 (durations follow from the geometry).
   for (const Geometry g : geometries) {
-    Row row{"allocate_times", name(g), "n 2–1000 (10000 once), coordinates ≤ 1e4 m, v, a ≤ 5, s 2–4"};
+    Row row{"allocate_times", name(g),
+            "n 2–1000 (10000 once), coordinates ≤ 1e4 m, v, a ≤ 5, s 2–4"};
     for (const Minimize minimize : orders) {
       const int s = static_cast<int>(minimize);
       for (const int n : {2, 3, 10, 100, 1000, 10000})

@@ -176,7 +176,8 @@ int main(int argc, char** argv) {
       }
       // Why regenerations fail, by reason (numbers stripped): polled here, so a burst between two
       // polls counts once, under the latest reason.
-      if (const dyntraj::DynamicTrajectoryStats now_stats = traj.stats(); now_stats.failed != failed_seen) {
+      if (const dyntraj::DynamicTrajectoryStats now_stats = traj.stats();
+          now_stats.failed != failed_seen) {
         failed_seen = now_stats.failed;
         ++failure_reasons[failure_class(now_stats.last_failure)];
       }
@@ -227,7 +228,8 @@ int main(int argc, char** argv) {
       stats.last_failure.empty() ? "none" : stats.last_failure.c_str(),
       static_cast<unsigned long long>(stats.rejected));
 
-  for (const auto& [reason, count] : failure_reasons) std::printf("  failed (polled) %zu× %s\n", count, reason.c_str());
+  for (const auto& [reason, count] : failure_reasons)
+    std::printf("  failed (polled) %zu× %s\n", count, reason.c_str());
 
   // Growth: compare the last block with the second (the first includes start-up and first laps).
   bool ok = finite;

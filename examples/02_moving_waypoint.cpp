@@ -34,12 +34,13 @@ using dyntraj::Waypoint;
 using dyntraj::WaypointId;
 using Eigen::Vector3d;
 
-constexpr double kRate = 100.0;  // [Hz] the control loop
+constexpr double kRate = 100.0;      // [Hz] the control loop
 constexpr double kTolerance = 1e-6;  // [m] how exactly a waypoint must be hit
 
 /// The current target of waypoint `id` (the course, with every accepted move applied).
 Waypoint& target_of(std::vector<Waypoint>& targets, WaypointId id) {
-  return *std::find_if(targets.begin(), targets.end(), [&](const Waypoint& w) { return w.id == id; });
+  return *std::find_if(targets.begin(), targets.end(),
+                       [&](const Waypoint& w) { return w.id == id; });
 }
 
 /// One modification, as events.csv and the summary report it.
@@ -67,15 +68,16 @@ int main(int argc, char** argv) {
   options.allocation.limits.velocity = 5.0;      // [m/s]
   options.allocation.limits.acceleration = 5.0;  // [m/s²]
   options.mode = dyntraj::RegenerationMode::simulated_clock;
-  // [s] charged per regeneration; T_security = 5 × that, scaled by the waypoints left (≈ 0.9-1.7 s).
+  // [s] charged per regeneration; T_security = 5 × that, scaled by the waypoints left (≈ 0.9-1.7
+  // s).
   options.simulated_computation_time = 0.3;
 
   State start;
   start.position = Vector3d(0.0, 0.0, 1.0);
   std::vector<Waypoint> targets = {
-      {.id = 1, .position = {4.0, 1.0, 1.0}},   {.id = 2, .position = {8.0, 4.0, 1.5}},
-      {.id = 3, .position = {12.0, 2.0, 2.0}},  {.id = 4, .position = {16.0, -2.0, 1.5}},
-      {.id = 5, .position = {20.0, 0.0, 1.0}},  {.id = 6, .position = {24.0, 3.0, 1.0}},
+      {.id = 1, .position = {4.0, 1.0, 1.0}},  {.id = 2, .position = {8.0, 4.0, 1.5}},
+      {.id = 3, .position = {12.0, 2.0, 2.0}}, {.id = 4, .position = {16.0, -2.0, 1.5}},
+      {.id = 5, .position = {20.0, 0.0, 1.0}}, {.id = 6, .position = {24.0, 3.0, 1.0}},
   };
 
   // The flown trajectory and its unmodified twin get the same course and the same clock ticks.
@@ -88,7 +90,7 @@ int main(int argc, char** argv) {
       {.id = 4, .offset = {0.0, 1.5, 0.5}, .intended = ModificationOutcome::regenerate},
       {.id = 5, .offset = {0.0, 0.3, 0.0}, .intended = ModificationOutcome::modifier},
   };
-  std::vector<dyntraj::GaussianModifier> added;  // the modifiers the events created
+  std::vector<dyntraj::GaussianModifier> added;       // the modifiers the events created
   std::vector<std::pair<WaypointId, double>> misses;  // waypoint, |F(t_w) − target| at passing
 
   std::ofstream reference(folder / "reference.csv"), base_only(folder / "base_only.csv");
@@ -107,8 +109,10 @@ int main(int argc, char** argv) {
     // Before the tick passes a waypoint: where the reference will be when it gets there.
     for (const dyntraj::WaypointTime& w : flown.waypoint_times()) {
       if (w.time > t) break;
-      if (std::any_of(misses.begin(), misses.end(), [&](const auto& m) { return m.first == w.id; })) continue;
-      misses.emplace_back(w.id, (flown.preview(w.time).position - target_of(targets, w.id).position).norm());
+      if (std::any_of(misses.begin(), misses.end(), [&](const auto& m) { return m.first == w.id; }))
+        continue;
+      misses.emplace_back(
+          w.id, (flown.preview(w.time).position - target_of(targets, w.id).position).norm());
     }
     flown.set_time(t);
     twin.set_time(t);
@@ -128,9 +132,10 @@ int main(int argc, char** argv) {
         if (e.result.accepted()) target.position += e.offset;
         // The modifier just added is the one live now that was not live before.
         for (const dyntraj::GaussianModifier& m : flown.live_modifiers()) {
-          const bool old = std::any_of(before.begin(), before.end(), [&](const dyntraj::GaussianModifier& b) {
-            return b.mu == m.mu && b.sigma == m.sigma && b.amplitude == m.amplitude;
-          });
+          const bool old =
+              std::any_of(before.begin(), before.end(), [&](const dyntraj::GaussianModifier& b) {
+                return b.mu == m.mu && b.sigma == m.sigma && b.amplitude == m.amplitude;
+              });
           if (!old) added.push_back(m);
         }
         ++next_event;
@@ -152,8 +157,8 @@ int main(int argc, char** argv) {
   events_csv << "t,kind,outcome,waypoint,security_time,swap_time\n";
   for (const Event& e : events) {
     const auto swap = e.result.request != 0 ? flown.swap_time(e.result.request) : std::nullopt;
-    events_csv << e.result.time << ",modify," << dyntraj::to_string(e.result.outcome) << ',' << e.id << ','
-               << e.result.security_time << ',';
+    events_csv << e.result.time << ",modify," << dyntraj::to_string(e.result.outcome) << ',' << e.id
+               << ',' << e.result.security_time << ',';
     if (swap) events_csv << *swap;
     events_csv << '\n';
   }
@@ -168,27 +173,30 @@ int main(int argc, char** argv) {
   modifiers_csv.precision(10);
   modifiers_csv << "mu,sigma,Ax,Ay,Az\n";
   for (const dyntraj::GaussianModifier& m : added)
-    modifiers_csv << m.mu << ',' << m.sigma << ',' << m.amplitude.x() << ',' << m.amplitude.y() << ','
-                  << m.amplitude.z() << '\n';
+    modifiers_csv << m.mu << ',' << m.sigma << ',' << m.amplitude.x() << ',' << m.amplitude.y()
+                  << ',' << m.amplitude.z() << '\n';
 
   // ---- summary and checks --------------------------------------------------------------------
   bool ok = true;
   for (const Event& e : events) {
     const ModificationResult& r = e.result;
     const double ahead = r.waypoint_time.value_or(NAN) - r.time;
-    std::printf("t = %5.2f s: waypoint %lld moved by (%.2f, %.2f, %.2f) m, reached in %.2f s "
-                "(T_security %.2f s, %s the zone) -> %s",
-                r.time, static_cast<long long>(e.id), e.offset.x(), e.offset.y(), e.offset.z(), ahead,
-                r.security_time, ahead < r.security_time ? "inside" : "outside",
-                std::string(dyntraj::to_string(r.outcome)).c_str());
+    std::printf(
+        "t = %5.2f s: waypoint %lld moved by (%.2f, %.2f, %.2f) m, reached in %.2f s "
+        "(T_security %.2f s, %s the zone) -> %s",
+        r.time, static_cast<long long>(e.id), e.offset.x(), e.offset.y(), e.offset.z(), ahead,
+        r.security_time, ahead < r.security_time ? "inside" : "outside",
+        std::string(dyntraj::to_string(r.outcome)).c_str());
     if (r.outcome == ModificationOutcome::regenerate) {
       const auto swap = flown.swap_time(r.request);
-      if (swap) std::printf(", new trajectory live at t = %.3f s\n", *swap);
-      else std::printf(", but it never went live\n");
+      if (swap)
+        std::printf(", new trajectory live at t = %.3f s\n", *swap);
+      else
+        std::printf(", but it never went live\n");
       ok = ok && swap.has_value();
     } else if (r.outcome == ModificationOutcome::modifier && !added.empty()) {
-      std::printf(", Gaussian mu = %.3f s, sigma = %.3f s, |A| = %.3f m\n", added.back().mu, added.back().sigma,
-                  added.back().amplitude.norm());
+      std::printf(", Gaussian mu = %.3f s, sigma = %.3f s, |A| = %.3f m\n", added.back().mu,
+                  added.back().sigma, added.back().amplitude.norm());
     } else {
       std::printf(" %s\n", r.reason.c_str());
     }
@@ -211,12 +219,17 @@ int main(int argc, char** argv) {
     ok = false;
   }
   const dyntraj::DynamicTrajectoryStats stats = flown.stats();
-  std::printf("all %zu waypoints hit within %.1g m (worst %.2g m); %llu regenerations, %llu swap(s), "
-              "%llu modifier(s)\n",
-              misses.size(), kTolerance, worst, static_cast<unsigned long long>(stats.regenerations),
-              static_cast<unsigned long long>(stats.swaps), static_cast<unsigned long long>(stats.modifiers_added));
-  std::printf("max |v| %.2f m/s, max |a| %.2f m/s^2 (without the changes: %.2f m/s, %.2f m/s^2; limits 5, 5)\n",
-              max_speed, max_acceleration, base_speed, base_acceleration);
-  std::printf("CSV files written to %s\n", std::filesystem::absolute(folder).lexically_normal().c_str());
+  std::printf(
+      "all %zu waypoints hit within %.1g m (worst %.2g m); %llu regenerations, %llu swap(s), "
+      "%llu modifier(s)\n",
+      misses.size(), kTolerance, worst, static_cast<unsigned long long>(stats.regenerations),
+      static_cast<unsigned long long>(stats.swaps),
+      static_cast<unsigned long long>(stats.modifiers_added));
+  std::printf(
+      "max |v| %.2f m/s, max |a| %.2f m/s^2 (without the changes: %.2f m/s, %.2f m/s^2; limits 5, "
+      "5)\n",
+      max_speed, max_acceleration, base_speed, base_acceleration);
+  std::printf("CSV files written to %s\n",
+              std::filesystem::absolute(folder).lexically_normal().c_str());
   return ok ? 0 : 1;
 }

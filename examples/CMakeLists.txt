@@ -1,6 +1,6 @@
 # Every examples/NN_name.cpp is one small program showing one idea; with tests on, each also runs as
 # the ctest test example_NN_name (it must finish in a second or two and exit 0).
-# examples/consumer/ is a separate project built against an installed dyntraj (tests/install_consumer.cmake).
+# examples/consumer/ is a separate project built against an installed dyntraj (tests/install/install_consumer.cmake).
 file(GLOB DYNTRAJ_EXAMPLE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/[0-9][0-9]_*.cpp)
 foreach(source ${DYNTRAJ_EXAMPLE_SOURCES})
   get_filename_component(name ${source} NAME_WE)

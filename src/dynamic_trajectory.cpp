@@ -17,18 +17,24 @@ std::string_view to_string(RegenerationMode mode) noexcept {
 
 std::string_view to_string(ModificationPolicy policy) noexcept {
   switch (policy) {
-    case ModificationPolicy::full: return "full";
-    case ModificationPolicy::regenerate_only: return "regenerate_only";
-    case ModificationPolicy::modifiers_only: return "modifiers_only";
+    case ModificationPolicy::full:
+      return "full";
+    case ModificationPolicy::regenerate_only:
+      return "regenerate_only";
+    case ModificationPolicy::modifiers_only:
+      return "modifiers_only";
   }
   return "unknown";
 }
 
 std::string_view to_string(ModificationOutcome outcome) noexcept {
   switch (outcome) {
-    case ModificationOutcome::modifier: return "modifier";
-    case ModificationOutcome::regenerate: return "regenerate";
-    case ModificationOutcome::rejected: return "rejected";
+    case ModificationOutcome::modifier:
+      return "modifier";
+    case ModificationOutcome::regenerate:
+      return "regenerate";
+    case ModificationOutcome::rejected:
+      return "rejected";
   }
   return "unknown";
 }
@@ -139,7 +145,8 @@ struct DynamicTrajectory::Job {
   /// Bump moves made while it ran (DynamicTrajectory::carry_over): the waypoint and the bumps
   /// added to the plan it was stitched to. finish_job applies them to its result.
   std::vector<std::pair<WaypointId, std::vector<BumpModifier>>> late_moves;
-  bool finished = false;  ///< finish_job ran (simulated clock: at once; the job then waits to be due)
+  bool finished =
+      false;  ///< finish_job ran (simulated clock: at once; the job then waits to be due)
   // Output.
   std::optional<TimeAllocationResult> result;
   std::string error;
@@ -153,15 +160,17 @@ DynamicTrajectory::DynamicTrajectory(const State& start, DynamicTrajectoryOption
     : options_(std::move(options)),
       start_(start),
       published_(Snapshot{}),
-      estimator_(std::isfinite(options_.initial_computation_time) && options_.initial_computation_time > 0
+      estimator_(std::isfinite(options_.initial_computation_time) &&
+                         options_.initial_computation_time > 0
                      ? options_.initial_computation_time
                      : 0.01) {
   const auto require = [](bool ok, const std::string& message) {
     if (!ok) throw InvalidInput(message);
   };
   const DynamicTrajectoryOptions& o = options_;
-  require(std::isfinite(o.security_factor) && o.security_factor >= 0.0,
-          "options.security_factor must be finite and >= 0, got " + format_number(o.security_factor));
+  require(
+      std::isfinite(o.security_factor) && o.security_factor >= 0.0,
+      "options.security_factor must be finite and >= 0, got " + format_number(o.security_factor));
   require(o.n_smooth >= 0 && o.n_smooth <= 3,
           "options.n_smooth must be in 0..3, got " + std::to_string(o.n_smooth));
   require(std::isfinite(o.alpha) && o.alpha > 0.0,
@@ -179,13 +188,15 @@ DynamicTrajectory::DynamicTrajectory(const State& start, DynamicTrajectoryOption
   require(!std::isnan(o.modifier_limit_factor) && o.modifier_limit_factor > 0.0,
           "options.modifier_limit_factor must be > 0 (+inf disables the check)");
   require(o.modifier_neighbour_leak > 0.0 && o.modifier_neighbour_leak <= 1.0,
-          "options.modifier_neighbour_leak must be in (0, 1], got " + format_number(o.modifier_neighbour_leak));
+          "options.modifier_neighbour_leak must be in (0, 1], got " +
+              format_number(o.modifier_neighbour_leak));
   require(o.modifier_kind == ModifierKind::gaussian || o.modifier_kind == ModifierKind::bump,
           "options.modifier_kind must be gaussian or bump");
   require(o.bump_start_back >= 1,
           "options.bump_start_back must be >= 1, got " + std::to_string(o.bump_start_back));
-  require(o.bump_limits.margin >= 0.0 && o.bump_limits.margin < 1.0,
-          "options.bump_limits.margin must be in [0, 1), got " + format_number(o.bump_limits.margin));
+  require(
+      o.bump_limits.margin >= 0.0 && o.bump_limits.margin < 1.0,
+      "options.bump_limits.margin must be in [0, 1), got " + format_number(o.bump_limits.margin));
   require(std::isfinite(o.bump_limits.max_width_after) && o.bump_limits.max_width_after > 0.0,
           "options.bump_limits.max_width_after must be finite and > 0");
   require(o.bump_limits.width_tolerance > 0.0 && o.bump_limits.width_tolerance < 1.0,
@@ -204,7 +215,8 @@ DynamicTrajectory::DynamicTrajectory(const State& start, DynamicTrajectoryOption
   Snapshot initial;
   initial.hold = start_;
   published_.publish(initial);
-  if (options_.mode == RegenerationMode::worker_thread) worker_ = std::thread([this] { worker_loop(); });
+  if (options_.mode == RegenerationMode::worker_thread)
+    worker_ = std::thread([this] { worker_loop(); });
 }
 
 DynamicTrajectory::~DynamicTrajectory() {
@@ -295,7 +307,8 @@ ModificationResult DynamicTrajectory::reject(std::string reason, double now) {
   return r;
 }
 
-void DynamicTrajectory::check_new_waypoints(std::span<const Waypoint> waypoints, bool against_active) const {
+void DynamicTrajectory::check_new_waypoints(std::span<const Waypoint> waypoints,
+                                            bool against_active) const {
   if (waypoints.empty()) throw InvalidInput("waypoints is empty");
   std::unordered_set<WaypointId> seen;
   if (against_active)
@@ -335,7 +348,8 @@ void DynamicTrajectory::prune(double now) {
     plan.live = true;
     ++stats_.swaps;
     for (const WaypointTime& d : plan.dropped) {
-      const auto it = std::find_if(active_.begin(), active_.end(), [&](const Waypoint& w) { return w.id == d.id; });
+      const auto it = std::find_if(active_.begin(), active_.end(),
+                                   [&](const Waypoint& w) { return w.id == d.id; });
       if (it == active_.end()) continue;
       passed_.push_back(d);
       active_.erase(it);
@@ -367,8 +381,9 @@ void DynamicTrajectory::process(double now) {
 }
 
 void DynamicTrajectory::discard_pending(double now) {
-  const auto pending = std::find_if(plans_.begin(), plans_.end(),
-                                    [&](const Plan& p) { return p.composition.switch_time > now && !p.live; });
+  const auto pending = std::find_if(plans_.begin(), plans_.end(), [&](const Plan& p) {
+    return p.composition.switch_time > now && !p.live;
+  });
   if (pending != plans_.begin() && pending != plans_.end()) {
     for (auto it = pending; it != plans_.end(); ++it) {
       std::erase_if(swaps_, [&](const SwapRecord& r) { return r.covers == it->covers; });
@@ -406,7 +421,8 @@ void DynamicTrajectory::start_job(double now) {
   const Minimize minimize = options_.allocation.minimize;
   for (std::size_t i = 0; i < job->swap_count; ++i) {
     const double t = n_smooth == 0 ? now : job->swap_points[i];
-    job->input.push_back(fixed_state_waypoint(-1 - static_cast<WaypointId>(i), effective_state(t), minimize));
+    job->input.push_back(
+        fixed_state_waypoint(-1 - static_cast<WaypointId>(i), effective_state(t), minimize));
   }
   // The waypoints still ahead after the stitching window, timed on the plan flown at its end.
   const Plan* at_window_end = live_plan(window_end);
@@ -484,23 +500,27 @@ std::string check_generated(const TimeAllocationResult& r, std::span<const Waypo
       r.segment_times.size() + 1 != input.size())
     return "wrong number of segments";
   for (int i = 0; i < p.segment_count(); ++i)
-    if (!(std::abs(r.segment_times[i] - p.segment_duration(i)) <= 1e-9 * (1.0 + p.segment_duration(i))))
+    if (!(std::abs(r.segment_times[i] - p.segment_duration(i)) <=
+          1e-9 * (1.0 + p.segment_duration(i))))
       return "segment_times disagree with the trajectory";
   for (std::size_t i = 0; i < input.size(); ++i) {
     const double t = i + 1 < input.size() ? p.segment_start(static_cast<int>(i)) : p.duration();
     const State s = p.evaluate(t);
-    if (!s.position.allFinite() || (s.position - input[i].position).norm() > 1e-6 * (1.0 + input[i].position.norm()))
+    if (!s.position.allFinite() ||
+        (s.position - input[i].position).norm() > 1e-6 * (1.0 + input[i].position.norm()))
       return "misses waypoint " + std::to_string(i);
   }
   // The leading waypoints are states of the old reference (start, swapping points): the new one
   // must pass them with every fixed derivative, or the swap would jump.
   const int order = order_of(options.minimize);
   for (std::size_t i = 0; i < fixed_states && i < input.size(); ++i) {
-    const State s = p.evaluate(p.segment_start(static_cast<int>(std::min<std::size_t>(i, p.segment_count() - 1))));
+    const State s = p.evaluate(
+        p.segment_start(static_cast<int>(std::min<std::size_t>(i, p.segment_count() - 1))));
     for (int k = 1; k < std::min(order, 4); ++k)
       if (const Eigen::Vector3d* d = input[i].fixed_derivative(k);
           d != nullptr && (s.derivative(k) - *d).norm() > 1e-6 * (1.0 + d->norm()))
-        return "does not pass swapping state " + std::to_string(i) + " (derivative " + std::to_string(k) + ")";
+        return "does not pass swapping state " + std::to_string(i) + " (derivative " +
+               std::to_string(k) + ")";
   }
   return "";
 }
@@ -508,7 +528,7 @@ std::string check_generated(const TimeAllocationResult& r, std::span<const Waypo
 /// A free segment the generator made far longer than the reference it replaces took for it
 /// (TimeAllocationOptions::initial_segment_times, 0 = unknown): from a moving state a waypoint a
 /// fraction of a second ahead can leave the allocation no room within the limits, and its optimiser
-/// then answers with a loop of many seconds (README, Race benchmark). Such a result is not flown;
+/// then answers with a loop of many seconds (docs/race.md). Such a result is not flown;
 /// the next attempt (old timing, modifier-level maxima) is. "" if there is none.
 std::string find_detour(const TimeAllocationResult& r, const TimeAllocationOptions& o) {
   constexpr double kFactor = 3.0, kSlack = 0.5;  // [-], [s]
@@ -542,9 +562,13 @@ void DynamicTrajectory::run_job(Job& job) const {
   constexpr double kAbove = 1.0 + 1e-6;
   for (std::size_t i = 0; i < job.swap_count; ++i) {
     const Waypoint& w = job.input[i];
-    if (w.velocity) full.limits.velocity = std::max(full.limits.velocity, w.velocity->norm() * kAbove);
-    if (w.acceleration) full.limits.acceleration = std::max(full.limits.acceleration, w.acceleration->norm() * kAbove);
-    if (w.jerk && full.limits.jerk) full.limits.jerk = std::max(*full.limits.jerk, w.jerk->norm() * kAbove);
+    if (w.velocity)
+      full.limits.velocity = std::max(full.limits.velocity, w.velocity->norm() * kAbove);
+    if (w.acceleration)
+      full.limits.acceleration =
+          std::max(full.limits.acceleration, w.acceleration->norm() * kAbove);
+    if (w.jerk && full.limits.jerk)
+      full.limits.jerk = std::max(*full.limits.jerk, w.jerk->norm() * kAbove);
   }
   TimeAllocationOptions aimed = job.allocation;
   const double keep = 1.0 - options_.limit_margin;
@@ -553,9 +577,11 @@ void DynamicTrajectory::run_job(Job& job) const {
   if (aimed.limits.jerk) *aimed.limits.jerk *= keep;
   const auto attempt = [&](const TimeAllocationOptions& o) {
     try {
-      job.result = options_.generator ? options_.generator(job.input, o) : allocate_times(job.input, o);
+      job.result =
+          options_.generator ? options_.generator(job.input, o) : allocate_times(job.input, o);
       if (!job.result->ok()) return false;
-      if (const std::string problem = check_generated(*job.result, job.input, job.swap_count, o); !problem.empty()) {
+      if (const std::string problem = check_generated(*job.result, job.input, job.swap_count, o);
+          !problem.empty()) {
         job.error = "the generator returned an unusable trajectory: " + problem;
         job.result.reset();
         return false;
@@ -576,43 +602,51 @@ void DynamicTrajectory::run_job(Job& job) const {
   };
   TimeAllocationOptions repaired = full;
   repaired.max_evaluations = 0;
-  repaired.initial_segment_times = job.previous_times.empty() ? job.allocation.initial_segment_times
-                                                               : job.previous_times;
-  const bool have_warm_start = std::any_of(repaired.initial_segment_times.begin(),
-                                           repaired.initial_segment_times.end(), [](double T) { return T > 0.0; });
+  repaired.initial_segment_times =
+      job.previous_times.empty() ? job.allocation.initial_segment_times : job.previous_times;
+  const bool have_warm_start =
+      std::any_of(repaired.initial_segment_times.begin(), repaired.initial_segment_times.end(),
+                  [](double T) { return T > 0.0; });
   // Attempt 4's bound, never below a swapping state's own level (`full`).
   const bool bumps = options_.modifier_kind == ModifierKind::bump;
   const double factor = job.fallback_factor;
   const double v_bound = std::max(full.limits.velocity, factor * job.allocation.limits.velocity);
-  const double a_bound = std::max(full.limits.acceleration, factor * job.allocation.limits.acceleration);
+  const double a_bound =
+      std::max(full.limits.acceleration, factor * job.allocation.limits.acceleration);
   const auto bounded_attempt = [&] {
     if (!job.previous_times.empty()) {  // 4a. the old timing as it is, if within the bound
       TimeAllocationOptions previous = full;
       previous.fixed_segment_times = job.previous_times;
       if (attempt(previous)) {
-        const double v = max_norm(job.result->trajectory, 1).value, a = max_norm(job.result->trajectory, 2).value;
-        if (v <= v_bound * kAbove && a <= a_bound * kAbove) return true;  // an infinite factor: any finite
-        job.error = "the old timing reaches " + format_number(v) + " m/s, " + format_number(a) + " m/s^2";
+        const double v = max_norm(job.result->trajectory, 1).value,
+                     a = max_norm(job.result->trajectory, 2).value;
+        if (v <= v_bound * kAbove && a <= a_bound * kAbove)
+          return true;  // an infinite factor: any finite
+        job.error =
+            "the old timing reaches " + format_number(v) + " m/s, " + format_number(a) + " m/s^2";
         job.result.reset();
       }
     }
     // 4b. bumps only: the old timing (or the guess) repaired to the bound. The repair may speed
     // segments up to the bound, so it is only used where the bound is the limits plus the margin;
-    // for Gaussians (2× the limits) that would be a reference no vehicle built for the limits flies.
+    // for Gaussians (2× the limits) that would be a reference no vehicle built for the limits
+    // flies.
     if (!bumps || !have_warm_start) return false;
     TimeAllocationOptions bounded = repaired;
     bounded.limits.velocity = v_bound;
     bounded.limits.acceleration = a_bound;
-    if (bounded.limits.jerk) *bounded.limits.jerk = std::max(*full.limits.jerk, factor * *job.allocation.limits.jerk);
+    if (bounded.limits.jerk)
+      *bounded.limits.jerk = std::max(*full.limits.jerk, factor * *job.allocation.limits.jerk);
     return attempt(bounded);
   };
   if (!(options_.limit_margin > 0.0 && attempt(aimed)) && !attempt(full) &&
       !(have_warm_start && attempt(repaired)) && !bounded_attempt()) {
     std::string& why = job.result ? job.result->message : job.error;
-    why = "no segment times within the limits from this state, nor the old timing within " + format_number(factor) +
-          "× them (last attempt: " + why + ")";
+    why = "no segment times within the limits from this state, nor the old timing within " +
+          format_number(factor) + "× them (last attempt: " + why + ")";
   }
-  const double measured = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  const double measured =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   const bool simulated = options_.mode == RegenerationMode::simulated_clock;
   const double base = simulated ? options_.simulated_computation_time.value_or(measured) : measured;
   job.charged = std::max(base, 1e-9) + options_.added_delay;
@@ -657,8 +691,10 @@ void DynamicTrajectory::finish_job(Job& job, double ready_time) {
   plan.covers = job.covers;
   if (!job.late_moves.empty()) {  // bump moves made while it ran (carry_over)
     bool carried = true;
-    for (const auto& [id, added] : job.late_moves) carried = carried && move_later_plan(plan, id, added);
-    if (!carried || !continues(plan)) {  // continues: the backstop against a move carried to the wrong plan
+    for (const auto& [id, added] : job.late_moves)
+      carried = carried && move_later_plan(plan, id, added);
+    if (!carried ||
+        !continues(plan)) {  // continues: the backstop against a move carried to the wrong plan
       ++stats_.discarded;
       regeneration_wanted_ = true;
       return;
@@ -668,7 +704,8 @@ void DynamicTrajectory::finish_job(Job& job, double ready_time) {
   // A plan switching earlier carries newer information than any pending one switching later.
   std::erase_if(plans_, [&](const Plan& p) {
     const bool superseded = !p.live && p.composition.switch_time >= switch_time;
-    if (superseded) std::erase_if(swaps_, [&](const SwapRecord& s) { return s.covers == p.covers; });
+    if (superseded)
+      std::erase_if(swaps_, [&](const SwapRecord& s) { return s.covers == p.covers; });
     return superseded;
   });
   plans_.push_back(std::move(plan));
@@ -688,7 +725,8 @@ void DynamicTrajectory::worker_loop() {
     run_job(job);  // writers may run meanwhile; none touches *job_ while it is queued or running
     lock.lock();
     if (options_.added_delay > 0.0) {
-      changed_.wait_for(lock, std::chrono::duration<double>(options_.added_delay), [&] { return stopping_; });
+      changed_.wait_for(lock, std::chrono::duration<double>(options_.added_delay),
+                        [&] { return stopping_; });
       if (stopping_) return;
     }
     const double ready = now();
@@ -707,7 +745,8 @@ ModificationResult DynamicTrajectory::set_waypoints(std::span<const Waypoint> wa
   const double now = this->now();
   check_new_waypoints(waypoints, false);
   process(now);
-  if (!plans_.empty()) {  // mid-flight: a new list replaces the old, through a stitched regeneration
+  if (!plans_
+           .empty()) {  // mid-flight: a new list replaces the old, through a stitched regeneration
     // Old plans time only waypoints that stay active in the same order; the others wait for the
     // regeneration (a reordered or passed id timed by the old reference ran times backwards).
     for (Plan& plan : plans_) {
@@ -742,7 +781,8 @@ ModificationResult DynamicTrajectory::set_waypoints(std::span<const Waypoint> wa
   job.swap_count = 1;
   run_job(job);
   if (!job.result) throw InvalidInput("first generation failed: " + job.error);
-  if (!job.result->ok()) throw InvalidInput("first generation found no trajectory: " + job.result->message);
+  if (!job.result->ok())
+    throw InvalidInput("first generation found no trajectory: " + job.result->message);
   active_.assign(waypoints.begin(), waypoints.end());
   ++requests_;
   job.covers = requests_;
@@ -764,7 +804,8 @@ ModificationResult DynamicTrajectory::append_waypoints(std::span<const Waypoint>
       // A passed id appended again is a new waypoint: the old plans' time for it is stale.
       for (Plan& plan : plans_)
         std::erase_if(plan.times, [&](const WaypointTime& wt) {
-          return std::any_of(waypoints.begin(), waypoints.end(), [&](const Waypoint& w) { return w.id == wt.id; });
+          return std::any_of(waypoints.begin(), waypoints.end(),
+                             [&](const Waypoint& w) { return w.id == wt.id; });
         });
       active_.insert(active_.end(), waypoints.begin(), waypoints.end());
       ModificationResult r = make_result(ModificationOutcome::regenerate, now);
@@ -776,9 +817,9 @@ ModificationResult DynamicTrajectory::append_waypoints(std::span<const Waypoint>
   return set_waypoints(waypoints);  // nothing flown yet: appending is setting
 }
 
-ModificationResult DynamicTrajectory::modify_waypoint(WaypointId id, const Eigen::Vector3d& position,
-                                                      const std::optional<Eigen::Vector3d>& velocity,
-                                                      const std::optional<Eigen::Vector3d>& acceleration) {
+ModificationResult DynamicTrajectory::modify_waypoint(
+    WaypointId id, const Eigen::Vector3d& position, const std::optional<Eigen::Vector3d>& velocity,
+    const std::optional<Eigen::Vector3d>& acceleration) {
   std::lock_guard lock(mutex_);
   const double now = this->now();
   process(now);
@@ -786,15 +827,21 @@ ModificationResult DynamicTrajectory::modify_waypoint(WaypointId id, const Eigen
   if (velocity && !velocity->allFinite()) return reject("velocity is not finite", now);
   if (acceleration && !acceleration->allFinite()) return reject("acceleration is not finite", now);
   const int order = order_of(options_.allocation.minimize);
-  if (velocity && order <= 1) return reject("velocity cannot be fixed while minimising acceleration", now);
+  if (velocity && order <= 1)
+    return reject("velocity cannot be fixed while minimising acceleration", now);
   if (acceleration && order <= 2)
     return reject("acceleration cannot be fixed while minimising " +
-                      std::string(to_string(options_.allocation.minimize)), now);
-  const auto target = std::find_if(active_.begin(), active_.end(), [&](const Waypoint& w) { return w.id == id; });
+                      std::string(to_string(options_.allocation.minimize)),
+                  now);
+  const auto target =
+      std::find_if(active_.begin(), active_.end(), [&](const Waypoint& w) { return w.id == id; });
   if (target == active_.end()) {
-    const auto passed = std::find_if(passed_.begin(), passed_.end(), [&](const WaypointTime& w) { return w.id == id; });
+    const auto passed = std::find_if(passed_.begin(), passed_.end(),
+                                     [&](const WaypointTime& w) { return w.id == id; });
     if (passed != passed_.end())
-      return reject("waypoint " + std::to_string(id) + " was passed at t = " + format_number(passed->time) + " s", now);
+      return reject("waypoint " + std::to_string(id) +
+                        " was passed at t = " + format_number(passed->time) + " s",
+                    now);
     return reject("unknown waypoint id " + std::to_string(id), now);
   }
   const auto commit_target = [&] {
@@ -817,7 +864,8 @@ ModificationResult DynamicTrajectory::modify_waypoint(WaypointId id, const Eigen
   }
   Plan& plan = *live_plan(now);
   const double t_w = *waypoint_time;
-  if (options_.modifier_kind == ModifierKind::bump) return add_bumps(plan, id, t_w, position, now, commit_target);
+  if (options_.modifier_kind == ModifierKind::bump)
+    return add_bumps(plan, id, t_w, position, now, commit_target);
   // Inside the security zone: the paper's modifier, A = w̃ − F(t_w), µ = t_w, σ = (t_w − t)/3.5.
   const Eigen::Vector3d current = plan.composition.evaluate(t_w).position;
   GaussianModifier m;
@@ -863,13 +911,18 @@ ModificationResult DynamicTrajectory::modify_waypoint(WaypointId id, const Eigen
     const double f = options_.modifier_limit_factor;
     const DynamicLimits& limits = options_.allocation.limits;
     if (v_with > f * limits.velocity && v_with > v_without)
-      return reject("modifier would raise the peak speed to " + format_number(v_with) + " m/s (limit " +
-                        format_number(limits.velocity) + " m/s x factor " + format_number(f) + ")", now);
+      return reject("modifier would raise the peak speed to " + format_number(v_with) +
+                        " m/s (limit " + format_number(limits.velocity) + " m/s x factor " +
+                        format_number(f) + ")",
+                    now);
     if (a_with > f * limits.acceleration && a_with > a_without)
-      return reject("modifier would raise the peak acceleration to " + format_number(a_with) + " m/s^2 (limit " +
-                        format_number(limits.acceleration) + " m/s^2 x factor " + format_number(f) + ")", now);
+      return reject("modifier would raise the peak acceleration to " + format_number(a_with) +
+                        " m/s^2 (limit " + format_number(limits.acceleration) + " m/s^2 x factor " +
+                        format_number(f) + ")",
+                    now);
   }
-  ModifierSet modifiers = plan.composition.modifiers;  // copy first: add may throw, state intact
+  GaussianModifierSet modifiers =
+      plan.composition.modifiers;  // copy first: add may throw, state intact
   modifiers.add(m);
   plan.composition.modifiers = std::move(modifiers);
   commit_target();
@@ -879,7 +932,8 @@ ModificationResult DynamicTrajectory::modify_waypoint(WaypointId id, const Eigen
 }
 
 ModificationResult DynamicTrajectory::modifier_added(Plan& plan, WaypointId id, double t_w,
-                                                    std::span<const BumpModifier> added, double now) {
+                                                     std::span<const BumpModifier> added,
+                                                     double now) {
   plan.composition.refresh_end_position();
   ++stats_.modifiers_added;
   carry_over(id, added, now);
@@ -890,12 +944,14 @@ ModificationResult DynamicTrajectory::modifier_added(Plan& plan, WaypointId id, 
   return r;
 }
 
-std::optional<std::vector<BumpModifier>> DynamicTrajectory::move_later_plan(Plan& later, WaypointId id,
-                                                                           std::span<const BumpModifier> added) {
+std::optional<std::vector<BumpModifier>> DynamicTrajectory::move_later_plan(
+    Plan& later, WaypointId id, std::span<const BumpModifier> added) {
   const double at = later.composition.switch_time;
   Composition& c = later.composition;
-  const auto target = std::find_if(active_.begin(), active_.end(), [&](const Waypoint& w) { return w.id == id; });
-  const auto wt = std::find_if(later.times.begin(), later.times.end(), [&](const WaypointTime& w) { return w.id == id; });
+  const auto target =
+      std::find_if(active_.begin(), active_.end(), [&](const Waypoint& w) { return w.id == id; });
+  const auto wt = std::find_if(later.times.begin(), later.times.end(),
+                               [&](const WaypointTime& w) { return w.id == id; });
   if (target == active_.end() || wt == later.times.end() || !(wt->time > at)) return std::nullopt;
   try {
     // Bumps already acting at `at` are copied as they are: F at the switch then matches the
@@ -948,7 +1004,8 @@ bool DynamicTrajectory::continues(const Plan& later) const {
   // Position and every derivative a swapping state fixes, to check_generated's tolerance.
   const int fixed = std::min(order_of(options_.allocation.minimize), 4);
   for (int k = 0; k < fixed; ++k)
-    if (!((a.derivative(k) - b.derivative(k)).norm() <= 1e-6 * (1.0 + a.derivative(k).norm()))) return false;
+    if (!((a.derivative(k) - b.derivative(k)).norm() <= 1e-6 * (1.0 + a.derivative(k).norm())))
+      return false;
   return true;
 }
 
@@ -968,16 +1025,19 @@ void DynamicTrajectory::carry_over(WaypointId id, std::span<const BumpModifier> 
   // one was before: that starved regenerations while a gate kept sending moves (race 20 m/s,
   // 1 s computation: 0 swaps in 22 regenerations). Gaussians (added empty) are never zero, so
   // they always discard.
-  auto pending = std::find_if(plans_.begin(), plans_.end(),
-                              [&](const Plan& p) { return p.composition.switch_time > now && !p.live; });
+  auto pending = std::find_if(plans_.begin(), plans_.end(), [&](const Plan& p) {
+    return p.composition.switch_time > now && !p.live;
+  });
   if (pending == plans_.begin()) pending = plans_.end();  // plans_[0] is (or was) live
   bool stale = added.empty();
   std::vector<BumpModifier> acting(added.begin(), added.end());
   std::uint64_t moved_plans = 0;
   for (; !stale && pending != plans_.end(); ++pending, ++moved_plans) {
     std::optional<std::vector<BumpModifier>> moved = move_later_plan(*pending, id, acting);
-    if (!moved || !continues(*pending)) stale = true;
-    else acting = std::move(*moved);  // what the next plan, stitched to this one, must follow
+    if (!moved || !continues(*pending))
+      stale = true;
+    else
+      acting = std::move(*moved);  // what the next plan, stitched to this one, must follow
   }
   if (stale) {
     ++epoch_;  // the job in flight was stitched to the discarded plans, or to F before the move
@@ -985,7 +1045,8 @@ void DynamicTrajectory::carry_over(WaypointId id, std::span<const BumpModifier> 
     return;
   }
   stats_.carried_over += moved_plans;
-  if (job_ && !job_->finished) job_->late_moves.push_back({id, std::move(acting)});  // applied in finish_job
+  if (job_ && !job_->finished)
+    job_->late_moves.push_back({id, std::move(acting)});  // applied in finish_job
 }
 
 DynamicTrajectory::BumpPlan DynamicTrajectory::plan_bumps(
@@ -1039,11 +1100,13 @@ DynamicTrajectory::BumpPlan DynamicTrajectory::plan_bumps(
   }
   BumpLimitOptions policy = options_.bump_limits;
   policy.limits = limits;
-  result.limited = limit_aware_bumps(*c.base, existing, times, corrections, result.from - result.origin, 0.0, policy);
+  result.limited = limit_aware_bumps(*c.base, existing, times, corrections,
+                                     result.from - result.origin, 0.0, policy);
   return result;
 }
 
-std::vector<BumpModifier> DynamicTrajectory::install_bumps(Plan& plan, const BumpPlan& bumps) const {
+std::vector<BumpModifier> DynamicTrajectory::install_bumps(Plan& plan,
+                                                           const BumpPlan& bumps) const {
   BumpModifierSet set = plan.composition.bumps;  // copy first: add may throw, state intact
   std::vector<BumpModifier> installed;
   const double start = bumps.from - bumps.origin;
@@ -1058,14 +1121,15 @@ std::vector<BumpModifier> DynamicTrajectory::install_bumps(Plan& plan, const Bum
   return installed;
 }
 
-ModificationResult DynamicTrajectory::add_bumps(Plan& plan, WaypointId id, double t_w, const Eigen::Vector3d& position,
-                                                double now, const std::function<void()>& commit_target) {
+ModificationResult DynamicTrajectory::add_bumps(Plan& plan, WaypointId id, double t_w,
+                                                const Eigen::Vector3d& position, double now,
+                                                const std::function<void()>& commit_target) {
   Composition& c = plan.composition;
   const Eigen::Vector3d correction = position - c.evaluate(t_w).position;
   if (!correction.allFinite()) return reject("position - F(t_w) is not finite (overflow)", now);
   BumpPlan planned;
   std::vector<BumpModifier> added;  // as installed, trajectory time
-  bool rescue = false;  // a scaled move the regeneration completes
+  bool rescue = false;              // a scaled move the regeneration completes
   try {
     if (correction.isZero(0.0)) {  // already there: nothing to add
       commit_target();
@@ -1131,11 +1195,14 @@ ModificationResult DynamicTrajectory::remove_waypoint(WaypointId id) {
   std::lock_guard lock(mutex_);
   const double now = this->now();
   process(now);
-  const auto it = std::find_if(active_.begin(), active_.end(), [&](const Waypoint& w) { return w.id == id; });
+  const auto it =
+      std::find_if(active_.begin(), active_.end(), [&](const Waypoint& w) { return w.id == id; });
   if (it == active_.end()) {
-    const bool passed = std::any_of(passed_.begin(), passed_.end(), [&](const WaypointTime& w) { return w.id == id; });
+    const bool passed = std::any_of(passed_.begin(), passed_.end(),
+                                    [&](const WaypointTime& w) { return w.id == id; });
     return reject(passed ? "waypoint " + std::to_string(id) + " was already passed"
-                         : "unknown waypoint id " + std::to_string(id), now);
+                         : "unknown waypoint id " + std::to_string(id),
+                  now);
   }
   if (active_.size() == 1) return reject("cannot remove the last waypoint", now);
   active_.erase(it);

@@ -17,11 +17,16 @@ namespace dyntraj {
 
 std::string_view to_string(AllocationStatus status) noexcept {
   switch (status) {
-    case AllocationStatus::converged: return "converged";
-    case AllocationStatus::evaluation_limit: return "evaluation_limit";
-    case AllocationStatus::time_limit: return "time_limit";
-    case AllocationStatus::optimizer_failed: return "optimizer_failed";
-    case AllocationStatus::infeasible: return "infeasible";
+    case AllocationStatus::converged:
+      return "converged";
+    case AllocationStatus::evaluation_limit:
+      return "evaluation_limit";
+    case AllocationStatus::time_limit:
+      return "time_limit";
+    case AllocationStatus::optimizer_failed:
+      return "optimizer_failed";
+    case AllocationStatus::infeasible:
+      return "infeasible";
   }
   return "unknown";
 }
@@ -48,7 +53,8 @@ struct SampleWeights {
       Matrix basis = Matrix::Zero();  // d^r/du^r u^j at u_k
       for (int k = 0; k < kSamples; ++k) {
         const double u = static_cast<double>(k) / (kSamples - 1);
-        for (int j = r; j < 2 * S; ++j) basis(k, j) = detail::kFallingFactorial[j][r] * std::pow(u, j - r);
+        for (int j = r; j < 2 * S; ++j)
+          basis(k, j) = detail::kFallingFactorial[j][r] * std::pow(u, j - r);
       }
       w[r] = basis * a1;
     }
@@ -96,7 +102,8 @@ void report_maxima(TimeAllocationResult& result, std::span<const char> is_free) 
     if (!is_free[i]) continue;
     const double t0 = p.segment_start(i), t1 = t0 + p.segment_duration(i);
     result.free_max_speed = std::max(result.free_max_speed, max_norm(p, 1, t0, t1).value);
-    result.free_max_acceleration = std::max(result.free_max_acceleration, max_norm(p, 2, t0, t1).value);
+    result.free_max_acceleration =
+        std::max(result.free_max_acceleration, max_norm(p, 2, t0, t1).value);
     result.free_max_jerk = std::max(result.free_max_jerk, max_norm(p, 3, t0, t1).value);
   }
 }
@@ -117,13 +124,15 @@ class Allocator {
     const int segments = static_cast<int>(waypoints.size()) - 1;
     is_free_.assign(segments, 1);
     for (int i = 0; i < segments; ++i)
-      if (!options.fixed_segment_times.empty() && options.fixed_segment_times[i] > 0.0) is_free_[i] = 0;
+      if (!options.fixed_segment_times.empty() && options.fixed_segment_times[i] > 0.0)
+        is_free_[i] = 0;
     // Scale invariance: with every segment free and every fixed derivative zero, the solution for
     // k·T is the solution for T flown k times slower, so one exact stretch meets the limits.
     homogeneous_ = std::all_of(is_free_.begin(), is_free_.end(), [](char f) { return f != 0; });
     for (const Waypoint& w : waypoints)
       for (int k = 1; k < S; ++k)
-        if (const Eigen::Vector3d* d = w.fixed_derivative(k); d != nullptr && !d->isZero(0.0)) homogeneous_ = false;
+        if (const Eigen::Vector3d* d = w.fixed_derivative(k); d != nullptr && !d->isZero(0.0))
+          homogeneous_ = false;
     // Without scale invariance a uniform stretch cannot repair the optimiser's result: aim the
     // penalty 3 % inside the limits, so that the exact maxima usually need no repair at all.
     for (int r = 1; r <= 3; ++r) penalty_limit_[r] = limit_[r] * (homogeneous_ ? 1.0 : 0.97);
@@ -135,7 +144,8 @@ class Allocator {
     // to ~10 evaluations): enforce both budgets here, answering without evaluating.
     const bool out_of_evaluations = evaluations_ >= options_.max_evaluations;
     if (out_of_evaluations || (options_.max_wall_time > 0.0 && Clock::now() >= deadline_)) {
-      stopped_ = out_of_evaluations ? AllocationStatus::evaluation_limit : AllocationStatus::time_limit;
+      stopped_ =
+          out_of_evaluations ? AllocationStatus::evaluation_limit : AllocationStatus::time_limit;
       nlopt_force_stop(opt_);
       return rejected(gradient);
     }
@@ -148,7 +158,8 @@ class Allocator {
     }
     const double f = evaluate(gradient != nullptr);
     if (gradient != nullptr)
-      for (std::size_t v = 0; v < free_.size(); ++v) gradient[v] = gradient_[free_[v]] * T_[free_[v]];
+      for (std::size_t v = 0; v < free_.size(); ++v)
+        gradient[v] = gradient_[free_[v]] * T_[free_[v]];
     if (f < best_value_) {
       best_value_ = f;
       best_times_ = T_;
@@ -158,7 +169,8 @@ class Allocator {
 
   TimeAllocationResult run() {
     const auto start = Clock::now();
-    deadline_ = start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(options_.max_wall_time));
+    deadline_ = start + std::chrono::duration_cast<Clock::duration>(
+                            std::chrono::duration<double>(options_.max_wall_time));
     TimeAllocationResult result;
     initial_guess();
     // A guess that no stretch repairs (a fixed start state pointing away from the path) is still a
@@ -169,11 +181,12 @@ class Allocator {
     bool have_feasible = options_.max_evaluations <= 0 && enforce_limits(result);
     const std::vector<double> guess = T_;
     // A warm start repaired to the limits is a candidate of its own: from a moving state the
-    // optimiser's budget often ends above the timing it started from (README, Race benchmark).
+    // optimiser's budget often ends above the timing it started from (docs/race.md).
     std::optional<WarmCandidate> warm;
     if (!options_.initial_segment_times.empty() && !have_feasible && !free_.empty()) {
       TimeAllocationResult scratch;
-      if (enforce_limits(scratch)) warm = WarmCandidate{T_, scratch.time_scale, system_.cost(), free_duration()};
+      if (enforce_limits(scratch))
+        warm = WarmCandidate{T_, scratch.time_scale, system_.cost(), free_duration()};
       // Start the optimiser from the repaired warm start: from a warm start far above the limits
       // (a waypoint moved a second ahead) the penalty's first steps overshoot, and the budget ends
       // in a detour of seconds; from the repaired one only the J/T trade-off is left to optimise.
@@ -206,8 +219,9 @@ class Allocator {
         T_ = feasible;
         system_.solve(T_);
         result.status = AllocationStatus::optimizer_failed;
-        result.message = "the optimised times could not be stretched to meet the limits; returned "
-                         "the last feasible times";
+        result.message =
+            "the optimised times could not be stretched to meet the limits; returned "
+            "the last feasible times";
         result.time_scale = feasible_scale;
         break;
       }
@@ -222,8 +236,9 @@ class Allocator {
       T_ = guess;
       have_feasible = enforce_limits(result);
       result.status = AllocationStatus::optimizer_failed;
-      result.message = "the optimised times could not be repaired to meet the limits; returned the "
-                       "initial guess, repaired";
+      result.message =
+          "the optimised times could not be repaired to meet the limits; returned the "
+          "initial guess, repaired";
     }
     if (warm) {
       // Compare J/J_w + ρ·ΣT/ΣT_w (the objective normalised at the repaired warm start; both are
@@ -236,13 +251,15 @@ class Allocator {
         system_.solve(T_);
         have_feasible = true;
         result.time_scale = warm->time_scale;
-        result.message = "the warm start, repaired to the limits, was better than the optimised times";
+        result.message =
+            "the warm start, repaired to the limits, was better than the optimised times";
       }
     }
     if (!have_feasible) {
       result.status = AllocationStatus::infeasible;
-      result.message = "no segment times found that keep the free segments within the limits (a "
-                       "fixed derivative leaves no room)";
+      result.message =
+          "no segment times found that keep the free segments within the limits (a "
+          "fixed derivative leaves no room)";
     }
     return finish(result, start, have_feasible);
   }
@@ -272,8 +289,8 @@ class Allocator {
 
   /// Two cheap shapes for the relative times, each scaled so the limits just bind; the faster one
   /// wins. T_i ∝ d_i/v + 2√(d_i/a) (rest-to-rest per segment) suits sparse waypoints, T_i ∝ √d_i is
-  /// kinder to short segments among long ones. Measured on random circuits, the better of the two is
-  /// within ~10–60 % of the optimum, where T_i ∝ d_i alone was up to 25× off.
+  /// kinder to short segments among long ones. Measured on random circuits, the better of the two
+  /// is within ~10–60 % of the optimum, where T_i ∝ d_i alone was up to 25× off.
   void initial_guess() {
     const int segments = static_cast<int>(waypoints_.size()) - 1;
     const double v = limit_[1], a = limit_[2];
@@ -321,7 +338,9 @@ class Allocator {
     for (int iteration = 0; iteration < (homogeneous_ ? 1 : 3); ++iteration) {
       system_.solve(T_);
       const double needed = sampled_limit_ratio();
-      if (!std::isfinite(needed) || needed <= 0.0 || (!homogeneous_ && std::abs(needed - 1.0) < 1e-3)) break;
+      if (!std::isfinite(needed) || needed <= 0.0 ||
+          (!homogeneous_ && std::abs(needed - 1.0) < 1e-3))
+        break;
       for (int i : free_) T_[i] *= needed;
     }
   }
@@ -351,8 +370,8 @@ class Allocator {
   /// One evaluation at the solved times: J/J₀ + ρ·ΣT/ΣT₀ + w·Σ φ over the free segments' samples
   /// of ‖p^(r)‖²/limit_r² − 1. With `with_gradient`, gradient_[i] = ∂f/∂T_i: ∂J/∂T_i by the
   /// envelope theorem, the penalty's explicit part through the sample weights' powers of T and its
-  /// implicit part −λᵀ ∂R/∂T_i through the solved derivatives, λ from one adjoint solve A λ = ∂P/∂x.
-  /// Everything per segment works on the scaled end values z̃ (hermite.hpp): with y = Q z̃,
+  /// implicit part −λᵀ ∂R/∂T_i through the solved derivatives, λ from one adjoint solve A λ =
+  /// ∂P/∂x. Everything per segment works on the scaled end values z̃ (hermite.hpp): with y = Q z̃,
   /// J_i = T^{1−2s} z̃ᵀy and ∂J_i/∂T = T^{−2s} ((1−2s) z̃ᵀy + 2 z̃ᵀK y), K = diag(k(l)).
   double evaluate(bool with_gradient) {
     const SampleWeights<S>& weights = sample_weights();
@@ -372,7 +391,7 @@ class Allocator {
       const EndValues scaled = scaled_end_values(i, power);
       const EndValues y = cost_matrix * scaled;
       if (with_gradient) cost_products_[i] = y;  // the implicit part below needs Q z̃ again
-      double energy = 0.0, weighted = 0.0;  // z̃ᵀy, z̃ᵀK y
+      double energy = 0.0, weighted = 0.0;       // z̃ᵀy, z̃ᵀK y
       for (int l = 0; l < kCount; ++l) {
         const double e = scaled.row(l).dot(y.row(l));
         energy += e;
@@ -394,7 +413,8 @@ class Allocator {
         const double inverse_limit_squared = 1.0 / (penalty_limit_[r] * penalty_limit_[r]);
         const Eigen::Matrix<double, kSamples, 3> d = inverse_T_r * weights.w[r].lazyProduct(scaled);
         const Eigen::Matrix<double, kSamples, 1> x =
-            d.rowwise().squaredNorm() * inverse_limit_squared - Eigen::Matrix<double, kSamples, 1>::Ones();
+            d.rowwise().squaredNorm() * inverse_limit_squared -
+            Eigen::Matrix<double, kSamples, 1>::Ones();
         if (!(x.maxCoeff() > 0.0)) continue;  // the common case: every sample within the limit
         Eigen::Matrix<double, kSamples, 3> slope;
         for (int k = 0; k < kSamples; ++k) {
@@ -420,8 +440,8 @@ class Allocator {
         if (!system_.is_fixed(i + 1, k)) adjoint_[i + 1].row(k - 1) += dz.row(S + k);
       }
     }
-    const double f = std::max(cost, 0.0) / cost_scale_ + time_weight_ * free_duration() / time_scale_ +
-                     kPenaltyWeight * total;
+    const double f = std::max(cost, 0.0) / cost_scale_ +
+                     time_weight_ * free_duration() / time_scale_ + kPenaltyWeight * total;
     if (!any) return f;
     system_.substitute(adjoint_);
     for (int i : free_) {
@@ -437,8 +457,9 @@ class Allocator {
       for (int k = 1; k < S; ++k) {
         const double factor = base * power[k];
         const double order_term = k + 1 - 2 * S;
-        implicit += factor * (adjoint_[i].row(k - 1).dot(order_term * y.row(k) + yk.row(k)) +
-                              adjoint_[i + 1].row(k - 1).dot(order_term * y.row(S + k) + yk.row(S + k)));
+        implicit +=
+            factor * (adjoint_[i].row(k - 1).dot(order_term * y.row(k) + yk.row(k)) +
+                      adjoint_[i + 1].row(k - 1).dot(order_term * y.row(S + k) + yk.row(S + k)));
       }
       gradient_[i] -= kPenaltyWeight * implicit;
     }
@@ -470,15 +491,21 @@ class Allocator {
     nlopt_set_xtol_abs1(opt, 1e-5);
     nlopt_set_maxeval(opt, std::max(1, options_.max_evaluations - evaluations_));
     if (options_.max_wall_time > 0.0)  // the whole call's budget: what earlier passes left
-      nlopt_set_maxtime(opt, std::max(1e-9, std::chrono::duration<double>(deadline_ - Clock::now()).count()));
+      nlopt_set_maxtime(
+          opt, std::max(1e-9, std::chrono::duration<double>(deadline_ - Clock::now()).count()));
     double value = 0.0;
     const nlopt_result code = nlopt_optimize(opt, x.data(), &value);
     nlopt_destroy(opt);
     opt_ = nullptr;
     switch (code) {
-      case NLOPT_MAXEVAL_REACHED: result.status = AllocationStatus::evaluation_limit; break;
-      case NLOPT_MAXTIME_REACHED: result.status = AllocationStatus::time_limit; break;
-      default: result.status = code > 0 ? AllocationStatus::converged : AllocationStatus::optimizer_failed;
+      case NLOPT_MAXEVAL_REACHED:
+        result.status = AllocationStatus::evaluation_limit;
+        break;
+      case NLOPT_MAXTIME_REACHED:
+        result.status = AllocationStatus::time_limit;
+        break;
+      default:
+        result.status = code > 0 ? AllocationStatus::converged : AllocationStatus::optimizer_failed;
     }
     if (stopped_) result.status = *stopped_;
     result.message = "NLopt L-BFGS returned " + std::string(nlopt_result_to_string(code));
@@ -513,7 +540,8 @@ class Allocator {
   /// holds the closest times found.
   bool enforce_per_segment(TimeAllocationResult& result) {
     const int segments = static_cast<int>(T_.size());
-    std::vector<double> ratio(segments), last_ratio(segments, std::numeric_limits<double>::infinity());
+    std::vector<double> ratio(segments),
+        last_ratio(segments, std::numeric_limits<double>::infinity());
     std::vector<int> direction(segments, 1);
     std::vector<char> moved(segments, 0);
     const double start_duration = free_duration();
@@ -545,7 +573,8 @@ class Allocator {
         // A segment's maxima also depend on its neighbours' times (through the shared derivatives):
         // the free neighbours within the limits take half the step.
         for (int j : {i - 1, i + 1})
-          if (j >= 0 && j < segments && is_free_[j] && !(ratio[j] > 1.0 + 1e-12)) T_[j] *= std::sqrt(step);
+          if (j >= 0 && j < segments && is_free_[j] && !(ratio[j] > 1.0 + 1e-12))
+            T_[j] *= std::sqrt(step);
       }
     }
     // The last resort: stretch the free segments of the closest times together. With fixed
@@ -588,7 +617,8 @@ class Allocator {
     system_.solve(T_);
   }
 
-  TimeAllocationResult& finish(TimeAllocationResult& result, Clock::time_point start, bool feasible) {
+  TimeAllocationResult& finish(TimeAllocationResult& result, Clock::time_point start,
+                               bool feasible) {
     result.evaluations = evaluations_;
     if (!feasible) result.status = AllocationStatus::infeasible;
     if (result.ok()) {
@@ -615,8 +645,8 @@ class Allocator {
   System system_;
   double limit_[4] = {};
   double penalty_limit_[4] = {};  ///< the limits the penalty aims at
-  bool homogeneous_ = false;   ///< all segments free, all fixed derivatives zero
-  std::vector<char> is_free_;  ///< per segment: the optimiser moves it, the limits apply to it
+  bool homogeneous_ = false;      ///< all segments free, all fixed derivatives zero
+  std::vector<char> is_free_;     ///< per segment: the optimiser moves it, the limits apply to it
   std::vector<double> T_;
   std::vector<int> free_;  ///< indices of the segments the optimiser moves
   std::vector<double> gradient_;
@@ -651,23 +681,27 @@ void validate(std::span<const Waypoint> waypoints, const TimeAllocationOptions& 
                          std::to_string(options.fixed_segment_times.size()));
     for (std::size_t i = 0; i < segments; ++i)
       if (!std::isfinite(options.fixed_segment_times[i]) || options.fixed_segment_times[i] < 0.0)
-        throw InvalidInput("fixed_segment_times[" + std::to_string(i) + "] must be finite and >= 0");
+        throw InvalidInput("fixed_segment_times[" + std::to_string(i) +
+                           "] must be finite and >= 0");
   }
   if (!options.initial_segment_times.empty()) {
     if (options.initial_segment_times.size() != segments)
-      throw InvalidInput("initial_segment_times: need " + std::to_string(segments) + " values, got " +
-                         std::to_string(options.initial_segment_times.size()));
+      throw InvalidInput("initial_segment_times: need " + std::to_string(segments) +
+                         " values, got " + std::to_string(options.initial_segment_times.size()));
     for (std::size_t i = 0; i < segments; ++i)
-      if (!std::isfinite(options.initial_segment_times[i]) || options.initial_segment_times[i] < 0.0)
-        throw InvalidInput("initial_segment_times[" + std::to_string(i) + "] must be finite and >= 0");
+      if (!std::isfinite(options.initial_segment_times[i]) ||
+          options.initial_segment_times[i] < 0.0)
+        throw InvalidInput("initial_segment_times[" + std::to_string(i) +
+                           "] must be finite and >= 0");
   }
-  validate_minimum_derivative_input(waypoints, std::vector<double>(segments, 1.0), options.minimize);
+  validate_minimum_derivative_input(waypoints, std::vector<double>(segments, 1.0),
+                                    options.minimize);
 }
 
 /// A fixed derivative above its limit on a free segment can never be met: say so before optimising.
 /// Waypoints between fixed segments only are the caller's (limits apply to free segments).
-bool fixed_values_within_limits(std::span<const Waypoint> waypoints, const TimeAllocationOptions& options,
-                                std::string& message) {
+bool fixed_values_within_limits(std::span<const Waypoint> waypoints,
+                                const TimeAllocationOptions& options, std::string& message) {
   const DynamicLimits& limits = options.limits;
   const auto free = [&](std::size_t segment) {
     return options.fixed_segment_times.empty() || !(options.fixed_segment_times[segment] > 0.0);
@@ -688,9 +722,11 @@ bool fixed_values_within_limits(std::span<const Waypoint> waypoints, const TimeA
 }
 
 template <int S>
-TimeAllocationResult allocate(std::span<const Waypoint> waypoints, const TimeAllocationOptions& options) {
-  // Few conditions (c < s) leave a zero-cost family that the banded system cannot factor; rest-to-rest
-  // ends always give enough, and without them the low-degree solution only needs its times stretched.
+TimeAllocationResult allocate(std::span<const Waypoint> waypoints,
+                              const TimeAllocationOptions& options) {
+  // Few conditions (c < s) leave a zero-cost family that the banded system cannot factor;
+  // rest-to-rest ends always give enough, and without them the low-degree solution only needs its
+  // times stretched.
   if (detail::condition_count<S>(waypoints) >= S) return Allocator<S>(waypoints, options).run();
   const auto start = Clock::now();
   TimeAllocationResult result;
@@ -718,8 +754,9 @@ TimeAllocationResult allocate(std::span<const Waypoint> waypoints, const TimeAll
     if (needed <= 1.0 + 1e-12) break;
     if (!std::isfinite(needed) || total_scale > 1e6 || iteration >= 60) {
       result.status = AllocationStatus::infeasible;
-      result.message = "no stretch of the segment times meets the limits (a fixed derivative "
-                       "exceeds them)";
+      result.message =
+          "no stretch of the segment times meets the limits (a fixed derivative "
+          "exceeds them)";
       result.wall_time = std::chrono::duration<double>(Clock::now() - start).count();
       return result;
     }
@@ -728,7 +765,8 @@ TimeAllocationResult allocate(std::span<const Waypoint> waypoints, const TimeAll
     total_scale *= step;
   }
   result.status = AllocationStatus::converged;
-  result.message = "fewer conditions than s: the lowest-degree interpolant, stretched to the limits";
+  result.message =
+      "fewer conditions than s: the lowest-degree interpolant, stretched to the limits";
   result.trajectory = solved.trajectory;
   result.segment_times = T;
   result.duration = solved.trajectory.duration();
@@ -741,22 +779,27 @@ TimeAllocationResult allocate(std::span<const Waypoint> waypoints, const TimeAll
 
 }  // namespace
 
-TimeAllocationResult allocate_times(std::span<const Waypoint> waypoints, const TimeAllocationOptions& options) {
+TimeAllocationResult allocate_times(std::span<const Waypoint> waypoints,
+                                    const TimeAllocationOptions& options) {
   validate(waypoints, options);
   std::vector<Waypoint> prepared(waypoints.begin(), waypoints.end());
   if (options.rest_to_rest) {
     for (Waypoint* end : {&prepared.front(), &prepared.back()}) {
       if (!end->velocity && order_of(options.minimize) > 1) end->velocity = Eigen::Vector3d::Zero();
-      if (!end->acceleration && order_of(options.minimize) > 2) end->acceleration = Eigen::Vector3d::Zero();
+      if (!end->acceleration && order_of(options.minimize) > 2)
+        end->acceleration = Eigen::Vector3d::Zero();
       if (!end->jerk && order_of(options.minimize) > 3) end->jerk = Eigen::Vector3d::Zero();
     }
   }
   TimeAllocationResult result;
   if (!fixed_values_within_limits(prepared, options, result.message)) return result;
   switch (options.minimize) {
-    case Minimize::acceleration: return allocate<2>(prepared, options);
-    case Minimize::jerk: return allocate<3>(prepared, options);
-    case Minimize::snap: break;
+    case Minimize::acceleration:
+      return allocate<2>(prepared, options);
+    case Minimize::jerk:
+      return allocate<3>(prepared, options);
+    case Minimize::snap:
+      break;
   }
   return allocate<4>(prepared, options);
 }

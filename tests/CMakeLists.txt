@@ -1,25 +1,34 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# Every tests/test_*.cpp is its own test program; its TESTs become ctest tests.
-file(GLOB DYNTRAJ_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
-foreach(source ${DYNTRAJ_TEST_SOURCES})
-  get_filename_component(name ${source} NAME_WE)
-  add_executable(${name} ${source})
-  target_link_libraries(${name} PRIVATE dyntraj::dyntraj GTest::gtest GTest::gtest_main)
-  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  # test_concurrency carries the label CI's ThreadSanitizer stage selects. One label only:
-  # gtest_discover_tests writes PROPERTIES unquoted, so a list "unit;concurrency" would become
-  # LABELS unit plus a stray property named concurrency, and the TSan stage would select nothing.
-  set(label unit)
-  if(name STREQUAL "test_concurrency")
-    set(label concurrency)
-  endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${label})
+# Every <group>/test_*.cpp is its own test program (core/, modifiers/, dynamic/); its TESTs become
+# ctest tests labelled with the group. support/ holds the fixtures and oracles they share.
+foreach(group core modifiers dynamic)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${group}/test_*.cpp)
+  foreach(source ${sources})
+    get_filename_component(name ${source} NAME_WE)
+    add_executable(${name} ${source})
+    set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+    target_link_libraries(${name} PRIVATE dyntraj::dyntraj GTest::gtest GTest::gtest_main)
+    target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+    # test_concurrency carries the label CI's ThreadSanitizer stage selects. One label only:
+    # gtest_discover_tests writes PROPERTIES unquoted, so a list "unit;concurrency" would become
+    # LABELS unit plus a stray property named concurrency, and the TSan stage would select nothing.
+    set(label ${group})
+    if(name STREQUAL "test_concurrency")
+      set(label concurrency)
+    endif()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${label})
+  endforeach()
 endforeach()
 
-# Extra tests that are not plain GoogleTest files live in their own listfiles.
-file(GLOB DYNTRAJ_TEST_LISTFILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake)
+# The install test (install/*.cmake): not a GoogleTest program.
+file(GLOB DYNTRAJ_TEST_LISTFILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/install/*.cmake)
 foreach(listfile ${DYNTRAJ_TEST_LISTFILES})
   include(${listfile})
 endforeach()
+
+# The command-line program's tests.
+if(TARGET dyntraj_cli)
+  add_subdirectory(cli)
+endif()

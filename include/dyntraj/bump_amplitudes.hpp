@@ -60,7 +60,8 @@ inline constexpr double kMinReciprocalCondition = 1e-12;
                        std::to_string(constraints.size()) + ") must have the same size");
   const auto n = static_cast<Eigen::Index>(bumps.size());
   for (Eigen::Index j = 0; j < n; ++j) {
-    const std::string index = std::string(1, '[') + std::to_string(j) + ']';  // not "[" + …: GCC 12 -Wrestrict false positive
+    const std::string index = std::string(1, '[') + std::to_string(j) +
+                              ']';  // not "[" + …: GCC 12 -Wrestrict false positive
     detail::check_finite(constraints[j].time, "constraints" + index + ".time");
     detail::check_finite(constraints[j].correction, "constraints" + index + ".correction");
     BumpModifier unit = bumps[j];
@@ -125,16 +126,16 @@ inline constexpr double kMinReciprocalCondition = 1e-12;
 ///
 /// Every moved waypoint gets a bump centred at µ_j = t_j + `peak_delay`·(t_j − t_mod) with window
 /// (t_mod, µ_j + w_a), w_a = `width_after`, or µ_j − t_mod when `width_after` ≤ 0 (symmetric);
-/// with a delay its amplitude exceeds d_j (b(t_j) < 1) and F passes t_j at a changed velocity. A waypoint that did not move
-/// but lies inside one of those windows would be dragged along, so it gets a compensating bump
-/// whose window runs from its previous waypoint (or t_mod, whichever is later) to its next one
-/// (or as far again after it, for the last): such a window holds no other waypoint, so the
-/// compensators change nothing but their own waypoint and the set closes at once. (Giving them the
-/// moved bump's wide window instead makes neighbouring bumps fight: measured on a straight flight
-/// with 1 s spacing, amplitudes of 20–1300× the move for w_a = 2.5–3 s.) The amplitudes then come
-/// from solve_bump_amplitudes, so F + bumps hits every waypoint: the moved ones at w̃_j, the others
-/// where they were, within 1e-9 m; only moved bumps whose windows hold each other's waypoints
-/// couple. With no other waypoint inside the window this is the single bump of
+/// with a delay its amplitude exceeds d_j (b(t_j) < 1) and F passes t_j at a changed velocity. A
+/// waypoint that did not move but lies inside one of those windows would be dragged along, so it
+/// gets a compensating bump whose window runs from its previous waypoint (or t_mod, whichever is
+/// later) to its next one (or as far again after it, for the last): such a window holds no other
+/// waypoint, so the compensators change nothing but their own waypoint and the set closes at once.
+/// (Giving them the moved bump's wide window instead makes neighbouring bumps fight: measured on a
+/// straight flight with 1 s spacing, amplitudes of 20–1300× the move for w_a = 2.5–3 s.) The
+/// amplitudes then come from solve_bump_amplitudes, so F + bumps hits every waypoint: the moved
+/// ones at w̃_j, the others where they were, within 1e-9 m; only moved bumps whose windows hold each
+/// other's waypoints couple. With no other waypoint inside the window this is the single bump of
 /// BumpModifier::from_modification. The price of keeping a waypoint close to a moved one is a
 /// sharp compensator (its window is the waypoint spacing); bump_limits.hpp checks what that costs.
 /// Throws InvalidInput for non-finite input, peak_delay outside [0, 4], times not increasing or a

@@ -21,9 +21,10 @@ namespace dyntraj {
 namespace detail {
 
 /// The shape of one side, b(u) for u ∈ [0, 1] (u = 0 at µ, u = 1 at the window end):
-///   b(u) = (1 − u)⁵·(1 + 5u + 15u² + 35u³ + 70u⁴ + u⁵·r(u)),  r(u) = −695 + 3503u − 6316u² + 4182u³,
-/// i.e. the C⁴ smoothstep b₉ = 1 − (126u⁵ − 420u⁶ + 540u⁷ − 315u⁸ + 70u⁹) plus v⁵·r(u), v = u(1 − u).
-/// Any r keeps b(0) = 1, b(1) = 0 and derivatives 1..4 zero at both ends (v⁵ is flat to order 4
+///   b(u) = (1 − u)⁵·(1 + 5u + 15u² + 35u³ + 70u⁴ + u⁵·r(u)),  r(u) = −695 + 3503u − 6316u² +
+///   4182u³,
+/// i.e. the C⁴ smoothstep b₉ = 1 − (126u⁵ − 420u⁶ + 540u⁷ − 315u⁸ + 70u⁹) plus v⁵·r(u), v = u(1 −
+/// u). Any r keeps b(0) = 1, b(1) = 0 and derivatives 1..4 zero at both ends (v⁵ is flat to order 4
 /// there); this r (integer coefficients, degree 13 in all) minimises the peak |b''| with the
 /// contact constant b(u)/(1 − u)⁵ → 800 at u → 1 (so 1e-3 of a width after the switch-on the
 /// bump is 8e-13·|A|): peak |b''| 6.096 against 9.372 for b₉ (the lowest over degree-13
@@ -31,9 +32,9 @@ namespace detail {
 /// also lowers the peak speed (2.145 against 2.461) and jerk (65.37 against 78.75); the snap
 /// is higher (1174 against 622.5). b is within [−2e-11, 1] (not exactly monotone: |b'| ≤ 1.4e-10
 /// where it rises). Ascending coefficients in u (for Taylor shifts), exact in double.
-inline constexpr double kBumpShape[14] = {1.0,       0.0,      0.0,       0.0,      0.0,
-                                          -821.0,    7398.0,   -31321.0,  78057.0,  -122645.0,
-                                          123190.0,  -76903.0, 27226.0,   -4182.0};
+inline constexpr double kBumpShape[14] = {1.0,      0.0,      0.0,      0.0,     0.0,
+                                          -821.0,   7398.0,   -31321.0, 78057.0, -122645.0,
+                                          123190.0, -76903.0, 27226.0,  -4182.0};
 inline constexpr int kBumpCoefficients = 14;
 
 /// d^k/dt^k b(u(t)) for k = 0..4 (the bump's k-th derivative is A·weights[k]), u = (µ − t)/w_b
@@ -59,10 +60,9 @@ inline constexpr int kBumpCoefficients = 14;
   const double w = 1.0 - 2.0 * u;
   const double v2 = v * v;
   const double u2 = u * u;
-  const double b0 =
-      om2 * om2 * one_minus *
-      (1.0 + u * (5.0 + u * (15.0 + u * (35.0 + u * 70.0))) +
-       u2 * u2 * u * (-695.0 + u * (3503.0 + u * (-6316.0 + u * 4182.0))));
+  const double b0 = om2 * om2 * one_minus *
+                    (1.0 + u * (5.0 + u * (15.0 + u * (35.0 + u * 70.0))) +
+                     u2 * u2 * u * (-695.0 + u * (3503.0 + u * (-6316.0 + u * 4182.0))));
   // p and its derivatives in u
   const double p = -4105.0 + u * (27968.0 + u * (-82745.0 + u * (109248.0 + u * -54366.0)));
   const double p1 = 27968.0 + u * (-165490.0 + u * (327744.0 + u * -217464.0));
@@ -123,7 +123,7 @@ inline void add_bump(const Eigen::Vector3d& amplitude, double mu, double start, 
 /// has a narrow window before µ): the C⁴ smoothstep of degree 9 that this shape replaced had
 /// 2.461/w, 9.372/w², 78.75/w³, 622.5/w⁴; in the race sweep this shape alone passes every gate
 /// at 15 m/s and at gate speed 0.5 where that one lost some (20 m/s at gate speed 0.1 still
-/// misses a few; README, "Modifier kinds"). The symmetric (1 − u²)⁵ (2.081/w, 10/w²) needs
+/// misses a few; docs/dynamic-trajectory.md). The symmetric (1 − u²)⁵ (2.081/w, 10/w²) needs
 /// equal widths for C² at µ and moves the acceleration at the waypoint by −10A/w².
 ///
 /// A valid modifier has finite A, start < µ < end, all finite, and |A|_∞·max(1, w⁻⁴) ≤
@@ -187,7 +187,8 @@ namespace detail {
 
 /// BumpModifier::check's full test, kept out of line: returns if the modifier is valid, otherwise
 /// throws InvalidInput naming the field.
-[[gnu::cold, gnu::noinline]] inline void check_bump_fields(const BumpModifier& m, const char* name) {
+[[gnu::cold, gnu::noinline]] inline void check_bump_fields(const BumpModifier& m,
+                                                           const char* name) {
   const bool finite = m.amplitude.allFinite() && std::isfinite(m.mu) && std::isfinite(m.start) &&
                       std::isfinite(m.end);
   if (finite && m.start < m.mu && m.mu < m.end) {

@@ -1,8 +1,8 @@
 #pragma once
 /// The security zone's clock: how long a base regeneration of n waypoints takes, learned online.
 
-#include <cmath>
 #include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <iterator>
 #include <map>
@@ -49,10 +49,12 @@ class ComputationTimeEstimator {
     // The nearest measured count, ties to the larger (the more pessimistic one).
     auto nearest = above;
     if (above == means_.end() ||
-        (above != means_.begin() && waypoint_count - std::prev(above)->first < above->first - waypoint_count))
+        (above != means_.begin() &&
+         waypoint_count - std::prev(above)->first < above->first - waypoint_count))
       nearest = std::prev(above);
     const double known = static_cast<double>(std::max<std::size_t>(nearest->first, 1));
-    return nearest->second.value * static_cast<double>(std::max<std::size_t>(waypoint_count, 1)) / known;
+    return nearest->second.value * static_cast<double>(std::max<std::size_t>(waypoint_count, 1)) /
+           known;
   }
 
   /// Measurements recorded for exactly `waypoint_count` waypoints.
@@ -63,12 +65,13 @@ class ComputationTimeEstimator {
 
  private:
   struct Mean {
-    double value = 0.0;      ///< [s]
+    double value = 0.0;  ///< [s]
     std::size_t count = 0;
   };
   static void check_seconds(double seconds, const char* name) {
     if (!std::isfinite(seconds) || seconds <= 0.0)
-      throw InvalidInput(std::string(name) + " must be finite and > 0, got " + std::to_string(seconds));
+      throw InvalidInput(std::string(name) + " must be finite and > 0, got " +
+                         std::to_string(seconds));
   }
   double initial_;
   std::map<std::size_t, Mean> means_;

@@ -15,8 +15,8 @@
 #include <thread>
 #include <vector>
 
-#include "dyntraj/computation_time_estimator.hpp"
 #include "dyntraj/bump_limits.hpp"
+#include "dyntraj/computation_time_estimator.hpp"
 #include "dyntraj/detail/snapshot_publisher.hpp"
 #include "dyntraj/modifier_kind.hpp"
 #include "dyntraj/modifier_set.hpp"
@@ -48,8 +48,8 @@ enum class ModificationPolicy {
 /// take its place, with the modifiers bridging its computation time (paper-notes: "the base
 /// planner could be a much slower, better one"). It may throw or fail: the dynamic trajectory
 /// then keeps flying the old reference and counts the failure.
-using BaseGenerator =
-    std::function<TimeAllocationResult(std::span<const Waypoint> waypoints, const TimeAllocationOptions& options)>;
+using BaseGenerator = std::function<TimeAllocationResult(std::span<const Waypoint> waypoints,
+                                                         const TimeAllocationOptions& options)>;
 
 struct DynamicTrajectoryOptions {
   /// Limits, minimised derivative, ρ and budgets of every (re)generation. `fixed_segment_times`,
@@ -88,11 +88,11 @@ struct DynamicTrajectoryOptions {
   /// Largest fraction of a modifier's amplitude it may put on the other waypoints: σ is capped at
   /// gap/√(−2 ln leak), gap = the time to the nearest other waypoint (passed ones included). The
   /// paper's σ = |t_mod − µ|/3.5 alone leaks e.g. 78 % of A onto a waypoint 1 s away when σ = 1.4 s
-  /// (README, Race benchmark). In (0, 1]; 1 = the paper's σ.
+  /// (docs/race.md). In (0, 1]; 1 = the paper's σ.
   double modifier_neighbour_leak = 0.01;
   /// The shape of the modifiers added inside the security zone. `gaussian` is the paper's (with
-  /// the neighbour-leak σ cap and the limit-factor check above), kept to reproduce it; `bump` is the
-  /// compact smoothstep bump (bump_modifier.hpp): amplitudes solved jointly so every current
+  /// the neighbour-leak σ cap and the limit-factor check above), kept to reproduce it; `bump` is
+  /// the compact smoothstep bump (bump_modifier.hpp): amplitudes solved jointly so every current
   /// waypoint stays hit (bump_amplitudes.hpp), limits kept by `bump_limits` (bump_limits.hpp).
   ModifierKind modifier_kind = ModifierKind::gaussian;
   /// Bumps only: the limit policy (widen the window after µ, then scale the amplitude, else
@@ -130,9 +130,9 @@ enum class ModificationOutcome {
 
 struct ModificationResult {
   ModificationOutcome outcome = ModificationOutcome::rejected;
-  std::string reason;                  ///< why it was rejected (empty otherwise)
-  double time = 0.0;                   ///< [s] the trajectory's time at the call
-  double security_time = 0.0;          ///< [s] T_security at the call
+  std::string reason;                   ///< why it was rejected (empty otherwise)
+  double time = 0.0;                    ///< [s] the trajectory's time at the call
+  double security_time = 0.0;           ///< [s] T_security at the call
   std::optional<double> waypoint_time;  ///< [s] when the live reference reaches the waypoint
   /// Regeneration request number (outcome regenerate), for swap_time(); 0 otherwise.
   std::uint64_t request = 0;
@@ -153,19 +153,20 @@ struct WaypointTime {
 
 struct DynamicTrajectoryStats {
   std::uint64_t modifiers_added = 0;
-  std::uint64_t regenerations = 0;         ///< computations finished (also the discarded ones)
-  std::uint64_t swaps = 0;                 ///< regenerated trajectories that went live
-  std::uint64_t discarded = 0;             ///< results thrown away: overrun or made stale
-  std::uint64_t failed = 0;                ///< computations that threw or found no trajectory
-  std::uint64_t rejected = 0;              ///< modifications rejected
-  std::uint64_t modifiers_widened = 0;     ///< bump modifications whose window was widened
-  std::uint64_t modifiers_reshaped = 0;    ///< bump modifications reshaped (later peak, shorter after µ)
-  std::uint64_t modifiers_scaled = 0;      ///< bump modifications scaled down (waypoint missed)
-  std::uint64_t bump_rescues = 0;          ///< scaled or rejected bump moves handed to a regeneration
+  std::uint64_t regenerations = 0;      ///< computations finished (also the discarded ones)
+  std::uint64_t swaps = 0;              ///< regenerated trajectories that went live
+  std::uint64_t discarded = 0;          ///< results thrown away: overrun or made stale
+  std::uint64_t failed = 0;             ///< computations that threw or found no trajectory
+  std::uint64_t rejected = 0;           ///< modifications rejected
+  std::uint64_t modifiers_widened = 0;  ///< bump modifications whose window was widened
+  std::uint64_t modifiers_reshaped =
+      0;  ///< bump modifications reshaped (later peak, shorter after µ)
+  std::uint64_t modifiers_scaled = 0;  ///< bump modifications scaled down (waypoint missed)
+  std::uint64_t bump_rescues = 0;      ///< scaled or rejected bump moves handed to a regeneration
   /// bump moves also applied to a regenerated plan that was pending or in flight, instead of
   /// discarding it (DynamicTrajectory::modify_waypoint)
   std::uint64_t carried_over = 0;
-  std::string last_failure;                ///< why the latest failed computation failed
+  std::string last_failure;  ///< why the latest failed computation failed
 };
 
 /// The reference F(t) = P(t) + Σ modifiers(t) a controller samples, while waypoints keep moving.
@@ -211,18 +212,22 @@ class DynamicTrajectory {
   /// Appends after the last waypoint (regeneration). Throws as set_waypoints (duplicate of an
   /// active id included).
   ModificationResult append_waypoints(std::span<const Waypoint> waypoints);
-  ModificationResult append_waypoint(const Waypoint& waypoint) { return append_waypoints({&waypoint, 1}); }
+  ModificationResult append_waypoint(const Waypoint& waypoint) {
+    return append_waypoints({&waypoint, 1});
+  }
   /// Moves waypoint `id`; a velocity / acceleration given replaces the fixed one (honoured by the
   /// next regeneration; a modifier moves the position only). Rejected, with the state unchanged,
   /// for an unknown or passed id, a non-finite value, or a modifier beyond the limit factor
   /// (Gaussian) or beyond the limits even when widened and scaled down (bump: limit_action).
-  ModificationResult modify_waypoint(WaypointId id, const Eigen::Vector3d& position,
-                                     const std::optional<Eigen::Vector3d>& velocity = std::nullopt,
-                                     const std::optional<Eigen::Vector3d>& acceleration = std::nullopt);
+  ModificationResult modify_waypoint(
+      WaypointId id, const Eigen::Vector3d& position,
+      const std::optional<Eigen::Vector3d>& velocity = std::nullopt,
+      const std::optional<Eigen::Vector3d>& acceleration = std::nullopt);
   /// Removes waypoint `id` (regeneration). Rejected for an unknown or passed id, or the last one.
   ModificationResult remove_waypoint(WaypointId id);
   /// Advances the trajectory's time to t (if later) and, in simulated mode, processes what became
-  /// due: finished regenerations, retries of overrun ones, coalesced requests. Non-finite t: ignored.
+  /// due: finished regenerations, retries of overrun ones, coalesced requests. Non-finite t:
+  /// ignored.
   void set_time(double t);
   /// Worker mode: blocks until no regeneration is running or wanted (simulated mode: returns).
   void wait_idle();
@@ -268,15 +273,15 @@ class DynamicTrajectory {
     std::shared_ptr<const PiecewisePolynomial> base;
     /// Both kinds are summed; only the one of options.modifier_kind is ever filled, so the other
     /// costs one emptiness test per evaluate (simpler than a variant, and no dispatch).
-    ModifierSet modifiers;
+    GaussianModifierSet modifiers;
     BumpModifierSet bumps;
     Eigen::Vector3d end_position = Eigen::Vector3d::Zero();
     [[nodiscard]] State evaluate(double t) const noexcept;
     void refresh_end_position();  ///< after its modifiers changed: base end + modifiers there
   };
   struct Snapshot {
-    State hold;                              ///< before any trajectory, and the finite fallback
-    std::vector<Composition> compositions;   ///< ascending switch_time
+    State hold;                             ///< before any trajectory, and the finite fallback
+    std::vector<Composition> compositions;  ///< ascending switch_time
     [[nodiscard]] State evaluate(double t) const noexcept;
   };
 
@@ -309,8 +314,8 @@ class DynamicTrajectory {
   void check_new_waypoints(std::span<const Waypoint> waypoints, bool against_active) const;
   ModificationResult make_result(ModificationOutcome outcome, double now) const;
   ModificationResult reject(std::string reason, double now);
-  ModificationResult modifier_added(Plan& plan, WaypointId id, double t_w, std::span<const BumpModifier> added,
-                                    double now);
+  ModificationResult modifier_added(Plan& plan, WaypointId id, double t_w,
+                                    std::span<const BumpModifier> added, double now);
   void carry_over(WaypointId id, std::span<const BumpModifier> added, double now);
   std::optional<std::vector<BumpModifier>> move_later_plan(Plan& later, WaypointId id,
                                                            std::span<const BumpModifier> added);
@@ -323,11 +328,14 @@ class DynamicTrajectory {
     double from = 0.0;
     double origin = 0.0;
   };
-  [[nodiscard]] BumpPlan plan_bumps(const Plan& plan, std::span<const std::pair<WaypointId, Eigen::Vector3d>> moves,
+  [[nodiscard]] BumpPlan plan_bumps(const Plan& plan,
+                                    std::span<const std::pair<WaypointId, Eigen::Vector3d>> moves,
                                     double now, const DynamicLimits& limits) const;
-  std::vector<BumpModifier> install_bumps(Plan& plan, const BumpPlan& bumps) const;  ///< returns them, trajectory time
-  ModificationResult add_bumps(Plan& plan, WaypointId id, double t_w, const Eigen::Vector3d& position,
-                               double now, const std::function<void()>& commit_target);
+  std::vector<BumpModifier> install_bumps(
+      Plan& plan, const BumpPlan& bumps) const;  ///< returns them, trajectory time
+  ModificationResult add_bumps(Plan& plan, WaypointId id, double t_w,
+                               const Eigen::Vector3d& position, double now,
+                               const std::function<void()>& commit_target);
 
   DynamicTrajectoryOptions options_;
   State start_;
@@ -342,11 +350,11 @@ class DynamicTrajectory {
   ComputationTimeEstimator estimator_;
   DynamicTrajectoryStats stats_;
   std::vector<SwapRecord> swaps_;
-  std::unique_ptr<Job> job_;            ///< the regeneration in flight (at most one)
-  bool job_queued_ = false;             ///< worker mode: job_ waits for the worker
-  bool regeneration_wanted_ = false;    ///< a request not yet covered by a started job
-  std::uint64_t requests_ = 0;          ///< regeneration requests issued
-  std::uint64_t epoch_ = 0;             ///< bumped by every change that makes running jobs stale
+  std::unique_ptr<Job> job_;          ///< the regeneration in flight (at most one)
+  bool job_queued_ = false;           ///< worker mode: job_ waits for the worker
+  bool regeneration_wanted_ = false;  ///< a request not yet covered by a started job
+  std::uint64_t requests_ = 0;        ///< regeneration requests issued
+  std::uint64_t epoch_ = 0;           ///< bumped by every change that makes running jobs stale
   bool stopping_ = false;
   std::thread worker_;
 };

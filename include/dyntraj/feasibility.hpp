@@ -64,7 +64,8 @@ struct SegmentDerivative {
     return std::sqrt(sum) * inverse_scale;
   }
 
-  /// Coefficients of h(u) = ‖D(u)‖² = Σ_axes D_axis(u)² (degree 2(count − 1)); returns their number.
+  /// Coefficients of h(u) = ‖D(u)‖² = Σ_axes D_axis(u)² (degree 2(count − 1)); returns their
+  /// number.
   int squared_norm(double* h) const noexcept {
     const int size = 2 * count - 1;
     for (int m = 0; m < size; ++m) h[m] = 0.0;
@@ -95,13 +96,15 @@ static_assert(kSquaredNormSize - 2 <= kMaxRootDegree, "h' must fit the root find
 /// time. An empty trajectory gives {0, 0}.
 ///
 /// Throws InvalidInput if order is outside 0..7 or t0, t1 is NaN or t1 < t0.
-[[nodiscard]] inline NormMaximum max_norm(const PiecewisePolynomial& trajectory, int order, double t0,
-                                          double t1) {
+[[nodiscard]] inline NormMaximum max_norm(const PiecewisePolynomial& trajectory, int order,
+                                          double t0, double t1) {
   if (order < 0 || order > PiecewisePolynomial::kMaxDerivative)
     throw InvalidInput("order must be in 0..7, got " + std::to_string(order));
-  if (std::isnan(t0) || std::isnan(t1)) throw InvalidInput(std::isnan(t0) ? "t0 is NaN" : "t1 is NaN");
+  if (std::isnan(t0) || std::isnan(t1))
+    throw InvalidInput(std::isnan(t0) ? "t0 is NaN" : "t1 is NaN");
   if (t1 < t0)
-    throw InvalidInput("t1 (" + std::to_string(t1) + ") must be >= t0 (" + std::to_string(t0) + ")");
+    throw InvalidInput("t1 (" + std::to_string(t1) + ") must be >= t0 (" + std::to_string(t0) +
+                       ")");
   if (trajectory.empty()) return {};
   const double duration = trajectory.duration();
   t0 = std::clamp(t0, 0.0, duration);
@@ -117,7 +120,8 @@ static_assert(kSquaredNormSize - 2 <= kMaxRootDegree, "h' must fit the root find
   const auto piece = [&](int i) {
     const double ti = trajectory.segment_start(i), duration_i = trajectory.segment_duration(i);
     const double start = std::max(t0, ti);
-    const double end = i + 1 < trajectory.segment_count() ? std::min(t1, trajectory.segment_start(i + 1)) : t1;
+    const double end =
+        i + 1 < trajectory.segment_count() ? std::min(t1, trajectory.segment_start(i + 1)) : t1;
     return Piece{start, end, std::clamp((start - ti) / duration_i, 0.0, 1.0),
                  end >= ti + duration_i ? 1.0 : std::clamp((end - ti) / duration_i, 0.0, 1.0)};
   };
@@ -133,7 +137,8 @@ static_assert(kSquaredNormSize - 2 <= kMaxRootDegree, "h' must fit the root find
   }
 
   // Pass 2: interior critical points, where h' = 0, on pieces whose bound can beat the best.
-  double h[detail::kSquaredNormSize], derivative[detail::kSquaredNormSize], roots[detail::kSquaredNormSize];
+  double h[detail::kSquaredNormSize], derivative[detail::kSquaredNormSize],
+      roots[detail::kSquaredNormSize];
   double bernstein[detail::kSquaredNormSize], unit[detail::kSquaredNormSize];
   for (int i = first; i <= last; ++i) {
     const detail::SegmentDerivative d(trajectory, i, order);
@@ -150,7 +155,8 @@ static_assert(kSquaredNormSize - 2 <= kMaxRootDegree, "h' must fit the root find
     const double ti = trajectory.segment_start(i), duration_i = trajectory.segment_duration(i);
     for (int r = 0; r < found; ++r) {
       const double value = d.norm(roots[r]);
-      if (value > best.value) best = {value, std::clamp(ti + roots[r] * duration_i, p.start, p.end)};
+      if (value > best.value)
+        best = {value, std::clamp(ti + roots[r] * duration_i, p.start, p.end)};
     }
   }
   best.value = std::max(best.value, 0.0);
@@ -166,7 +172,8 @@ static_assert(kSquaredNormSize - 2 <= kMaxRootDegree, "h' must fit the root find
 /// velocity is divided by k, the acceleration by k², the jerk by k³; positions, and hence the
 /// waypoints, are the same at corresponding times. Coefficients c_j become c_j / k^j.
 /// Throws InvalidInput unless factor is finite and > 0.
-[[nodiscard]] inline PiecewisePolynomial scale_time(const PiecewisePolynomial& trajectory, double factor) {
+[[nodiscard]] inline PiecewisePolynomial scale_time(const PiecewisePolynomial& trajectory,
+                                                    double factor) {
   if (!std::isfinite(factor) || factor <= 0.0)
     throw InvalidInput("factor must be finite and > 0, got " + std::to_string(factor));
   if (trajectory.empty()) return trajectory;
@@ -185,9 +192,9 @@ static_assert(kSquaredNormSize - 2 <= kMaxRootDegree, "h' must fit the root find
 /// The factor k for scale_time that makes the trajectory just respect the limits:
 /// k = max(v/v_max, √(a/a_max), ∛(j/j_max)) with v, a, j the exact maxima of ‖v‖, ‖a‖, ‖j‖ (the
 /// last only when a jerk limit is given). Since the maxima scale as k^(−1), k^(−2), k^(−3), the
-/// scaled trajectory respects every limit and reaches at least one. k < 1 means the trajectory could
-/// be flown faster; 0 means it never moves (any factor works).
-/// Throws InvalidInput naming the limit unless each given limit is finite and > 0.
+/// scaled trajectory respects every limit and reaches at least one. k < 1 means the trajectory
+/// could be flown faster; 0 means it never moves (any factor works). Throws InvalidInput naming the
+/// limit unless each given limit is finite and > 0.
 [[nodiscard]] inline double limit_time_scale(const PiecewisePolynomial& trajectory,
                                              const DynamicLimits& limits) {
   const auto check = [](double value, const char* name) {
@@ -200,7 +207,8 @@ static_assert(kSquaredNormSize - 2 <= kMaxRootDegree, "h' must fit the root find
   if (limits.jerk) check(*limits.jerk, "jerk");
   double factor = std::max(max_norm(trajectory, 1).value / limits.velocity,
                            std::sqrt(max_norm(trajectory, 2).value / limits.acceleration));
-  if (limits.jerk) factor = std::max(factor, std::cbrt(max_norm(trajectory, 3).value / *limits.jerk));
+  if (limits.jerk)
+    factor = std::max(factor, std::cbrt(max_norm(trajectory, 3).value / *limits.jerk));
   return factor;
 }
 

@@ -17,8 +17,8 @@ namespace dyntraj {
 namespace detail {
 
 /// d^k/dt^k exp(−x²/2) for k = 0..4 given x = (t − µ)/σ, g = exp(−x²/2) and 1/σ, in the Hermite
-/// form (−1)^k He_k(x)·g/σ^k: the modifier's k-th derivative is A·weights[k]. ModifierSet computes
-/// x and g for a batch of modifiers at once and then calls this, GaussianModifier via
+/// form (−1)^k He_k(x)·g/σ^k: the modifier's k-th derivative is A·weights[k]. GaussianModifierSet
+/// computes x and g for a batch of modifiers at once and then calls this, GaussianModifier via
 /// gaussian_weights: one place for the math, so both give the same bits.
 [[nodiscard]] inline std::array<double, 5> gaussian_weights_from(double x, double g,
                                                                  double inverse_sigma) noexcept {
@@ -39,8 +39,8 @@ namespace detail {
 }
 
 /// Adds A·d^k/dt^k exp(−x²/2), x = (t − µ)/σ, for k = 0..4 to `out`.
-inline void add_gaussian(const Eigen::Vector3d& amplitude, double mu, double inverse_sigma, double t,
-                         State& out) noexcept {
+inline void add_gaussian(const Eigen::Vector3d& amplitude, double mu, double inverse_sigma,
+                         double t, State& out) noexcept {
   const std::array<double, 5> w = gaussian_weights(mu, inverse_sigma, t);
   for (int k = 0; k < 5; ++k) out.derivative(k) += amplitude * w[k];
 }
@@ -48,8 +48,9 @@ inline void add_gaussian(const Eigen::Vector3d& amplitude, double mu, double inv
 }  // namespace detail
 
 /// Plain data: A, µ, σ of one modifier. `evaluate` is the full (untruncated) Gaussian;
-/// ModifierSet sums modifiers only inside their window [µ − kWindowSigmas·σ, µ + kWindowSigmas·σ].
-/// A valid modifier has finite A and µ and finite σ > 0 (ModifierSet::add checks this).
+/// GaussianModifierSet sums modifiers only inside their window [µ − kWindowSigmas·σ, µ +
+/// kWindowSigmas·σ]. A valid modifier has finite A and µ and finite σ > 0 (GaussianModifierSet::add
+/// checks this).
 struct GaussianModifier {
   Eigen::Vector3d amplitude = Eigen::Vector3d::Zero();  ///< A [m]
   double mu = 0.0;                                      ///< µ [s]
@@ -80,7 +81,8 @@ struct GaussianModifier {
   /// µ + kWindowSigmas·σ [s].
   [[nodiscard]] double window_end() const noexcept { return mu + kWindowSigmas * sigma; }
   /// µ − kModificationSigmas·σ [s]: the modification time t_mod from which the paper's rule built
-  /// this modifier (σ = (µ − t_mod)/3.5). ModifierSet sorts by it: in flight, adds come in this order.
+  /// this modifier (σ = (µ − t_mod)/3.5). GaussianModifierSet sorts by it: in flight, adds come in
+  /// this order.
   [[nodiscard]] double switch_on_time() const noexcept { return mu - kModificationSigmas * sigma; }
 
   /// The paper's rule for waypoint w (trajectory time t_w) moved to w̃ at time t_mod:
@@ -113,15 +115,17 @@ inline void check_finite(double v, const std::string& name) {
 /// check_modifier's full test, kept out of line: returns if the modifier is valid, otherwise
 /// throws InvalidInput naming the field.
 [[gnu::cold, gnu::noinline]] inline void check_modifier_fields(const GaussianModifier& m,
-                                                              const char* name) {
+                                                               const char* name) {
   const bool amplitude_ok = m.amplitude.allFinite();
   const bool sigma_ok = std::isfinite(m.sigma) && m.sigma > 0.0;
   if (amplitude_ok && std::isfinite(m.mu) && sigma_ok && std::isfinite(m.window_start()) &&
       std::isfinite(m.window_end())) {
     const double inverse_sigma = 1.0 / m.sigma;
-    const double scale = std::max(1.0, inverse_sigma * inverse_sigma * inverse_sigma * inverse_sigma);
+    const double scale =
+        std::max(1.0, inverse_sigma * inverse_sigma * inverse_sigma * inverse_sigma);
     if (m.amplitude.cwiseAbs().maxCoeff() * scale <= kMaxModifierPeak) return;
-    throw InvalidInput(std::string(name) + ".sigma is too small for the amplitude (|A|/sigma^4 > 1e100)");
+    throw InvalidInput(std::string(name) +
+                       ".sigma is too small for the amplitude (|A|/sigma^4 > 1e100)");
   }
   const std::string prefix(name);
   check_finite(m.amplitude, prefix + ".amplitude");
@@ -148,8 +152,9 @@ inline void check_finite(double v, const std::string& name) {
 }
 
 /// Throws InvalidInput naming `name`.field unless A and µ are finite, σ is finite and > 0, the
-/// window ends are finite, and |A|_∞·max(1, σ⁻⁴) ≤ kMaxModifierPeak (so evaluation never overflows).
-/// Builds no string unless it throws, so a valid add() into reserved storage does not allocate.
+/// window ends are finite, and |A|_∞·max(1, σ⁻⁴) ≤ kMaxModifierPeak (so evaluation never
+/// overflows). Builds no string unless it throws, so a valid add() into reserved storage does not
+/// allocate.
 inline void check_modifier(const GaussianModifier& m, const char* name) {
   // One predictable branch on the fast, division-free test; anything it does not accept goes to
   // the full test, which alone decides, so the accepted set and the messages are the full test's.
@@ -178,8 +183,9 @@ inline GaussianModifier GaussianModifier::from_modification(
   const double inverse_sigma = 1.0 / m.sigma;
   const double scale = std::max(1.0, inverse_sigma * inverse_sigma * inverse_sigma * inverse_sigma);
   if (!(m.amplitude.cwiseAbs().maxCoeff() * scale <= detail::kMaxModifierPeak))
-    throw InvalidInput("modification_time is too close to waypoint_time for this amplitude (sigma = " +
-                       std::to_string(m.sigma) + " s gives |A|/sigma^4 > 1e100)");
+    throw InvalidInput(
+        "modification_time is too close to waypoint_time for this amplitude (sigma = " +
+        std::to_string(m.sigma) + " s gives |A|/sigma^4 > 1e100)");
   detail::check_modifier(m, "modifier");  // backstop: the window ends µ ± Wσ must be finite too
   return m;
 }

@@ -25,9 +25,12 @@ enum class Minimize : int { acceleration = 2, jerk = 3, snap = 4 };
 
 [[nodiscard]] inline std::string_view to_string(Minimize m) noexcept {
   switch (m) {
-    case Minimize::acceleration: return "acceleration";
-    case Minimize::jerk: return "jerk";
-    case Minimize::snap: return "snap";
+    case Minimize::acceleration:
+      return "acceleration";
+    case Minimize::jerk:
+      return "jerk";
+    case Minimize::snap:
+      return "snap";
   }
   return "unknown";
 }
@@ -48,7 +51,8 @@ struct MinimumDerivativeResult {
 /// Throws InvalidInput naming the field unless: at least two waypoints, one finite positive time
 /// per segment, every value finite, and no fixed derivative of order ≥ s.
 inline void validate_minimum_derivative_input(std::span<const Waypoint> waypoints,
-                                              std::span<const double> segment_times, Minimize minimize) {
+                                              std::span<const double> segment_times,
+                                              Minimize minimize) {
   const auto field = [](std::size_t i, const char* name) {
     return "waypoints[" + std::to_string(i) + "]." + name;
   };
@@ -63,13 +67,15 @@ inline void validate_minimum_derivative_input(std::span<const Waypoint> waypoint
                          std::to_string(segment_times[i]));
   static constexpr const char* kNames[] = {"position", "velocity", "acceleration", "jerk"};
   for (std::size_t i = 0; i < waypoints.size(); ++i) {
-    if (!waypoints[i].position.allFinite()) throw InvalidInput(field(i, "position") + " is not finite");
+    if (!waypoints[i].position.allFinite())
+      throw InvalidInput(field(i, "position") + " is not finite");
     for (int k = 1; k <= 3; ++k) {
       const Eigen::Vector3d* d = waypoints[i].fixed_derivative(k);
       if (d == nullptr) continue;
       if (k >= order_of(minimize))
         throw InvalidInput(field(i, kNames[k]) + " is fixed, but minimising " +
-                           std::string(to_string(minimize)) + " allows fixing derivatives of order < " +
+                           std::string(to_string(minimize)) +
+                           " allows fixing derivatives of order < " +
                            std::to_string(order_of(minimize)) + " only");
       if (!d->allFinite()) throw InvalidInput(field(i, kNames[k]) + " is not finite");
     }
@@ -94,7 +100,8 @@ int condition_count(std::span<const Waypoint> waypoints) {
 /// one of lowest degree c − 1 (minimum snap, then minimum jerk, … lexicographically: two free
 /// waypoints give the straight line at constant speed).
 template <int S>
-MinimumDerivativeResult solve_low_degree(std::span<const Waypoint> waypoints, std::span<const double> T) {
+MinimumDerivativeResult solve_low_degree(std::span<const Waypoint> waypoints,
+                                         std::span<const double> T) {
   const int n = static_cast<int>(waypoints.size());
   std::vector<double> t(n, 0.0);
   for (int i = 1; i < n; ++i) t[i] = t[i - 1] + T[i - 1];
@@ -117,8 +124,9 @@ MinimumDerivativeResult solve_low_degree(std::span<const Waypoint> waypoints, st
   }
   const Eigen::FullPivLU<Eigen::MatrixXd> lu(m);
   if (!lu.isInvertible())
-    throw InvalidInput("waypoints: the fixed derivatives contradict each other or do not determine a "
-                       "unique trajectory");
+    throw InvalidInput(
+        "waypoints: the fixed derivatives contradict each other or do not determine a "
+        "unique trajectory");
   const Eigen::MatrixXd g = lu.solve(rhs);
   constexpr int kCount = 2 * S;
   std::vector<double> coefficients((n - 1) * 3 * kCount, 0.0);
@@ -127,18 +135,22 @@ MinimumDerivativeResult solve_low_degree(std::span<const Waypoint> waypoints, st
     for (int axis = 0; axis < 3; ++axis)
       for (int k = 0; k < c; ++k) {
         double value = 0.0;  // d^k/du^k at u_i
-        for (int j = k; j < c; ++j) value += g(j, axis) * kFallingFactorial[j][k] * std::pow(u, j - k);
+        for (int j = k; j < c; ++j)
+          value += g(j, axis) * kFallingFactorial[j][k] * std::pow(u, j - k);
         value /= kFallingFactorial[k][k] * std::pow(total, k);  // τ-coefficient: p^(k)(t_i) / k!
-        coefficients[(i * 3 + axis) * kCount + k] = value + (k == 0 ? waypoints[0].position[axis] : 0.0);
+        coefficients[(i * 3 + axis) * kCount + k] =
+            value + (k == 0 ? waypoints[0].position[axis] : 0.0);
       }
   }
-  return {PiecewisePolynomial(std::vector<double>(T.begin(), T.end()), kCount, std::move(coefficients)),
-          0.0, std::vector<double>(n - 1, 0.0)};
+  return {
+      PiecewisePolynomial(std::vector<double>(T.begin(), T.end()), kCount, std::move(coefficients)),
+      0.0, std::vector<double>(n - 1, 0.0)};
 }
 
 /// The banded O(n) solve (see MinimumDerivativeSystem), in a caller-owned workspace.
 template <int S>
-MinimumDerivativeResult solve_banded(MinimumDerivativeSystem<S>& system, std::span<const Waypoint> waypoints,
+MinimumDerivativeResult solve_banded(MinimumDerivativeSystem<S>& system,
+                                     std::span<const Waypoint> waypoints,
                                      std::span<const double> T) {
   system.set_waypoints(waypoints);
   system.solve(T);
@@ -152,9 +164,9 @@ MinimumDerivativeResult solve_banded(MinimumDerivativeSystem<S>& system, std::sp
 
 }  // namespace detail
 
-/// The solver of `solve_minimum_derivative` as an object that keeps its O(n) workspace between calls,
-/// so repeated solves (an optimiser loop, a replanner) do not allocate and fault in fresh pages
-/// each time. Not thread-safe: one solver per thread.
+/// The solver of `solve_minimum_derivative` as an object that keeps its O(n) workspace between
+/// calls, so repeated solves (an optimiser loop, a replanner) do not allocate and fault in fresh
+/// pages each time. Not thread-safe: one solver per thread.
 class MinimumDerivativeSolver {
  public:
   explicit MinimumDerivativeSolver(Minimize minimize = Minimize::snap) : minimize_(minimize) {}
@@ -166,9 +178,12 @@ class MinimumDerivativeSolver {
                                               std::span<const double> segment_times) {
     validate_minimum_derivative_input(waypoints, segment_times, minimize_);
     switch (minimize_) {
-      case Minimize::acceleration: return solve_with<2>(acceleration_, waypoints, segment_times);
-      case Minimize::jerk: return solve_with<3>(jerk_, waypoints, segment_times);
-      case Minimize::snap: break;
+      case Minimize::acceleration:
+        return solve_with<2>(acceleration_, waypoints, segment_times);
+      case Minimize::jerk:
+        return solve_with<3>(jerk_, waypoints, segment_times);
+      case Minimize::snap:
+        break;
     }
     return solve_with<4>(snap_, waypoints, segment_times);
   }
@@ -176,9 +191,11 @@ class MinimumDerivativeSolver {
  private:
   template <int S>
   static MinimumDerivativeResult solve_with(detail::MinimumDerivativeSystem<S>& system,
-                                            std::span<const Waypoint> waypoints, std::span<const double> T) {
-    return detail::condition_count<S>(waypoints) < S ? detail::solve_low_degree<S>(waypoints, T)
-                                                     : detail::solve_banded<S>(system, waypoints, T);
+                                            std::span<const Waypoint> waypoints,
+                                            std::span<const double> T) {
+    return detail::condition_count<S>(waypoints) < S
+               ? detail::solve_low_degree<S>(waypoints, T)
+               : detail::solve_banded<S>(system, waypoints, T);
   }
 
   Minimize minimize_;
@@ -187,8 +204,8 @@ class MinimumDerivativeSolver {
   detail::MinimumDerivativeSystem<4> snap_;
 };
 
-/// Minimises J = Σ_axes ∫_0^{ΣT} (p^(s)(t))² dt over piecewise polynomials of degree 2s − 1 that pass
-/// every waypoint's position at t_i = T_0 + … + T_{i−1} and meet every fixed derivative there.
+/// Minimises J = Σ_axes ∫_0^{ΣT} (p^(s)(t))² dt over piecewise polynomials of degree 2s − 1 that
+/// pass every waypoint's position at t_i = T_0 + … + T_{i−1} and meet every fixed derivative there.
 /// Free derivatives (the two ends included) take their natural, optimal values, which makes the
 /// result C^{2s−2} at every waypoint where only the position is fixed. O(n) time and memory.
 ///
@@ -198,11 +215,11 @@ class MinimumDerivativeSolver {
 ///
 /// Throws InvalidInput naming the field for bad input (see validate_minimum_derivative_input),
 /// when the constraints do not determine a unique optimum, and when the result would miss README
-/// Accuracy's tolerances in double precision (segment times too disparate, detail::accuracy_problem):
-/// never a trajectory that is silently out of tolerance.
-[[nodiscard]] inline MinimumDerivativeResult solve_minimum_derivative(std::span<const Waypoint> waypoints,
-                                                                      std::span<const double> segment_times,
-                                                                      Minimize minimize = Minimize::snap) {
+/// Accuracy's tolerances in double precision (segment times too disparate,
+/// detail::accuracy_problem): never a trajectory that is silently out of tolerance.
+[[nodiscard]] inline MinimumDerivativeResult solve_minimum_derivative(
+    std::span<const Waypoint> waypoints, std::span<const double> segment_times,
+    Minimize minimize = Minimize::snap) {
   return MinimumDerivativeSolver(minimize).solve(waypoints, segment_times);
 }
 

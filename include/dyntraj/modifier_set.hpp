@@ -85,7 +85,9 @@ struct ModifierTraits<GaussianModifier> {
     return term.mu + GaussianModifier::kWindowSigmas * term.sigma;
   }
   [[nodiscard]] static double key(const Term& term) noexcept { return term.key; }
-  static void check(const GaussianModifier& m, const char* name) { detail::check_modifier(m, name); }
+  static void check(const GaussianModifier& m, const char* name) {
+    detail::check_modifier(m, name);
+  }
   /// weights[i] = detail::gaussian_weights(µ_i, 1/σ_i, t) for the terms[i], bit for bit, with the
   /// divisions and the exps two at a time (detail::exp_nonpositive).
   static void weights(const Term* const* terms, std::ptrdiff_t count, double t,
@@ -146,7 +148,7 @@ struct ModifierTraits<BumpModifier> {
 };
 
 /// A collection of modifiers of one kind, built at setup time and then evaluated on the real-time
-/// path. `ModifierSet` holds Gaussians, `BumpModifierSet` bumps.
+/// path. `GaussianModifierSet` holds Gaussians, `BumpModifierSet` bumps.
 ///
 /// Each modifier contributes only inside its window [window_start(), window_end()]. For a
 /// Gaussian that is [µ − Wσ, µ + Wσ], W = GaussianModifier::kWindowSigmas; outside it every
@@ -161,10 +163,10 @@ struct ModifierTraits<BumpModifier> {
 /// ModifierTraits<Modifier>::make_term of the i-th modifier in key order (ties in insertion
 /// order); `reach_before_` ≥ key − window start and `reach_after_` ≥ window end − key of every
 /// term. Only the terms are stored: modifiers() rebuilds the modifiers exactly.
-/// Thread-safety: const calls (evaluate, size, modifiers) may run concurrently; add, remove_expired,
-/// reserve and clear must not run concurrently with anything else on the same set. The usual
-/// pattern is to build a new set (or copy and add) off the real-time thread and publish it whole.
-/// `evaluate` is noexcept, does not allocate and always returns finite values.
+/// Thread-safety: const calls (evaluate, size, modifiers) may run concurrently; add,
+/// remove_expired, reserve and clear must not run concurrently with anything else on the same set.
+/// The usual pattern is to build a new set (or copy and add) off the real-time thread and publish
+/// it whole. `evaluate` is noexcept, does not allocate and always returns finite values.
 template <class Modifier>
 class BasicModifierSet {
   using Traits = ModifierTraits<Modifier>;
@@ -272,13 +274,13 @@ class BasicModifierSet {
     terms[i] = term;
   }
 
-  std::vector<Term> terms_;     ///< ascending key, ties in insertion order
-  double reach_before_ = 0.0;   ///< ≥ every key − window start [s]
-  double reach_after_ = 0.0;    ///< ≥ every window end − key [s]
+  std::vector<Term> terms_;    ///< ascending key, ties in insertion order
+  double reach_before_ = 0.0;  ///< ≥ every key − window start [s]
+  double reach_after_ = 0.0;   ///< ≥ every window end − key [s]
 };
 
 /// The paper's sum of Gaussian modifiers.
-using ModifierSet = BasicModifierSet<GaussianModifier>;
+using GaussianModifierSet = BasicModifierSet<GaussianModifier>;
 /// A sum of compact bump modifiers (exactly zero outside their windows).
 using BumpModifierSet = BasicModifierSet<BumpModifier>;
 

@@ -15,11 +15,16 @@ struct State {
   /// Derivative of the given order, 0 (position) to 4 (snap).
   [[nodiscard]] const Eigen::Vector3d& derivative(int order) const noexcept {
     switch (order) {
-      case 0: return position;
-      case 1: return velocity;
-      case 2: return acceleration;
-      case 3: return jerk;
-      default: return snap;
+      case 0:
+        return position;
+      case 1:
+        return velocity;
+      case 2:
+        return acceleration;
+      case 3:
+        return jerk;
+      default:
+        return snap;
     }
   }
   [[nodiscard]] Eigen::Vector3d& derivative(int order) noexcept {

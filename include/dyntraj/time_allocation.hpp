@@ -16,12 +16,13 @@ namespace dyntraj {
 struct TimeAllocationOptions {
   DynamicLimits limits;                ///< v_max, a_max (required, > 0), optional j_max
   Minimize minimize = Minimize::snap;  ///< the derivative whose squared integral J is minimised
-  /// ρ in  J(T)/J(T₀) + ρ·ΣT/ΣT₀ (T₀: the limit-scaled initial guess). Dimensionless: ρ above 2s − 1
-  /// pushes every segment against the limits (fast), small ρ gives slower, smoother trajectories.
+  /// ρ in  J(T)/J(T₀) + ρ·ΣT/ΣT₀ (T₀: the limit-scaled initial guess). Dimensionless: ρ above 2s −
+  /// 1 pushes every segment against the limits (fast), small ρ gives slower, smoother trajectories.
   /// 30: within the default budget it ends closer to the fastest times than 100 does (README).
   double time_weight = 30.0;
-  /// Fix zero velocity, acceleration (and jerk, below s) at the first and last waypoint wherever the
-  /// waypoint does not give them. The start state of a moving vehicle goes in waypoints.front().
+  /// Fix zero velocity, acceleration (and jerk, below s) at the first and last waypoint wherever
+  /// the waypoint does not give them. The start state of a moving vehicle goes in
+  /// waypoints.front().
   bool rest_to_rest = true;
   /// Per segment: a value > 0 keeps T_i fixed (e.g. stitching segments), 0 leaves it free.
   /// Empty: every segment is free. The limits apply to the free segments only: a fixed segment's
@@ -37,8 +38,8 @@ struct TimeAllocationOptions {
   std::vector<double> initial_segment_times;
   /// Objective evaluations allowed to the optimiser (each O(n)). 40 keeps 26 waypoints well under a
   /// millisecond; the duration then lies ~6 % (worst ~17 %) above the converged optimum on the
-  /// benchmark circuits (README). A hard cap over all passes; 0 returns the guess (with a warm start:
-  /// the warm start) repaired to the limits.
+  /// benchmark circuits (README). A hard cap over all passes; 0 returns the guess (with a warm
+  /// start: the warm start) repaired to the limits.
   int max_evaluations = 40;
   double max_wall_time = 0.0;  ///< [s] time budget of the optimiser over the whole call, 0 = none
 };
@@ -48,30 +49,30 @@ enum class AllocationStatus {
   evaluation_limit,  ///< stopped at max_evaluations; best trajectory returned
   time_limit,        ///< stopped at max_wall_time; best trajectory returned
   optimizer_failed,  ///< NLopt gave up (roundoff, failure); best trajectory returned
-  infeasible,        ///< no trajectory meets the limits (e.g. a fixed speed above v_max): none returned
+  infeasible,  ///< no trajectory meets the limits (e.g. a fixed speed above v_max): none returned
 };
 [[nodiscard]] std::string_view to_string(AllocationStatus status) noexcept;
 
 struct TimeAllocationResult {
   AllocationStatus status = AllocationStatus::infeasible;
-  std::string message;              ///< why it stopped, in words
-  PiecewisePolynomial trajectory;   ///< respects every limit (empty when infeasible)
+  std::string message;                ///< why it stopped, in words
+  PiecewisePolynomial trajectory;     ///< respects every limit (empty when infeasible)
   std::vector<double> segment_times;  ///< [s]
-  double duration = 0.0;            ///< [s]
-  double cost = 0.0;                ///< J of the returned trajectory
-  double max_speed = 0.0;           ///< exact max ‖v‖ over the whole trajectory [m/s]
-  double max_acceleration = 0.0;    ///< exact max ‖a‖ over the whole trajectory [m/s²]
-  double max_jerk = 0.0;            ///< exact max ‖j‖ over the whole trajectory [m/s³]
+  double duration = 0.0;              ///< [s]
+  double cost = 0.0;                  ///< J of the returned trajectory
+  double max_speed = 0.0;             ///< exact max ‖v‖ over the whole trajectory [m/s]
+  double max_acceleration = 0.0;      ///< exact max ‖a‖ over the whole trajectory [m/s²]
+  double max_jerk = 0.0;              ///< exact max ‖j‖ over the whole trajectory [m/s³]
   /// Exact maxima over the free segments only, which respect the limits (equal to max_speed …
   /// when no segment time is fixed). [m/s], [m/s²], [m/s³]
   double free_max_speed = 0.0;
   double free_max_acceleration = 0.0;  ///< [m/s²]
   double free_max_jerk = 0.0;          ///< [m/s³]
-  int evaluations = 0;              ///< objective evaluations used
+  int evaluations = 0;                 ///< objective evaluations used
   /// Final stretch of the free segments that enforced the limits: the factor of a uniform stretch,
   /// or the ratio of free durations after and before a per-segment one (fixed nonzero derivatives).
   double time_scale = 1.0;
-  double wall_time = 0.0;           ///< [s] whole call
+  double wall_time = 0.0;  ///< [s] whole call
 
   /// True when a trajectory was returned (every status but infeasible).
   [[nodiscard]] bool ok() const noexcept { return status != AllocationStatus::infeasible; }
@@ -89,15 +90,15 @@ struct TimeAllocationResult {
 ///    acceleration, e.g. a swap point of a moving vehicle, makes the maxima U-shaped in T_i).
 /// Whatever the optimiser does, the free segments of a returned trajectory respect the limits.
 ///
-/// Fixed segments (fixed_segment_times) are not limited: a regeneration's stitching segments between
-/// fully fixed swap points are the caller's. A fixed derivative above a limit at a waypoint that
-/// touches a free segment is `infeasible` at once; within the limits, some fixed states still leave
-/// no feasible times (e.g. minimum snap from ‖v‖ = 0.9 v_max, ‖a‖ = 0.9 a_max pointing away from
-/// the path, README): the status is then `infeasible`, never a trajectory above a limit.
+/// Fixed segments (fixed_segment_times) are not limited: a regeneration's stitching segments
+/// between fully fixed swap points are the caller's. A fixed derivative above a limit at a waypoint
+/// that touches a free segment is `infeasible` at once; within the limits, some fixed states still
+/// leave no feasible times (e.g. minimum snap from ‖v‖ = 0.9 v_max, ‖a‖ = 0.9 a_max pointing away
+/// from the path, README): the status is then `infeasible`, never a trajectory above a limit.
 ///
 /// Throws InvalidInput naming the field for malformed input (fewer than 2 waypoints, non-finite
 /// values, limits not > 0, a fixed derivative of order ≥ s, wrong fixed_segment_times size), and
-/// when the chosen times give a trajectory doubles cannot represent to README Accuracy's
+/// when the chosen times give a trajectory doubles cannot represent to docs/accuracy.md's
 /// tolerances ("too disparate": never seen from the allocator, checked all the same).
 [[nodiscard]] TimeAllocationResult allocate_times(std::span<const Waypoint> waypoints,
                                                   const TimeAllocationOptions& options);

@@ -11,11 +11,11 @@ using WaypointId = std::int64_t;
 /// A point the trajectory must pass. The position is always fixed; each derivative given is fixed
 /// too, each one left empty is free (chosen by the optimiser, also at the two ends).
 struct Waypoint {
-  WaypointId id = 0;                            ///< caller's name for it (unique where it matters)
+  WaypointId id = 0;  ///< caller's name for it (unique where it matters)
   Eigen::Vector3d position = Eigen::Vector3d::Zero();  ///< [m]
-  std::optional<Eigen::Vector3d> velocity;      ///< [m/s]
-  std::optional<Eigen::Vector3d> acceleration;  ///< [m/s²]
-  std::optional<Eigen::Vector3d> jerk;          ///< [m/s³]
+  std::optional<Eigen::Vector3d> velocity;             ///< [m/s]
+  std::optional<Eigen::Vector3d> acceleration;         ///< [m/s²]
+  std::optional<Eigen::Vector3d> jerk;                 ///< [m/s³]
 
   /// The fixed derivative of order 1..3, or nullptr when that order is free.
   [[nodiscard]] const Eigen::Vector3d* fixed_derivative(int order) const noexcept {

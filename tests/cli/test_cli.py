@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Tests of `dyntraj solve` through the real binary: the command-line contract in DESIGN.md,
+"""Tests of `dyntraj solve` through the real binary: the command-line contract in docs/cli.md,
 kept inside the repository so a clean clone can run them (ctest -L cli).
 
 usage: test_cli.py PATH/TO/dyntraj REPO_ROOT
@@ -188,7 +188,7 @@ class BadInput(unittest.TestCase):
 
     def test_numbers_outside_the_input_domain(self):
         # Found by tests/fuzz/fuzz_solve: these gave "max_speed": null (a NaN) or nonsense such as
-        # 1e300 s segment times; now each is refused naming the field (README, Reliability).
+        # 1e300 s segment times; now each is refused naming the field (docs/reliability.md).
         two = [{"position": [0, 0, 0]}, {"position": [1e300, 0, 0]}]
         self.expect_error(solve(problem(waypoints=two, segment_times=[1.0])), "waypoints[1].position[0]")
         two = [{"position": [0, 0, 0], "velocity": [1e300, 0, 0]}, {"position": [1, 0, 0]}]

@@ -16,10 +16,12 @@
 
 namespace dyntraj_fuzz {
 
-[[noreturn]] inline void fail(std::string_view what, std::string_view input, std::string_view output) {
-  std::fprintf(stderr, "fuzz: %.*s\n  input:  %.*s\n  output: %.*s\n", static_cast<int>(what.size()),
-               what.data(), static_cast<int>(input.size()), input.data(),
-               static_cast<int>(std::min<std::size_t>(output.size(), 2000)), output.data());
+[[noreturn]] inline void fail(std::string_view what, std::string_view input,
+                              std::string_view output) {
+  std::fprintf(stderr, "fuzz: %.*s\n  input:  %.*s\n  output: %.*s\n",
+               static_cast<int>(what.size()), what.data(), static_cast<int>(input.size()),
+               input.data(), static_cast<int>(std::min<std::size_t>(output.size(), 2000)),
+               output.data());
   std::abort();
 }
 
@@ -60,7 +62,8 @@ nlohmann::json run_command(std::string_view input, Command&& command, AcceptErro
   } catch (const std::exception& e) {
     if (std::string_view(e.what()).empty()) fail("exception with an empty message", input, "");
     if (!out.str().empty()) fail("output written before the exception", input, out.str());
-    if (!accept_error(std::string_view(e.what()))) fail(std::string("strict: ") + e.what(), input, "");
+    if (!accept_error(std::string_view(e.what())))
+      fail(std::string("strict: ") + e.what(), input, "");
     return nullptr;
   }
   const std::string text = out.str();

@@ -1,7 +1,7 @@
 /// libFuzzer target for DynamicTrajectory API sequences on the simulated clock: the bytes choose
-/// the options (limits, s = 2..4, N_smooth, policy, modifier kind, charged computation time) and a sequence of set
-/// / append / modify / remove / advance / evaluate calls with values that include NaN, ±Inf, 1e300,
-/// denormals, duplicate and unknown ids. After every step:
+/// the options (limits, s = 2..4, N_smooth, policy, modifier kind, charged computation time) and a
+/// sequence of set / append / modify / remove / advance / evaluate calls with values that include
+/// NaN, ±Inf, 1e300, denormals, duplicate and unknown ids. After every step:
 /// - evaluate is finite at the current time, a second ahead and at NaN / ±Inf (evaluate at a
 ///   non-finite t must not move the clock either);
 /// - a rejected modify / remove, or a setup call that threw InvalidInput, left the state
@@ -176,14 +176,16 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::uint8_t order_and_kind = in.byte();
   const std::uint8_t order = order_and_kind % 8;
   // Bit 3 of the same byte picks the kind, so the committed seeds keep their other options.
-  options.modifier_kind = (order_and_kind >> 3) % 2 == 0 ? dyntraj::ModifierKind::gaussian : dyntraj::ModifierKind::bump;
+  options.modifier_kind = (order_and_kind >> 3) % 2 == 0 ? dyntraj::ModifierKind::gaussian
+                                                         : dyntraj::ModifierKind::bump;
   options.allocation.minimize = order == 0   ? dyntraj::Minimize::acceleration
                                 : order == 1 ? dyntraj::Minimize::jerk
                                              : dyntraj::Minimize::snap;
   trace("options: v %.17g a %.17g charged %.17g n_smooth %d policy %d minimize %d kind %s\n",
         options.allocation.limits.velocity, options.allocation.limits.acceleration,
         *options.simulated_computation_time, options.n_smooth, policy,
-        static_cast<int>(options.allocation.minimize), std::string(to_string(options.modifier_kind)).c_str());
+        static_cast<int>(options.allocation.minimize),
+        std::string(to_string(options.modifier_kind)).c_str());
   DynamicTrajectory traj(State{}, options);
 
   std::uint64_t latest_request = 0;     // the newest regeneration request accepted
@@ -247,7 +249,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         // A bump move is also carried over to a pending regeneration, which passes the waypoint
         // at its own time: preview(t_w) then reads that plan, so only the live one is checked.
         const auto swap = latest_request > 0 ? traj.swap_time(latest_request) : std::nullopt;
-        const bool pending = r.limit_action.has_value() && latest_request > 0 && !(swap && *swap <= traj.now());
+        const bool pending =
+            r.limit_action.has_value() && latest_request > 0 && !(swap && *swap <= traj.now());
         if (!scaled && !pending && !near(traj.preview(*r.waypoint_time).position, target))
           fail("a modifier missed its waypoint", step);
         last_modifier = r.time;

@@ -16,8 +16,8 @@
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using dyntraj_fuzz::fail;
   const std::string_view input(reinterpret_cast<const char*>(data), size);
-  const nlohmann::json answer = dyntraj_fuzz::run_command(
-      input, dyntraj::cli::replay_json_text, [](std::string_view) { return true; });
+  const nlohmann::json answer = dyntraj_fuzz::run_command(input, dyntraj::cli::replay_json_text,
+                                                          [](std::string_view) { return true; });
   if (answer.is_null()) return 0;
   const std::string text = answer.dump();
   for (const char* key : {"samples", "events", "waypoint_times"})

@@ -10,7 +10,7 @@
 
 namespace dyntraj::cli {
 
-/// `dyntraj solve [FILE|-]`: minimum-derivative trajectory through waypoints (DESIGN.md).
+/// `dyntraj solve [FILE|-]`: minimum-derivative trajectory through waypoints (docs/cli.md).
 int run_solve(std::span<const std::string_view> args, std::ostream& out);
 
 /// `dyntraj replay [FILE|-]`: a DynamicTrajectory on a simulated clock through timed events.
@@ -18,8 +18,9 @@ int run_replay(std::span<const std::string_view> args, std::ostream& out);
 /// The `replay` path on JSON text already in memory (for the fuzz target).
 int replay_json_text(std::string_view json_text, std::ostream& out);
 
-/// `dyntraj race [options]`: the moving-gate race simulation (benchmarks/race/); writes
-/// summary.json, CSV logs and plots to --out and prints the summary (or, with --sweep, an overview).
+/// `dyntraj race [options]`: the moving-gate race simulation (sim/); writes
+/// summary.json, CSV logs and plots to --out and prints the summary (or, with --sweep, an
+/// overview).
 int run_race(std::span<const std::string_view> args, std::ostream& out);
 
 /// Size bounds of one `solve` run; anything beyond them is refused as InvalidInput naming the

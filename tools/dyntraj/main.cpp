@@ -24,14 +24,16 @@ struct Subcommand {
 // New subcommands plug in here.
 constexpr Subcommand kSubcommands[] = {
     {"solve", "solve [FILE|-]    minimum-derivative trajectory through waypoints", run_solve},
-    {"replay", "replay [FILE|-]   a dynamic trajectory on a simulated clock through timed events", run_replay},
-    {"race", "race [options]    the moving-gate race simulation (--help for its options)", run_race},
+    {"replay", "replay [FILE|-]   a dynamic trajectory on a simulated clock through timed events",
+     run_replay},
+    {"race", "race [options]    the moving-gate race simulation (--help for its options)",
+     run_race},
 };
 
 constexpr int kExitBadInput = 2;
 
 void print_usage(std::ostream& out) {
-  out << "usage: dyntraj <command> [args]   (JSON in, JSON out; see DESIGN.md)\n";
+  out << "usage: dyntraj <command> [args]   (JSON in, JSON out; every key: docs/cli.md)\n";
   for (const Subcommand& c : kSubcommands) out << "  dyntraj " << c.synopsis << '\n';
 }
 

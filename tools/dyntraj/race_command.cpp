@@ -1,4 +1,4 @@
-/// `dyntraj race [options]`: the moving-gate race simulation (benchmarks/race/, issue 5).
+/// `dyntraj race [options]`: the moving-gate race simulation (the simulator in sim/).
 
 #include <unistd.h>
 
@@ -23,23 +23,25 @@ namespace dyntraj::cli {
 namespace {
 
 using race::RaceConfig;
-using race::Strategy;
 
 constexpr std::string_view kUsage =
     "dyntraj race [--speed V] [--delay D] [--strategy full|regen-only|lgm-only|ideal] "
     "[--modifier gaussian|bump] [--modifiers gaussian,bump (sweep)] [--seed N] "
     "[--laps N] [--out DIR] [--sweep] [--seeds N] [--no-plots] [--measured-computation] "
-    "[--acceleration A] [--threshold M] [--hold-time S] [--gate-speed V] [--perception-noise M] [--computation-time S] [--threads N]";
+    "[--acceleration A] [--threshold M] [--hold-time S] [--gate-speed V] [--perception-noise M] "
+    "[--computation-time S] [--threads N]";
 
 double parse_double(std::string_view option, std::string_view text) {
   double value = 0.0;
   const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
   if (ec != std::errc() || end != text.data() + text.size() || !std::isfinite(value))
-    throw InvalidInput(std::string(option) + ": expected a number, got \"" + std::string(text) + "\"");
+    throw InvalidInput(std::string(option) + ": expected a number, got \"" + std::string(text) +
+                       "\"");
   return value;
 }
 
-long long parse_integer(std::string_view option, std::string_view text, long long low, long long high) {
+long long parse_integer(std::string_view option, std::string_view text, long long low,
+                        long long high) {
   long long value = 0;
   const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
   if (ec != std::errc() || end != text.data() + text.size() || value < low || value > high)
@@ -56,6 +58,7 @@ struct Options {
   bool plots = true;
   unsigned threads = 0;
   std::vector<ModifierKind> modifiers;  ///< sweep: empty = config.modifier only
+  bool help = false;                    ///< print the usage and exit 0
 };
 
 Options parse(std::span<const std::string_view> args) {
@@ -77,10 +80,14 @@ Options parse(std::span<const std::string_view> args) {
       if (i + 1 >= args.size()) throw InvalidInput(std::string(name) + ": missing value");
       return args[++i];
     };
-    if (name == "--speed") o.config.speed_limit = parse_double(name, next());
-    else if (name == "--delay") o.config.delay = parse_double(name, next());
-    else if (name == "--strategy") o.config.strategy = race::parse_strategy(next(), name);
-    else if (name == "--modifier") o.config.modifier = race::parse_modifier(next(), name);
+    if (name == "--speed")
+      o.config.speed_limit = parse_double(name, next());
+    else if (name == "--delay")
+      o.config.delay = parse_double(name, next());
+    else if (name == "--strategy")
+      race::set_strategy(o.config, next(), name);
+    else if (name == "--modifier")
+      o.config.modifier = race::parse_modifier(next(), name);
     else if (name == "--modifiers") {
       o.modifiers.clear();
       std::string_view list = next();
@@ -90,26 +97,46 @@ Options parse(std::span<const std::string_view> args) {
         if (comma == std::string_view::npos) break;
         list = list.substr(comma + 1);
       }
-    } else if (name == "--seed") o.config.seed = static_cast<std::uint64_t>(parse_integer(name, next(), 0, 1LL << 53));
-    else if (name == "--laps") o.config.laps = static_cast<int>(parse_integer(name, next(), 1, 100));
+    } else if (name == "--seed")
+      o.config.seed = static_cast<std::uint64_t>(parse_integer(name, next(), 0, 1LL << 53));
+    else if (name == "--laps")
+      o.config.laps = static_cast<int>(parse_integer(name, next(), 1, 100));
     else if (name == "--out") {
       const std::string_view dir = next();
       if (dir.empty()) throw InvalidInput("--out: empty folder name");
       o.out = std::filesystem::path(std::string(dir));
-    } else if (name == "--sweep") { flag(); o.sweep = true; }
-    else if (name == "--seeds") o.seeds = static_cast<int>(parse_integer(name, next(), 1, 1000));
-    else if (name == "--no-plots") { flag(); o.plots = false; }
-    else if (name == "--measured-computation") { flag(); o.config.measured_computation = true; }
-    else if (name == "--acceleration") o.config.acceleration_limit = parse_double(name, next());
-    else if (name == "--threshold") o.config.perception_threshold = parse_double(name, next());
-    else if (name == "--hold-time") o.config.hold_time = parse_double(name, next());
-    else if (name == "--gate-speed") o.config.gate_speed = parse_double(name, next());
-    else if (name == "--perception-noise") o.config.perception_noise = parse_double(name, next());
-    else if (name == "--computation-time") o.config.nominal_computation_time = parse_double(name, next());
-    else if (name == "--threads") o.threads = static_cast<unsigned>(parse_integer(name, next(), 0, 256));
-    else if (name == "--help" || name == "-h") throw InvalidInput(std::string("usage: ") + std::string(kUsage));
-    else throw InvalidInput("unknown option \"" + std::string(name) + "\"; usage: " + std::string(kUsage));
+    } else if (name == "--sweep") {
+      flag();
+      o.sweep = true;
+    } else if (name == "--seeds")
+      o.seeds = static_cast<int>(parse_integer(name, next(), 1, 1000));
+    else if (name == "--no-plots") {
+      flag();
+      o.plots = false;
+    } else if (name == "--measured-computation") {
+      flag();
+      o.config.measured_computation = true;
+    } else if (name == "--acceleration")
+      o.config.acceleration_limit = parse_double(name, next());
+    else if (name == "--threshold")
+      o.config.perception_threshold = parse_double(name, next());
+    else if (name == "--hold-time")
+      o.config.hold_time = parse_double(name, next());
+    else if (name == "--gate-speed")
+      o.config.gate_speed = parse_double(name, next());
+    else if (name == "--perception-noise")
+      o.config.perception_noise = parse_double(name, next());
+    else if (name == "--computation-time")
+      o.config.nominal_computation_time = parse_double(name, next());
+    else if (name == "--threads")
+      o.threads = static_cast<unsigned>(parse_integer(name, next(), 0, 256));
+    else if (name == "--help" || name == "-h")
+      o.help = true;
+    else
+      throw InvalidInput("unknown option \"" + std::string(name) +
+                         "\"; usage: " + std::string(kUsage));
   }
+  if (o.help) return o;
   race::check_config(o.config);  // names the field before anything runs
   return o;
 }
@@ -128,12 +155,14 @@ int run_sweep(const Options& o, std::ostream& out) {
   sweep.base.log_rate = 0.0;
   sweep.seeds = o.seeds;
   sweep.first_seed = o.config.seed;
-  sweep.modifiers = o.modifiers.empty() ? std::vector<ModifierKind>{o.config.modifier} : o.modifiers;
+  sweep.modifiers =
+      o.modifiers.empty() ? std::vector<ModifierKind>{o.config.modifier} : o.modifiers;
   const std::vector<RaceConfig> runs = race::sweep_runs(sweep);
   const std::vector<race::RaceResult> results =
       race::run_all(runs, o.threads, &std::cerr, isatty(STDERR_FILENO) != 0);
   std::filesystem::create_directories(o.out / "runs");
-  for (const race::RaceResult& r : results) race::write_run(r, o.out / "runs" / race::run_name(r.config), false);
+  for (const race::RaceResult& r : results)
+    race::write_run(r, o.out / "runs" / race::run_name(r.config), false);
   race::write_text(o.out / "results.csv", race::results_csv(results));
   race::write_text(o.out / "results.md", race::results_markdown(results));
   if (o.plots) race::make_plots("sweep", o.out, std::cerr);
@@ -150,6 +179,13 @@ int run_sweep(const Options& o, std::ostream& out) {
 
 int run_race(std::span<const std::string_view> args, std::ostream& out) {
   const Options o = parse(args);
+  if (o.help) {
+    out << "usage: " << kUsage
+        << "\n  flies the moving-gate race (or, with --sweep, strategies x speed limits x delays x "
+           "seeds) and writes summary.json, CSV logs and PNG plots to --out; every option: "
+           "docs/cli.md\n";
+    return 0;
+  }
   return o.sweep ? run_sweep(o, out) : run_single(o, out);
 }
 

@@ -94,18 +94,20 @@ struct ReplayRequest {
 };
 
 void parse_parameters(const JsonField& field, DynamicTrajectoryOptions& o) {
-  field.expect_object({"minimize", "limits", "security_factor", "n_smooth", "alpha", "policy", "time_weight",
-                       "added_delay", "modifier_limit_factor"});
+  field.expect_object({"minimize", "limits", "security_factor", "n_smooth", "alpha", "policy",
+                       "time_weight", "added_delay", "modifier_limit_factor"});
   if (auto m = field.find("minimize")) {
     const auto parsed = minimize_from_string(m->string());
-    if (!parsed) m->fail("must be \"acceleration\", \"jerk\" or \"snap\", got " + describe(m->value()));
+    if (!parsed)
+      m->fail("must be \"acceleration\", \"jerk\" or \"snap\", got " + describe(m->value()));
     o.allocation.minimize = *parsed;
   }
   const JsonField limits = field.at("limits");
   limits.expect_object({"velocity", "acceleration", "jerk"});
   o.allocation.limits.velocity = number_within(limits.at("velocity"), 1e-3, kMaxMagnitude);
   o.allocation.limits.acceleration = number_within(limits.at("acceleration"), 1e-3, kMaxMagnitude);
-  if (auto j = limits.find("jerk")) o.allocation.limits.jerk = number_within(*j, 1e-3, kMaxMagnitude);
+  if (auto j = limits.find("jerk"))
+    o.allocation.limits.jerk = number_within(*j, 1e-3, kMaxMagnitude);
   if (auto c = field.find("security_factor")) o.security_factor = number_within(*c, 0.0, 1e3);
   if (auto n = field.find("n_smooth")) {
     const std::int64_t value = n->integer();
@@ -115,14 +117,20 @@ void parse_parameters(const JsonField& field, DynamicTrajectoryOptions& o) {
   if (auto a = field.find("alpha")) o.alpha = number_within(*a, 1e-3, 1e3);
   if (auto p = field.find("policy")) {
     const std::string name = p->string();
-    if (name == "full") o.policy = ModificationPolicy::full;
-    else if (name == "regenerate_only") o.policy = ModificationPolicy::regenerate_only;
-    else if (name == "modifiers_only") o.policy = ModificationPolicy::modifiers_only;
-    else p->fail("must be \"full\", \"regenerate_only\" or \"modifiers_only\", got " + describe(p->value()));
+    if (name == "full")
+      o.policy = ModificationPolicy::full;
+    else if (name == "regenerate_only")
+      o.policy = ModificationPolicy::regenerate_only;
+    else if (name == "modifiers_only")
+      o.policy = ModificationPolicy::modifiers_only;
+    else
+      p->fail("must be \"full\", \"regenerate_only\" or \"modifiers_only\", got " +
+              describe(p->value()));
   }
   if (auto w = field.find("time_weight")) o.allocation.time_weight = number_within(*w, 0.0, 1e6);
   if (auto d = field.find("added_delay")) o.added_delay = number_within(*d, 0.0, 1e3);
-  if (auto f = field.find("modifier_limit_factor")) o.modifier_limit_factor = number_within(*f, 1e-3, 1e6);
+  if (auto f = field.find("modifier_limit_factor"))
+    o.modifier_limit_factor = number_within(*f, 1e-3, 1e6);
 }
 
 Event parse_event(const JsonField& field, double previous_t) {
@@ -159,7 +167,8 @@ ReplayRequest parse_replay_request(const Json& document) {
   ReplayRequest request;
   request.options.mode = RegenerationMode::simulated_clock;
   parse_parameters(root.at("parameters"), request.options);
-  if (auto c = root.find("computation_time")) request.options.simulated_computation_time = number_within(*c, 1e-9, 1e3);
+  if (auto c = root.find("computation_time"))
+    request.options.simulated_computation_time = number_within(*c, 1e-9, 1e3);
   const JsonField start = root.at("start");
   start.expect_object({"position", "velocity", "acceleration"});
   request.start.position = point(start.at("position"));
@@ -249,7 +258,7 @@ int replay_document(const Json& document, std::ostream& out) {
     records.push_back(std::move(record));
     remember_times();
   };
-  constexpr double kTimeTolerance = 1e-9;  // DESIGN.md: k·dt ≤ until + 1e-9
+  constexpr double kTimeTolerance = 1e-9;  // docs/cli.md: k·dt ≤ until + 1e-9
   for (std::int64_t k = 0;; ++k) {
     const double t = static_cast<double>(k) * request.dt;
     if (t > request.until + kTimeTolerance) break;
@@ -269,7 +278,8 @@ int replay_document(const Json& document, std::ostream& out) {
 
   OrderedJson events = OrderedJson::array();
   for (const EventRecord& r : records) {
-    OrderedJson e = {{"t", r.t}, {"kind", r.kind}, {"outcome", std::string(to_string(r.result.outcome))}};
+    OrderedJson e = {
+        {"t", r.t}, {"kind", r.kind}, {"outcome", std::string(to_string(r.result.outcome))}};
     if (!r.result.reason.empty()) e["reason"] = r.result.reason;
     e["security_time"] = r.result.security_time;
     if (r.result.outcome == ModificationOutcome::regenerate)
@@ -292,8 +302,9 @@ int run_replay(std::span<const std::string_view> args, std::ostream& out) {
   const std::string_view source = args.empty() ? "-" : args[0];
   if (source == "--help" || source == "-h") {
     out << kUsage
-        << "\n  runs a DynamicTrajectory on a simulated clock through the timed events of FILE (JSON, "
-           "stdin for - or none) and prints the sampled reference and each event's outcome; see DESIGN.md\n";
+        << "\n  runs a DynamicTrajectory on a simulated clock through the timed events of FILE "
+           "(JSON, stdin for - or none) and prints the sampled reference and each event's outcome; "
+           "every key: docs/cli.md\n";
     return 0;
   }
   if (source.size() > 1 && source.starts_with('-'))

@@ -29,10 +29,10 @@ namespace {
 
 using OrderedJson = nlohmann::ordered_json;
 
-/// Slack of the dt rule and of sample times at the ends of the trajectory [s] (DESIGN.md).
+/// Slack of the dt rule and of sample times at the ends of the trajectory [s] (docs/cli.md).
 constexpr double kTimeTolerance = 1e-9;
 
-/// The input domain (README, Reliability): far beyond any quadrotor, and far enough from overflow
+/// The input domain (docs/reliability.md): far beyond any quadrotor, and far enough from overflow
 /// that T⁷, ‖p⁽ᵏ⁾‖² and the cost stay finite in double precision. Without it the fuzzer found
 /// answers with null (NaN) maxima, e.g. for a position of 1e300 or a segment time of 1e-300.
 constexpr double kMaxMagnitude = 1e6;     ///< |coordinate| [m, m/s, m/s², m/s³], time [s], limit
@@ -373,7 +373,7 @@ int run_solve(std::span<const std::string_view> args, std::ostream& out) {
   const std::optional<std::string_view> source = input_argument(
       args, "usage: dyntraj solve [FILE|-]",
       "reads a waypoint problem as JSON (FILE, or stdin for - or none) and prints the "
-      "minimum-derivative trajectory as JSON; see DESIGN.md",
+      "minimum-derivative trajectory as JSON; every key: docs/cli.md",
       out);
   if (!source) return 0;
   return solve_document(read_json_input(*source), out, SolveBounds{});

@@ -8,7 +8,7 @@
 /// result is within ~0.55 ulp of exp(x) and within 2 ulp of std::exp. Elsewhere (or with
 /// DYNTRAJ_NO_SSE2 defined, to try the portable path on x86-64) it is std::exp.
 /// The scalar and the batched form give the same bits, so GaussianModifier::evaluate and
-/// ModifierSet::evaluate agree exactly.
+/// GaussianModifierSet::evaluate agree exactly.
 
 #include <cmath>
 #include <cstddef>
@@ -38,18 +38,38 @@ alignas(64) inline constexpr double kExp2Table[32] = {
     0x1.ae89f995ad3adp+0, 0x1.b7f76f2fb5e47p+0, 0x1.c199bdd85529cp+0, 0x1.cb720dcef9069p+0,
     0x1.d5818dcfba487p+0, 0x1.dfc97337b9b5fp+0, 0x1.ea4afa2a490dap+0, 0x1.f50765b6e4540p+0};
 /// (2^(j/32) − kExp2Table[j]) / kExp2Table[j]: what the rounded table entry lacks, relatively.
-alignas(64) inline constexpr double kExp2TableRest[32] = {
-    0x0.0p+0,               0x1.cd2523567f613p-55,  0x1.79aa65d837b6dp-54,
-    -0x1.556522a2fbd0ep-54, -0x1.01b15eaa59348p-55, 0x1.aecf73e3a2f60p-54,
-    0x1.68efde3a8a894p-54,  0x1.2f7e16d09ab31p-55,  0x1.34d754db0abb6p-55,
-    -0x1.24aedcc4b5068p-54, 0x1.59f48a72a4c6dp-55,  0x1.363ed60c2ac11p-59,
-    0x1.690cebb7aafb0p-56,  -0x1.8dec6bd0f385fp-56, 0x1.063e1e21c5409p-54,
-    -0x1.c33c53bef4da8p-55, -0x1.3b3efbf5e2228p-54, -0x1.81f647e5a3ecfp-56,
-    -0x1.b32dcb94da51dp-56, -0x1.369b6f13b3734p-54, 0x1.db72fc1f0eab4p-55,
-    -0x1.da9b88b6c1e29p-58, 0x1.1affc2b91ce27p-56,  -0x1.1bbd1d3bcbb15p-54,
-    0x1.c1a7792cb3387p-55,  -0x1.8d6f438ad9334p-57, 0x1.36eae30af0cb3p-56,
-    0x1.76b2c6c921968p-57,  0x1.4a385a63d07a7p-56,  -0x1.2d52107b43e1fp-55,
-    -0x1.ff7128fd391f0p-55, 0x1.a64a931d185eep-55};
+alignas(64) inline constexpr double kExp2TableRest[32] = {0x0.0p+0,
+                                                          0x1.cd2523567f613p-55,
+                                                          0x1.79aa65d837b6dp-54,
+                                                          -0x1.556522a2fbd0ep-54,
+                                                          -0x1.01b15eaa59348p-55,
+                                                          0x1.aecf73e3a2f60p-54,
+                                                          0x1.68efde3a8a894p-54,
+                                                          0x1.2f7e16d09ab31p-55,
+                                                          0x1.34d754db0abb6p-55,
+                                                          -0x1.24aedcc4b5068p-54,
+                                                          0x1.59f48a72a4c6dp-55,
+                                                          0x1.363ed60c2ac11p-59,
+                                                          0x1.690cebb7aafb0p-56,
+                                                          -0x1.8dec6bd0f385fp-56,
+                                                          0x1.063e1e21c5409p-54,
+                                                          -0x1.c33c53bef4da8p-55,
+                                                          -0x1.3b3efbf5e2228p-54,
+                                                          -0x1.81f647e5a3ecfp-56,
+                                                          -0x1.b32dcb94da51dp-56,
+                                                          -0x1.369b6f13b3734p-54,
+                                                          0x1.db72fc1f0eab4p-55,
+                                                          -0x1.da9b88b6c1e29p-58,
+                                                          0x1.1affc2b91ce27p-56,
+                                                          -0x1.1bbd1d3bcbb15p-54,
+                                                          0x1.c1a7792cb3387p-55,
+                                                          -0x1.8d6f438ad9334p-57,
+                                                          0x1.36eae30af0cb3p-56,
+                                                          0x1.76b2c6c921968p-57,
+                                                          0x1.4a385a63d07a7p-56,
+                                                          -0x1.2d52107b43e1fp-55,
+                                                          -0x1.ff7128fd391f0p-55,
+                                                          0x1.a64a931d185eep-55};
 
 /// exp of both lanes, each clamped to [kExpNonpositiveLowest, 0] (so any input, NaN included,
 /// gives a finite positive result).
@@ -61,7 +81,8 @@ alignas(64) inline constexpr double kExp2TableRest[32] = {
   // Adding 1.5·2^52 rounds to an integer and leaves it in the low mantissa bits.
   constexpr double kRoundingShift = 0x1.8p52;
   x = _mm_min_pd(_mm_max_pd(x, _mm_set1_pd(kExpNonpositiveLowest)), _mm_setzero_pd());
-  const __m128d shifted = _mm_add_pd(_mm_mul_pd(x, _mm_set1_pd(kThirtyTwoOverLn2)), _mm_set1_pd(kRoundingShift));
+  const __m128d shifted =
+      _mm_add_pd(_mm_mul_pd(x, _mm_set1_pd(kThirtyTwoOverLn2)), _mm_set1_pd(kRoundingShift));
   const __m128d k = _mm_sub_pd(shifted, _mm_set1_pd(kRoundingShift));
   const __m128d r = _mm_sub_pd(_mm_sub_pd(x, _mm_mul_pd(k, _mm_set1_pd(kLn2Over32High))),
                                _mm_mul_pd(k, _mm_set1_pd(kLn2Over32Low)));
@@ -83,7 +104,8 @@ alignas(64) inline constexpr double kExp2TableRest[32] = {
   const __m128d rest = _mm_loadh_pd(_mm_load_sd(&kExp2TableRest[j0]), &kExp2TableRest[j1]);
   const __m128i exponent = _mm_slli_epi64(_mm_srli_epi64(bits, 5), 52);
   const __m128d scale = _mm_castsi128_pd(_mm_add_epi64(_mm_castpd_si128(table), exponent));
-  // 2^(j/32)·(1 + rest)·(1 + p) ≈ scale + scale·(p + rest): the small parts first, one rounding last.
+  // 2^(j/32)·(1 + rest)·(1 + p) ≈ scale + scale·(p + rest): the small parts first, one rounding
+  // last.
   return _mm_add_pd(scale, _mm_mul_pd(scale, _mm_add_pd(p, rest)));
 }
 
@@ -107,7 +129,8 @@ inline void exp_nonpositive(const double* x, double* out, std::ptrdiff_t n) noex
 
 inline void exp_nonpositive(const double* x, double* out, std::ptrdiff_t n) noexcept {
   for (std::ptrdiff_t i = 0; i < n; ++i)
-    out[i] = std::exp(!(x[i] >= kExpNonpositiveLowest) ? kExpNonpositiveLowest : std::fmin(x[i], 0.0));
+    out[i] =
+        std::exp(!(x[i] >= kExpNonpositiveLowest) ? kExpNonpositiveLowest : std::fmin(x[i], 0.0));
 }
 
 #endif

@@ -1,5 +1,6 @@
 #pragma once
-/// Closed-form pieces of the Hermite formulation of the minimum-derivative problem (DESIGN.md).
+/// Closed-form pieces of the Hermite formulation of the minimum-derivative problem
+/// (docs/design.md).
 ///
 /// On one segment of duration T with end values z = [p(0), p'(0) … p^(s−1)(0), p(T) … p^(s−1)(T)],
 /// the minimiser of ∫_0^T (p^(s))² dτ is the unique degree-(2s−1) Hermite interpolant. With
@@ -57,10 +58,12 @@ struct HermiteTables {
 
   // A and Q are computed in exact rational arithmetic and rounded once. Inverting M and forming
   // AᵀHA in double left entries of Q (up to 1e5) off by ~3e-9 for minimum snap; the optimality
-  // equations inherited that error and the sweep's order-6 jumps reached 6e-8 (README, Accuracy).
+  // equations inherited that error and the sweep's order-6 jumps reached 6e-8 (docs/accuracy.md).
   HermiteTables() {
     using Exact = std::array<std::array<Rational, kSize>, kSize>;
-    const auto falling = [](int j, int k) { return static_cast<std::int64_t>(kFallingFactorial[j][k]); };
+    const auto falling = [](int j, int k) {
+      return static_cast<std::int64_t>(kFallingFactorial[j][k]);
+    };
     Exact m{}, a{};  // M: coefficients in u → scaled end values; A = M⁻¹ by Gauss–Jordan
     for (int k = 0; k < S; ++k)
       for (int j = 0; j < kSize; ++j) {
@@ -74,7 +77,8 @@ struct HermiteTables {
       std::swap(m[pivot], m[col]);
       std::swap(a[pivot], a[col]);
       const Rational inverse = Rational::of(1) / m[col][col];
-      for (int j = 0; j < kSize; ++j) m[col][j] = m[col][j] * inverse, a[col][j] = a[col][j] * inverse;
+      for (int j = 0; j < kSize; ++j)
+        m[col][j] = m[col][j] * inverse, a[col][j] = a[col][j] * inverse;
       for (int row = 0; row < kSize; ++row) {
         if (row == col || m[row][col].num == 0) continue;
         const Rational factor = -m[row][col];
@@ -86,7 +90,8 @@ struct HermiteTables {
     }
     Exact h{};  // H_jl = ∫_0^1 (u^j)^(s) (u^l)^(s) du
     for (int j = S; j < kSize; ++j)
-      for (int l = S; l < kSize; ++l) h[j][l] = Rational::of(falling(j, S) * falling(l, S), j + l - 2 * S + 1);
+      for (int l = S; l < kSize; ++l)
+        h[j][l] = Rational::of(falling(j, S) * falling(l, S), j + l - 2 * S + 1);
     for (int j = 0; j < kSize; ++j)
       for (int l = 0; l < kSize; ++l) {
         Rational q = Rational::of(0);  // (AᵀHA)_jl

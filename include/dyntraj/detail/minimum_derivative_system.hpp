@@ -1,6 +1,6 @@
 #pragma once
 /// The banded optimality system of the minimum-derivative problem, kept alive between solves so
-/// time allocation can reuse its factorisation for gradients (one adjoint solve, DESIGN.md).
+/// time allocation can reuse its factorisation for gradients (one adjoint solve, docs/design.md).
 
 #include <Eigen/Core>
 #include <algorithm>
@@ -19,7 +19,7 @@
 
 namespace dyntraj::detail {
 
-/// Tolerance of README, Accuracy: the trajectory at every waypoint time within this of the
+/// Tolerance of docs/accuracy.md: the trajectory at every waypoint time within this of the
 /// waypoint, relative to max(1 m, largest |coordinate|).
 inline constexpr double kWaypointTolerance = 1e-9;
 
@@ -33,7 +33,8 @@ inline constexpr double kWaypointTolerance = 1e-9;
 /// (Continuity of the high derivatives is not checked here: derivatives that are ~0 everywhere
 /// have relative jumps of pure round-off, and no robust scale for them was found yet.)
 template <int S>
-std::string accuracy_problem(const PiecewisePolynomial& p, std::span<const Eigen::Vector3d> positions) {
+std::string accuracy_problem(const PiecewisePolynomial& p,
+                             std::span<const Eigen::Vector3d> positions) {
   static constexpr const char* kNames[] = {"", "", "acceleration", "jerk", "snap"};
   const int last = p.segment_count() - 1;
   if (last < 0) return {};
@@ -50,20 +51,21 @@ std::string accuracy_problem(const PiecewisePolynomial& p, std::span<const Eigen
   const double error = (end - positions[last + 1]).norm() / scale;
   if (error <= kWaypointTolerance) return {};
   char text[400];
-  std::snprintf(text, sizeof text,
-                "segment_times: too disparate for minimum %s: the position at waypoint %d (t = %.9g s) "
-                "would be off by %.1e relative (tolerance %.0e) in double precision; keep the segment "
-                "times within fewer decades of each other, neighbours closer",
-                kNames[S], last + 1, p.duration(), error, kWaypointTolerance);
+  std::snprintf(
+      text, sizeof text,
+      "segment_times: too disparate for minimum %s: the position at waypoint %d (t = %.9g s) "
+      "would be off by %.1e relative (tolerance %.0e) in double precision; keep the segment "
+      "times within fewer decades of each other, neighbours closer",
+      kNames[S], last + 1, p.duration(), error, kWaypointTolerance);
   return std::string(text);
 }
 
-/// Unknowns: the derivatives of orders 1..s−1 at every waypoint, m = s−1 per waypoint, one column per
-/// axis (the three axes share one matrix). Segment i couples only waypoints i and i+1, so the normal
-/// equations ∂J/∂x = 0 are block tridiagonal (m×m blocks) and symmetric positive definite; they are
-/// solved by one block-Cholesky sweep in O(n). A fixed derivative keeps its row as the identity
-/// equation x = value with its column moved to the right-hand side: the block size stays m, the
-/// matrix stays SPD, and the adjoint of a fixed entry is exactly zero.
+/// Unknowns: the derivatives of orders 1..s−1 at every waypoint, m = s−1 per waypoint, one column
+/// per axis (the three axes share one matrix). Segment i couples only waypoints i and i+1, so the
+/// normal equations ∂J/∂x = 0 are block tridiagonal (m×m blocks) and symmetric positive definite;
+/// they are solved by one block-Cholesky sweep in O(n). A fixed derivative keeps its row as the
+/// identity equation x = value with its column moved to the right-hand side: the block size stays
+/// m, the matrix stays SPD, and the adjoint of a fixed entry is exactly zero.
 ///
 /// Storage: diagonal_[i] holds the Schur complement D'_i after `solve`, upper_[i] = A_{i,i+1}
 /// (unchanged), factor_[i] = chol(D'_i), x_[i] the solution: O(n) blocks in all.
@@ -104,9 +106,9 @@ class MinimumDerivativeSystem {
     return is_fixed_[waypoint * m + order - 1];
   }
 
-  /// Assembles, factors and solves for segment times T (validated: finite, > 0). Throws InvalidInput
-  /// when a pivot vanishes: the constraints then leave a zero-cost direction and the minimiser is
-  /// not unique (a Birkhoff-singular configuration).
+  /// Assembles, factors and solves for segment times T (validated: finite, > 0). Throws
+  /// InvalidInput when a pivot vanishes: the constraints then leave a zero-cost direction and the
+  /// minimiser is not unique (a Birkhoff-singular configuration).
   void solve(std::span<const double> T) {
     T_.assign(T.begin(), T.end());
     std::vector<Rhs>& rhs = x_;  // solved in place
@@ -144,9 +146,11 @@ class MinimumDerivativeSystem {
 
     for (int i = 0; i < n_; ++i) {
       const Eigen::Matrix<double, m, 1> before = diagonal_[i].diagonal();
-      if (i > 0) diagonal_[i].noalias() -= upper_[i - 1].transpose() * factor_[i - 1].solve(upper_[i - 1]);
+      if (i > 0)
+        diagonal_[i].noalias() -= upper_[i - 1].transpose() * factor_[i - 1].solve(upper_[i - 1]);
       bool degenerate = !factor_[i].compute(diagonal_[i]);
-      for (int k = 0; k < m && !degenerate; ++k) degenerate = !(factor_[i].pivot(k) > 1e-12 * before[k]);
+      for (int k = 0; k < m && !degenerate; ++k)
+        degenerate = !(factor_[i].pivot(k) > 1e-12 * before[k]);
       if (degenerate)
         throw InvalidInput("waypoints: the constraints around waypoint " + std::to_string(i) +
                            " do not determine a unique minimum-derivative trajectory; fix or free "
@@ -158,7 +162,8 @@ class MinimumDerivativeSystem {
   /// Solves A y = rhs in place with the factorisation of the last `solve` (the adjoint system:
   /// A is symmetric).
   void substitute(std::vector<Rhs>& rhs) const {
-    for (int i = 1; i < n_; ++i) rhs[i].noalias() -= upper_[i - 1].transpose() * factor_[i - 1].solve(rhs[i - 1]);
+    for (int i = 1; i < n_; ++i)
+      rhs[i].noalias() -= upper_[i - 1].transpose() * factor_[i - 1].solve(rhs[i - 1]);
     factor_[n_ - 1].solve_in_place(rhs[n_ - 1]);
     for (int i = n_ - 2; i >= 0; --i) {
       rhs[i].noalias() -= upper_[i] * rhs[i + 1];
@@ -204,7 +209,8 @@ class MinimumDerivativeSystem {
     Eigen::Matrix<double, S, S> h;  // H_h = ∫_0^1 (u^{s+j})^(s) (u^{s+l})^(s) du
     for (int j = 0; j < S; ++j)
       for (int l = 0; l < S; ++l)
-        h(j, l) = kFallingFactorial[S + j][S] * kFallingFactorial[S + l][S] / static_cast<double>(j + l + 1);
+        h(j, l) = kFallingFactorial[S + j][S] * kFallingFactorial[S + l][S] /
+                  static_cast<double>(j + l + 1);
     double J = 0.0;
     for (int i = 0; i + 1 < n_; ++i) {
       EndValues z = end_values(i);  // scaled to z̃: row of order k times T^k
@@ -254,8 +260,7 @@ class MinimumDerivativeSystem {
   /// allocation calls ~50 times per generation; results that leave the library go through it.
   [[nodiscard]] PiecewisePolynomial checked_trajectory() const {
     PiecewisePolynomial p = trajectory();
-    if (const std::string problem = accuracy_problem<S>(p, origin_);
-        !problem.empty())
+    if (const std::string problem = accuracy_problem<S>(p, origin_); !problem.empty())
       throw InvalidInput(problem);
     return p;
   }

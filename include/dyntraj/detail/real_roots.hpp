@@ -110,7 +110,8 @@ struct BoundedValue {
     step_before = step;
     step = std::abs(next - x);
     x = next;
-    if (step <= 2.0 * kEps * std::abs(x) || b - a <= 2.0 * kEps * std::max(std::abs(a), std::abs(b)))
+    if (step <= 2.0 * kEps * std::abs(x) ||
+        b - a <= 2.0 * kEps * std::max(std::abs(a), std::abs(b)))
       return x;
   }
   return x;
@@ -124,12 +125,13 @@ struct BoundedValue {
 /// The Bernstein test runs on p(lo + (hi − lo)u); values and polishing use the coefficients as
 /// given, so a shift of the interval costs no accuracy (a Taylor shift can lose many digits: the
 /// Chebyshev polynomial T_30 on [−1, 1] has coefficients below 2^29 but on [0, 1] of order 10^17).
-inline int real_roots_in(const double* c_in, int count, double lo, double hi, double* roots) noexcept {
+inline int real_roots_in(const double* c_in, int count, double lo, double hi,
+                         double* roots) noexcept {
   constexpr double kEps = std::numeric_limits<double>::epsilon();
   constexpr int kSize = kMaxRootDegree + 1;
   while (count > 0 && c_in[count - 1] == 0.0) --count;
   if (count == 0) return 0;  // the zero polynomial
-  if (lo == hi) {  // a single point: a root or not
+  if (lo == hi) {            // a single point: a root or not
     if (evaluate_bounded(c_in, count - 1, lo).sign() != 0) return 0;
     roots[0] = lo;
     return 1;
@@ -198,7 +200,8 @@ inline int real_roots_in(const double* c_in, int count, double lo, double hi, do
   int found_count = 0;
   if (length > 1 && top_changes == 1) {
     load_level(depth);
-    found[found_count++] = polish_root(level, n - depth, lo, hi, bernstein[0], bernstein[length - 1]);
+    found[found_count++] =
+        polish_root(level, n - depth, lo, hi, bernstein[0], bernstein[length - 1]);
   }
   // Below it, between consecutive roots of level k + 1 the level-k polynomial is monotone: one
   // root where the signs at the ends differ, a touching root where the value is within round-off.

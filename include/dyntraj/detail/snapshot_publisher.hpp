@@ -78,7 +78,8 @@ class SnapshotPublisher {
   Slot* free_slot() {
     const Slot* current = current_.load(std::memory_order_relaxed);
     for (const auto& slot : slots_)
-      if (slot.get() != current && slot->readers.load(std::memory_order_seq_cst) == 0) return slot.get();
+      if (slot.get() != current && slot->readers.load(std::memory_order_seq_cst) == 0)
+        return slot.get();
     slots_.push_back(std::make_unique<Slot>());
     return slots_.back().get();
   }

@@ -1,0 +1,29 @@
+# The race simulator behind `dyntraj race`: a quadrotor rigid-body model, its SE(3) controller, the
+# gate track, one race flown on a DynamicTrajectory, the sweep and its outputs. One static library,
+# dyntraj_sim, on the core library only (no JSON, no Google Benchmark).
+add_library(dyntraj_sim STATIC vehicle.cpp controller.cpp track.cpp race.cpp sweep.cpp output.cpp)
+add_library(dyntraj::sim ALIAS dyntraj_sim)
+target_include_directories(dyntraj_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(dyntraj_sim PUBLIC dyntraj::dyntraj Eigen3::Eigen Threads::Threads)
+target_compile_features(dyntraj_sim PUBLIC cxx_std_20)
+set_target_properties(dyntraj_sim PROPERTIES POSITION_INDEPENDENT_CODE ON)
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(dyntraj_sim PRIVATE -Wall -Wextra -Wpedantic)
+endif()
+
+# The plot script travels with the program that runs it: copied next to the built `dyntraj` by
+# tools/dyntraj, installed to <prefix>/share/dyntraj (see output.cpp, find_plot_script).
+set(DYNTRAJ_PLOT_SCRIPT ${CMAKE_CURRENT_SOURCE_DIR}/plot_race.py CACHE INTERNAL "race plot script")
+
+if(DYNTRAJ_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_*.cpp)
+  foreach(source ${sources})
+    get_filename_component(stem ${source} NAME_WE)
+    set(name sim_${stem})
+    add_executable(${name} ${source})
+    target_link_libraries(${name} PRIVATE dyntraj_sim GTest::gtest GTest::gtest_main)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS sim TIMEOUT 120)
+  endforeach()
+endif()

@@ -1,0 +1,46 @@
+#pragma once
+/// What a race writes: summary.json, CSV logs, and a sweep's results.md / results.csv.
+
+#include <filesystem>
+#include <span>
+#include <string>
+
+#include "race.hpp"
+
+namespace dyntraj::race {
+
+/// x rounded to 1e-6 and printed in the shortest form that reads back to that value (so the same
+/// run always prints the same bytes). Non-finite values print as null.
+[[nodiscard]] std::string format_number(double x);
+
+/// The summary object, keys in the order: speed_limit, delay, strategy, seed,
+/// max_reference_speed, mean_reference_speed, max_speed, mean_speed, time_elapsed, gates_passed,
+/// gates_total, success. One line, no trailing newline.
+[[nodiscard]] std::string summary_json(const RaceResult& result);
+
+/// Writes into `dir` (created if needed): summary.json, details.json (planner statistics, why the
+/// race ended), gates.csv (one row per gate instance); with `logs` also trajectory.csv (vehicle and
+/// reference at the log rate), events.csv (every planner call), swaps.csv and gate_motion.csv (the
+/// gates' centres at 10 Hz). Throws std::runtime_error when a file cannot be written.
+void write_run(const RaceResult& result, const std::filesystem::path& dir, bool logs);
+
+/// One row per run, the summary's keys as columns.
+[[nodiscard]] std::string results_csv(std::span<const RaceResult> results);
+/// The paper's layout: one table per delay, a row per speed limit, a column per strategy; each cell
+/// the mean success over seeds (minimum in brackets) and the mean top speed.
+[[nodiscard]] std::string results_markdown(std::span<const RaceResult> results);
+
+/// Runs the plotting script (plot_race.py: matplotlib) on an output folder: `kind` is "run" or
+/// "sweep". Returns true when the plots were written; otherwise says why on `log` (no python3, no
+/// matplotlib) and returns false. The script is find_plot_script(); the interpreter is
+/// $DYNTRAJ_PYTHON, else /usr/bin/python3 when present (where Debian's matplotlib is), else python3
+/// from PATH.
+/// The race plot script: $DYNTRAJ_RACE_PLOT_SCRIPT if set, else plot_race.py next to the running
+/// program (a build tree), else <program dir>/../share/dyntraj/plot_race.py (an install).
+[[nodiscard]] std::filesystem::path find_plot_script();
+bool make_plots(std::string_view kind, const std::filesystem::path& dir, std::ostream& log);
+
+/// Writes `text` to `path` (std::runtime_error naming the path on failure).
+void write_text(const std::filesystem::path& path, const std::string& text);
+
+}  // namespace dyntraj::race

@@ -1,0 +1,366 @@
+#include "race.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "dyntraj/error.hpp"
+
+namespace dyntraj::race {
+
+std::string_view strategy_name(const RaceConfig& config) noexcept {
+  if (config.ideal) return "ideal";
+  switch (config.policy) {
+    case ModificationPolicy::full:
+      return "full";
+    case ModificationPolicy::regenerate_only:
+      return "regen-only";
+    case ModificationPolicy::modifiers_only:
+      return "lgm-only";
+  }
+  return "full";
+}
+
+void set_strategy(RaceConfig& config, std::string_view name, std::string_view field) {
+  if (name == "ideal") {
+    config.policy = ModificationPolicy::regenerate_only;
+    config.ideal = true;
+    return;
+  }
+  for (ModificationPolicy policy : {ModificationPolicy::full, ModificationPolicy::regenerate_only,
+                                    ModificationPolicy::modifiers_only}) {
+    RaceConfig candidate;
+    candidate.policy = policy;
+    if (name == strategy_name(candidate)) {
+      config.policy = policy;
+      config.ideal = false;
+      return;
+    }
+  }
+  throw InvalidInput(std::string(field) + ": unknown strategy \"" + std::string(name) +
+                     "\" (expected full, regen-only, lgm-only or ideal)");
+}
+
+int strategy_rank(const RaceConfig& config) noexcept {
+  return config.ideal ? 3 : static_cast<int>(config.policy);
+}
+
+ModifierKind parse_modifier(std::string_view text, std::string_view field) {
+  for (ModifierKind k : {ModifierKind::gaussian, ModifierKind::bump})
+    if (text == to_string(k)) return k;
+  throw InvalidInput(std::string(field) + ": unknown modifier \"" + std::string(text) +
+                     "\" (expected gaussian or bump)");
+}
+
+namespace {
+
+void require(bool ok, std::string_view field, std::string_view what) {
+  if (!ok) throw InvalidInput(std::string(field) + " " + std::string(what));
+}
+
+/// An ideal planner's computation: small enough that T_security and the swap delay vanish.
+constexpr double kInstantComputation = 1e-6;
+
+}  // namespace
+
+void check_config(const RaceConfig& c) {
+  const auto positive = [](double x) { return std::isfinite(x) && x > 0.0; };
+  const auto non_negative = [](double x) { return std::isfinite(x) && x >= 0.0; };
+  require(positive(c.speed_limit), "speed_limit", "must be a finite number > 0");
+  require(positive(c.acceleration_limit), "acceleration_limit", "must be a finite number > 0");
+  require(non_negative(c.delay), "delay", "must be a finite number >= 0");
+  require(c.laps >= 1 && c.laps <= 100, "laps", "must be between 1 and 100");
+  require(positive(c.nominal_computation_time), "nominal_computation_time", "must be > 0");
+  require(non_negative(c.gate_speed) && c.gate_speed <= 10.0, "gate_speed",
+          "must be in [0, 10] m/s");
+  require(positive(c.perception_rate), "perception_rate", "must be > 0");
+  require(non_negative(c.perception_threshold), "perception_threshold", "must be >= 0");
+  require(non_negative(c.perception_noise), "perception_noise", "must be >= 0");
+  require(non_negative(c.hold_time), "hold_time", "must be >= 0");
+  require(non_negative(c.state_noise_position), "state_noise_position", "must be >= 0");
+  require(non_negative(c.state_noise_velocity), "state_noise_velocity", "must be >= 0");
+  require(positive(c.physics_rate) && c.physics_rate >= 500.0, "physics_rate", "must be >= 500 Hz");
+  require(positive(c.control_rate) && c.control_rate <= c.physics_rate, "control_rate",
+          "must be > 0 and <= physics_rate");
+  require(non_negative(c.log_rate), "log_rate", "must be >= 0");
+  require(positive(c.body_radius) && c.body_radius < 0.75, "body_radius",
+          "must be > 0 and smaller than half the gate opening");
+  require(positive(c.crash_distance), "crash_distance", "must be > 0");
+}
+
+DynamicTrajectoryOptions planner_options(const RaceConfig& config) {
+  DynamicTrajectoryOptions o;
+  o.allocation.limits.velocity = config.speed_limit;
+  o.allocation.limits.acceleration = config.acceleration_limit;
+  o.allocation.minimize = config.minimize;
+  o.mode = RegenerationMode::simulated_clock;
+  o.modifier_kind = config.modifier;
+  o.policy = config.ideal ? ModificationPolicy::regenerate_only : config.policy;
+  if (config.ideal) {
+    o.added_delay = 0.0;
+    o.simulated_computation_time = kInstantComputation;
+    o.initial_computation_time = kInstantComputation;
+    // No stitching window: swapping points 1e-6 s apart would make segments a million times
+    // shorter than their neighbours (beyond the solver's accurate range, docs/accuracy.md).
+    o.n_smooth = 0;
+  } else {
+    o.added_delay = config.delay;
+    if (!config.measured_computation)
+      o.simulated_computation_time = config.nominal_computation_time;
+    // What the security zone assumes before the first measurement: what a regeneration is charged.
+    o.initial_computation_time = config.nominal_computation_time + config.delay;
+  }
+  return o;
+}
+
+RaceResult run_race(const RaceConfig& config) {
+  check_config(config);
+  RaceResult result;
+  result.config = config;
+  result.track = make_stadium_track(config.seed, config.laps);
+  for (Gate& gate : result.track.gates)
+    if (gate.dynamic) gate.speed = config.gate_speed;
+  const Track& track = result.track;
+  const int instances = track.gate_instances();
+  const WaypointId finish_id = instances;
+  result.gates_total = instances;
+  result.gates.resize(static_cast<std::size_t>(instances));
+  for (int k = 0; k < instances; ++k) {
+    GateOutcome& g = result.gates[static_cast<std::size_t>(k)];
+    g.instance = k;
+    g.gate = k % static_cast<int>(track.gates.size());
+    g.lap = k / static_cast<int>(track.gates.size());
+  }
+
+  const Quadrotor quad(config.vehicle);
+  const GeometricController controller(config.vehicle, config.gains);
+  State start;
+  start.position = track.start;
+  DynamicTrajectory trajectory(start, planner_options(config));
+
+  // Perception noise and state-estimate noise come from their own streams of the seed.
+  std::mt19937_64 perception_rng(config.seed * 0x9E3779B97F4A7C15ULL + 1);
+  std::mt19937_64 estimate_rng(config.seed * 0x9E3779B97F4A7C15ULL + 2);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  const auto noise = [&](std::mt19937_64& rng, double sigma) {
+    if (sigma <= 0.0) return Eigen::Vector3d::Zero().eval();
+    return Eigen::Vector3d(sigma * normal(rng), sigma * normal(rng), sigma * normal(rng));
+  };
+
+  // All 24 gate centres (as seen at t = 0) and the finish point, set at the start.
+  std::vector<Eigen::Vector3d> last_sent(static_cast<std::size_t>(instances));
+  std::vector<Waypoint> waypoints;
+  for (int k = 0; k < instances; ++k) {
+    last_sent[static_cast<std::size_t>(k)] = track.gate_of(k).centre(0.0);
+    Waypoint w;
+    w.id = k;
+    w.position = last_sent[static_cast<std::size_t>(k)];
+    waypoints.push_back(w);
+  }
+  Waypoint finish;
+  finish.id = finish_id;
+  finish.position = track.finish;
+  waypoints.push_back(finish);
+  const auto record = [&](WaypointId id, const ModificationResult& r, const Eigen::Vector3d& p) {
+    result.events.push_back(PlannerEvent{r.time, id, r.outcome, r.reason, r.limit_action,
+                                         r.residual_miss, r.security_time, r.waypoint_time, p});
+  };
+  const ModificationResult first = trajectory.set_waypoints(waypoints);
+  record(-1, first, track.start);
+  if (!first.accepted() || !trajectory.has_trajectory())
+    throw InvalidInput("race: no first trajectory (" + first.reason + ")");
+  double finish_time = 0.0;
+  std::vector<bool> active(static_cast<std::size_t>(instances) + 1, false);
+  std::vector<double> reached(static_cast<std::size_t>(instances) + 1, 0.0);  // waypoint times
+  std::vector<WaypointTime> upcoming;
+  const auto refresh_active = [&] {
+    std::fill(active.begin(), active.end(), false);
+    upcoming = trajectory.waypoint_times();
+    for (const WaypointTime& w : upcoming) {
+      if (w.id < 0 || w.id > finish_id) continue;
+      active[static_cast<std::size_t>(w.id)] = true;
+      reached[static_cast<std::size_t>(w.id)] = w.time;
+      if (w.id == finish_id) finish_time = w.time;
+    }
+  };
+  const DynamicTrajectoryOptions& planner = trajectory.options();
+  refresh_active();
+  result.initial_duration = finish_time;
+
+  const double dt = 1.0 / config.physics_rate;
+  const auto control_every =
+      std::max<std::int64_t>(1, std::llround(config.physics_rate / config.control_rate));
+  const auto log_every =
+      config.log_rate > 0.0
+          ? std::max<std::int64_t>(1, std::llround(config.physics_rate / config.log_rate))
+          : std::int64_t{0};
+  const double time_limit = 2.0 * result.initial_duration + 20.0;
+
+  VehicleState state = quad.hover_state(track.start);
+  VehicleCommand command{config.vehicle.mass * config.vehicle.gravity, Eigen::Vector3d::Zero()};
+  std::int64_t perception_tick = -1;
+  int next_gate = 0;  // first unresolved instance
+  double speed_sum = 0.0, reference_speed_sum = 0.0;
+  std::int64_t speed_samples = 0;
+  State reference;
+  std::vector<Eigen::Vector3d> target = last_sent;  // the planner's targets (accepted moves)
+  // Reference positions at every control tick, for the miss at a waypoint's passing time.
+  std::vector<std::pair<double, Eigen::Vector3d>> history;
+  std::size_t passed_seen = 0;
+  double miss_sum = 0.0;
+  const auto reference_at = [&](double tp) {
+    const auto after = std::lower_bound(history.begin(), history.end(), tp,
+                                        [](const auto& h, double x) { return h.first < x; });
+    if (after == history.end()) return history.back().second;
+    if (after == history.begin() || after->first == tp) return after->second;
+    const auto before = after - 1;
+    const double f = (tp - before->first) / (after->first - before->first);
+    return Eigen::Vector3d(before->second + f * (after->second - before->second));
+  };
+
+  const auto resolve = [&](int k, Crossing crossing, double t, const CrossingResult& c) {
+    GateOutcome& g = result.gates[static_cast<std::size_t>(k)];
+    g.result = crossing;
+    g.time = t;
+    g.lateral = c.lateral;
+    g.vertical = c.vertical;
+    g.speed = state.velocity.norm();
+    if (crossing == Crossing::pass) ++result.gates_passed;
+  };
+
+  for (std::int64_t i = 0;; ++i) {
+    const double t = static_cast<double>(i) * dt;
+    if (i % control_every == 0) {
+      trajectory.set_time(t);
+      // Perception at its own rate: every gate's centre, re-sent for each not yet passed instance
+      // (this lap and later ones) that moved more than the threshold from what was last sent.
+      const auto tick = static_cast<std::int64_t>(std::floor(t * config.perception_rate));
+      if (tick != perception_tick) {
+        perception_tick = tick;
+        refresh_active();
+        // A regeneration started now restarts from the end of its stitching window
+        // (t + α·T_computation). If a waypoint lies just after that point, the time allocation
+        // gives the segment to it far too long and the reference overshoots (README): hold back
+        // moves that would regenerate until no waypoint is in [window end, + hold_time].
+        const double security = trajectory.security_time();
+        const double window_end = t + planner.alpha * security / planner.security_factor;
+        bool hold = false;
+        for (const WaypointTime& w : upcoming)
+          hold = hold || (w.time > window_end - 0.05 && w.time < window_end + config.hold_time);
+        const auto regenerates = [&](int k) {
+          if (planner.policy == ModificationPolicy::modifiers_only) return false;
+          if (planner.policy == ModificationPolicy::regenerate_only) return true;
+          return reached[static_cast<std::size_t>(k)] - t >= security;  // full: outside the zone
+        };
+        for (std::size_t g = 0; g < track.gates.size(); ++g) {
+          const Eigen::Vector3d seen =
+              track.gates[g].centre(t) + noise(perception_rng, config.perception_noise);
+          for (int k = static_cast<int>(g); k < instances;
+               k += static_cast<int>(track.gates.size())) {
+            if (!active[static_cast<std::size_t>(k)]) continue;
+            if (hold && regenerates(k)) continue;  // re-checked at the next tick
+            Eigen::Vector3d& sent = last_sent[static_cast<std::size_t>(k)];
+            if ((seen - sent).norm() <= config.perception_threshold) continue;
+            const State before = trajectory.preview(t);
+            const ModificationResult r = trajectory.modify_waypoint(k, seen);
+            if (r.outcome == ModificationOutcome::modifier) {
+              const State after = trajectory.preview(t);
+              result.switch_on_jump_position = std::max(result.switch_on_jump_position,
+                                                        (after.position - before.position).norm());
+              result.switch_on_jump_velocity = std::max(result.switch_on_jump_velocity,
+                                                        (after.velocity - before.velocity).norm());
+            }
+            record(k, r, seen);
+            if (r.accepted()) target[static_cast<std::size_t>(k)] = seen;
+            // A bump scaled down to the limits left F short of `seen`: re-sent next tick, when
+            // the limit check may allow the rest (a later, wider window or a regeneration).
+            if (r.accepted() && r.residual_miss == 0.0) sent = seen;
+          }
+        }
+      }
+      reference = trajectory.evaluate(t);
+      history.emplace_back(t, reference.position);
+      result.max_reference_acceleration =
+          std::max(result.max_reference_acceleration, reference.acceleration.norm());
+      const std::vector<WaypointTime> passed = trajectory.passed_waypoints();
+      for (; passed_seen < passed.size(); ++passed_seen) {
+        const WaypointTime& w = passed[passed_seen];
+        if (w.id < 0 || w.id >= finish_id) continue;
+        const double miss = (reference_at(w.time) - target[static_cast<std::size_t>(w.id)]).norm();
+        result.max_waypoint_miss = std::max(result.max_waypoint_miss, miss);
+        miss_sum += miss;
+        ++result.waypoints_passed;
+      }
+      VehicleState estimate = state;
+      estimate.position += noise(estimate_rng, config.state_noise_position);
+      estimate.velocity += noise(estimate_rng, config.state_noise_velocity);
+      ControlReference ref{reference.position, reference.velocity, reference.acceleration,
+                           reference.jerk, 0.0};
+      command = controller.compute(estimate, ref).command;
+      if (config.observer) config.observer(t, trajectory);
+
+      const double speed = state.velocity.norm(), reference_speed = reference.velocity.norm();
+      result.max_speed = std::max(result.max_speed, speed);
+      result.max_reference_speed = std::max(result.max_reference_speed, reference_speed);
+      speed_sum += speed;
+      reference_speed_sum += reference_speed;
+      ++speed_samples;
+      const double error = (state.position - reference.position).norm();
+      result.max_tracking_error = std::max(result.max_tracking_error, error);
+      if (error > config.crash_distance || state.position.z() < 0.0) {
+        result.crashed = true;
+        result.end_reason = error > config.crash_distance ? "lost the reference" : "hit the ground";
+        result.time_elapsed = t;
+        break;
+      }
+    }
+    if (log_every > 0 && i % log_every == 0)
+      result.log.push_back(LogSample{t, state.position, state.velocity, reference.position,
+                                     reference.velocity, reference.acceleration, state.thrust});
+
+    const VehicleState next = quad.step(state, command, dt);
+    const double t_next = t + dt;
+    // The next gate, and the one after it (crossing that one first means this one was missed).
+    for (int k = next_gate; k < std::min(next_gate + 2, instances); ++k) {
+      const Gate& gate = track.gate_of(k);
+      const CrossingResult c = check_crossing(gate, gate.centre(t_next), state.position,
+                                              next.position, config.body_radius);
+      if (c.crossing == Crossing::none) continue;
+      if (k > next_gate) resolve(next_gate, Crossing::miss, t_next, CrossingResult{});
+      resolve(k, c.crossing, t_next, c);
+      next_gate = k + 1;
+      break;
+    }
+    state = next;
+    if (next_gate >= instances) {
+      result.end_reason = "all gates resolved";
+      result.time_elapsed = t_next;
+      break;
+    }
+    if (t_next > finish_time + 3.0 || t_next > time_limit) {
+      result.end_reason = t_next > time_limit ? "time limit" : "reference finished";
+      result.time_elapsed = t_next;
+      break;
+    }
+  }
+  // Gates never reached count as missed (result stays `none` to tell them apart in the logs).
+  if (speed_samples > 0) {
+    result.mean_speed = speed_sum / static_cast<double>(speed_samples);
+    result.mean_reference_speed = reference_speed_sum / static_cast<double>(speed_samples);
+  }
+  if (result.waypoints_passed > 0) result.mean_waypoint_miss = miss_sum / result.waypoints_passed;
+  result.speed_overshoot = std::max(0.0, result.max_reference_speed / config.speed_limit - 1.0);
+  result.acceleration_overshoot =
+      std::max(0.0, result.max_reference_acceleration / config.acceleration_limit - 1.0);
+  result.success =
+      static_cast<double>(result.gates_passed) / static_cast<double>(result.gates_total);
+  result.modify_calls = result.events.size() - 1;
+  result.swap_times = trajectory.swap_times();
+  result.stats = trajectory.stats();
+  return result;
+}
+
+}  // namespace dyntraj::race

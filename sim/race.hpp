@@ -1,0 +1,156 @@
+#pragma once
+/// One simulated race through moving gates, flown on a DynamicTrajectory.
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "controller.hpp"
+#include "dyntraj/dynamic_trajectory.hpp"
+#include "track.hpp"
+#include "vehicle.hpp"
+
+namespace dyntraj::race {
+
+struct RaceConfig;
+
+/// A race's strategy is its planner's ModificationPolicy, named on the command line and in every
+/// output "full" | "regen-only" | "lgm-only", or "ideal" (regenerate_only with no added delay and a
+/// negligible computation time: the reference a perfect planner would fly).
+[[nodiscard]] std::string_view strategy_name(const RaceConfig& config) noexcept;
+/// Sets `config.policy` and `config.ideal` from a strategy name; throws InvalidInput naming
+/// `field` for any other text (config unchanged).
+void set_strategy(RaceConfig& config, std::string_view name, std::string_view field = "--strategy");
+/// The order strategies are listed in tables: full, regen-only, lgm-only, ideal.
+[[nodiscard]] int strategy_rank(const RaceConfig& config) noexcept;
+/// "gaussian" | "bump"; throws InvalidInput naming `field` otherwise.
+[[nodiscard]] ModifierKind parse_modifier(std::string_view text,
+                                          std::string_view field = "--modifier");
+
+struct RaceConfig {
+  double speed_limit = 10.0;         ///< options.allocation.limits.velocity [m/s]
+  double acceleration_limit = 20.0;  ///< options.allocation.limits.acceleration [m/s²]
+  /// options.allocation.minimize. Jerk, not snap: regenerations restart from a moving state, and
+  /// under minimum snap (jerk fixed there too) the allocation often gives the first free segment
+  /// several times the natural duration, so the reference overshoots the next gate and comes back
+  /// (docs/race.md).
+  Minimize minimize = Minimize::jerk;
+  double delay = 0.5;  ///< options.added_delay [s] (ideal: forced to 0)
+  ModificationPolicy policy = ModificationPolicy::full;  ///< options.policy (see strategy_name)
+  bool ideal = false;  ///< the `ideal` strategy: policy regenerate_only, no delay, instant planning
+  /// options.modifier_kind: the paper's Gaussian or the compact, limit-aware bump.
+  ModifierKind modifier = ModifierKind::gaussian;
+  std::uint64_t seed = 1;  ///< gate phases and noise
+  int laps = 3;
+  /// [s] What each regeneration is charged on the simulated clock (deterministic). The default is
+  /// the measured cost of allocate_times on the race's 25 waypoints (docs/race.md).
+  double nominal_computation_time = 0.002;
+  /// Charge the measured wall time of each regeneration instead (not deterministic).
+  bool measured_computation = false;
+  /// [m/s] Sliding speed of the dynamic gates (the paper's 0.1). Faster gates make the moves that
+  /// arrive inside the security zone matter: what LGMs are for (docs/race.md).
+  double gate_speed = 0.1;
+  double perception_rate = 30.0;       ///< [Hz]
+  double perception_threshold = 0.15;  ///< a gate is re-sent when it moved more than this [m]
+  double perception_noise = 0.0;       ///< σ of the Gaussian noise on observed centres [m]
+  /// [s] Moves that would regenerate are held back (re-tried at the next perception tick) while a
+  /// waypoint lies within hold_time after the end of the stitching window a regeneration started
+  /// now would use: restarting just before a waypoint, the time allocation gives the segment to it
+  /// several times its natural length and the reference overshoots (docs/race.md).
+  double hold_time = 0.6;
+  double state_noise_position = 0.0;  ///< σ of the controller's position estimate noise [m]
+  double state_noise_velocity = 0.0;  ///< σ of the velocity estimate noise [m/s]
+  double control_rate = 250.0;        ///< [Hz] controller and reference sampling
+  double physics_rate = 1000.0;       ///< [Hz] RK4 steps
+  double body_radius = 0.2;           ///< [m]
+  double log_rate = 50.0;             ///< [Hz] rows of the trajectory log (0: no log)
+  double crash_distance = 5.0;        ///< vehicle this far from the reference: crashed [m]
+  QuadrotorParams vehicle;
+  ControllerGains gains;
+  /// Called after every control tick with the time and the planner (diagnostics; may be empty).
+  std::function<void(double, DynamicTrajectory&)> observer;
+};
+
+/// DynamicTrajectoryOptions for a race configuration.
+[[nodiscard]] DynamicTrajectoryOptions planner_options(const RaceConfig& config);
+
+struct GateOutcome {
+  int instance = 0;  ///< waypoint id: lap · gates + gate
+  int gate = 0;
+  int lap = 0;
+  Crossing result = Crossing::none;  ///< none: never reached
+  double time = 0.0;                 ///< [s] when it was resolved
+  double lateral = 0.0;   ///< [m] crossing point offset from the gate's centre at that time
+  double vertical = 0.0;  ///< [m]
+  double speed = 0.0;     ///< [m/s] at the crossing
+};
+
+struct PlannerEvent {
+  double time = 0.0;
+  WaypointId id = 0;
+  ModificationOutcome outcome = ModificationOutcome::rejected;
+  std::string reason;
+  std::optional<LimitOutcome> limit_action;  ///< bump modifiers: what the limit policy did
+  double residual_miss = 0.0;                ///< [m] bump scaled down: F(t_w) misses by this
+  double security_time = 0.0;
+  std::optional<double> waypoint_time;
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();  ///< the position sent
+};
+
+struct LogSample {
+  double time = 0.0;
+  Eigen::Vector3d position, velocity;
+  Eigen::Vector3d reference_position, reference_velocity, reference_acceleration;
+  double thrust = 0.0;
+};
+
+struct RaceResult {
+  RaceConfig config;
+  // summary.json
+  double max_reference_speed = 0.0;
+  double mean_reference_speed = 0.0;
+  double max_speed = 0.0;
+  double mean_speed = 0.0;
+  double time_elapsed = 0.0;  ///< [s] start until the last gate was resolved (or the race ended)
+  int gates_passed = 0;
+  int gates_total = 0;
+  double success = 0.0;  ///< gates_passed / gates_total
+  // diagnostics
+  bool crashed = false;
+  std::string end_reason;
+  double max_tracking_error = 0.0;  ///< [m]
+  // Reference quality, sampled at the control rate.
+  double max_reference_acceleration = 0.0;  ///< [m/s²]
+  /// max(0, peak/limit − 1) of the reference's speed and acceleration: the worst overshoot.
+  double speed_overshoot = 0.0;
+  double acceleration_overshoot = 0.0;
+  /// Worst change of the reference's position [m] / velocity [m/s] at the time a modifier was
+  /// added (F(t) just before the modify call against F(t) just after it, same t).
+  double switch_on_jump_position = 0.0;
+  double switch_on_jump_velocity = 0.0;
+  /// ‖F(t_pass) − target‖ of every gate waypoint the reference passed (target: the last accepted
+  /// position sent; a bump scaled down to the limits is re-sent at the next perception tick):
+  /// worst and mean [m], and how many.
+  double max_waypoint_miss = 0.0;
+  double mean_waypoint_miss = 0.0;
+  int waypoints_passed = 0;
+  double initial_duration = 0.0;  ///< [s] of the first trajectory, to the finish point
+  std::size_t modify_calls = 0;   ///< modify_waypoint calls made by perception
+  std::vector<GateOutcome> gates;
+  std::vector<PlannerEvent> events;
+  std::vector<double> swap_times;
+  std::vector<LogSample> log;
+  DynamicTrajectoryStats stats;
+  Track track;
+};
+
+/// Runs one race. Deterministic for a given config unless measured_computation is set.
+/// Throws InvalidInput for a bad configuration.
+[[nodiscard]] RaceResult run_race(const RaceConfig& config);
+/// Validates the configuration (InvalidInput naming the field).
+void check_config(const RaceConfig& config);
+
+}  // namespace dyntraj::race

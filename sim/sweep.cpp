@@ -1,0 +1,111 @@
+#include "sweep.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <exception>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include "output.hpp"
+
+namespace dyntraj::race {
+
+std::vector<RaceConfig> sweep_runs(const SweepConfig& sweep) {
+  std::vector<RaceConfig> runs;
+  for (ModifierKind modifier : sweep.modifiers)
+    for (double speed : sweep.speed_limits)
+      for (std::size_t d = 0; d < sweep.delays.size(); ++d)
+        for (const std::string& strategy : sweep.strategies) {
+          RaceConfig planner = sweep.base;
+          set_strategy(planner, strategy, "strategies");
+          if (planner.ideal && d > 0) continue;
+          for (int s = 0; s < sweep.seeds; ++s) {
+            RaceConfig c = planner;
+            c.modifier = modifier;
+            c.speed_limit = speed;
+            c.delay = planner.ideal ? 0.0 : sweep.delays[d];
+            c.seed = sweep.first_seed + static_cast<std::uint64_t>(s);
+            runs.push_back(c);
+          }
+        }
+  return runs;
+}
+
+std::string run_name(const RaceConfig& c) {
+  std::ostringstream name;
+  name << 'v' << format_number(c.speed_limit) << "_d" << format_number(c.delay) << '_'
+       << strategy_name(c) << "_s" << c.seed;
+  if (c.modifier != ModifierKind::gaussian) name << '_' << to_string(c.modifier);
+  return name.str();
+}
+
+namespace {
+
+void draw(std::ostream& out, std::size_t done, std::size_t total, double seconds,
+          bool interactive) {
+  constexpr int width = 40;
+  const int filled = total == 0 ? width : static_cast<int>(width * done / total);
+  char line[160];
+  std::snprintf(line, sizeof line, "race sweep [%s%s] %zu/%zu runs, %.0f s",
+                std::string(static_cast<std::size_t>(filled), '#').c_str(),
+                std::string(static_cast<std::size_t>(width - filled), '.').c_str(), done, total,
+                seconds);
+  if (interactive)
+    out << '\r' << line << (done == total ? "\n" : "") << std::flush;
+  else
+    out << line << '\n' << std::flush;
+}
+
+}  // namespace
+
+std::vector<RaceResult> run_all(const std::vector<RaceConfig>& runs, unsigned threads,
+                                std::ostream* progress, bool interactive) {
+  if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
+  threads =
+      std::min<unsigned>(threads, static_cast<unsigned>(std::max<std::size_t>(runs.size(), 1)));
+  std::vector<RaceResult> results(runs.size());
+  std::atomic<std::size_t> next{0};
+  std::size_t done = 0, last_decile = 0;
+  std::mutex mutex;
+  std::exception_ptr failure;
+  const auto start = std::chrono::steady_clock::now();
+  const auto elapsed = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
+  const auto worker = [&] {
+    for (std::size_t i = next++; i < runs.size(); i = next++) {
+      try {
+        RaceResult r = run_race(runs[i]);
+        r.log.clear();  // a sweep keeps summaries, not time series
+        r.log.shrink_to_fit();
+        r.events.clear();
+        r.events.shrink_to_fit();
+        results[i] = std::move(r);
+      } catch (...) {
+        const std::lock_guard lock(mutex);
+        if (!failure) failure = std::current_exception();
+        next = runs.size();
+      }
+      const std::lock_guard lock(mutex);
+      ++done;
+      if (progress != nullptr) {
+        const std::size_t decile = 10 * done / std::max<std::size_t>(runs.size(), 1);
+        if (interactive || decile != last_decile)
+          draw(*progress, done, runs.size(), elapsed(), interactive);
+        last_decile = decile;
+      }
+    }
+  };
+  if (progress != nullptr && interactive) draw(*progress, 0, runs.size(), 0.0, interactive);
+  std::vector<std::thread> pool;
+  for (unsigned t = 1; t < threads; ++t) pool.emplace_back(worker);
+  worker();
+  for (std::thread& t : pool) t.join();
+  if (failure) std::rethrow_exception(failure);
+  return results;
+}
+
+}  // namespace dyntraj::race

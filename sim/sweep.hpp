@@ -1,0 +1,40 @@
+#pragma once
+/// The benchmark sweep: speed limits × added delays × strategies × seeds, run on a few threads.
+
+#include <filesystem>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "race.hpp"
+
+namespace dyntraj::race {
+
+struct SweepConfig {
+  std::vector<double> speed_limits{5.0, 10.0, 15.0, 20.0};  ///< [m/s]
+  std::vector<double> delays{0.0, 0.5, 1.0};                ///< [s]
+  /// Strategy names (see strategy_name).
+  std::vector<std::string> strategies{"full", "regen-only", "lgm-only", "ideal"};
+  /// Modifier kinds: every run above once per kind.
+  std::vector<ModifierKind> modifiers{ModifierKind::gaussian};
+  int seeds = 5;  ///< seeds first_seed .. first_seed + seeds − 1
+  std::uint64_t first_seed = 1;
+  RaceConfig base;       ///< everything else (speed, delay, strategy, seed overwritten)
+  unsigned threads = 0;  ///< 0: std::thread::hardware_concurrency(), at least 1
+};
+
+/// The runs of a sweep, in a fixed order (modifier, speed, delay, strategy, seed). `ideal` has no
+/// delay, so it is run once per speed and seed (with delay 0), not once per delay.
+[[nodiscard]] std::vector<RaceConfig> sweep_runs(const SweepConfig& sweep);
+
+/// Runs every configuration on `threads` threads; results come back in the order of `runs`
+/// whatever the scheduling, so the outputs are deterministic. `progress` (may be null) gets a
+/// progress bar: redrawn in place when `interactive`, otherwise a line every 10 %.
+[[nodiscard]] std::vector<RaceResult> run_all(const std::vector<RaceConfig>& runs, unsigned threads,
+                                              std::ostream* progress, bool interactive);
+
+/// Folder name of one run inside a sweep's output: v10_d0.5_full_s1 (Gaussian modifiers, the
+/// paper's), v10_d0.5_full_s1_bump (bumps).
+[[nodiscard]] std::string run_name(const RaceConfig& config);
+
+}  // namespace dyntraj::race

@@ -1,0 +1,118 @@
+// Gate geometry: plane crossing with the whole body inside the opening; gate motion; the track.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "track.hpp"
+
+namespace dyntraj::race {
+namespace {
+
+constexpr double kBody = 0.2;
+
+Gate gate_along_x() {
+  Gate g;
+  g.nominal_centre = {5.0, 0.0, 2.0};
+  g.normal = Eigen::Vector3d::UnitX();  // lateral = e3 × e1 = +y
+  return g;
+}
+
+CrossingResult fly_through(const Gate& g, double lateral, double vertical) {
+  const Eigen::Vector3d offset(0.0, lateral, vertical);
+  return check_crossing(g, g.nominal_centre, g.nominal_centre + offset - Eigen::Vector3d(0.3, 0, 0),
+                        g.nominal_centre + offset + Eigen::Vector3d(0.2, 0, 0), kBody);
+}
+
+TEST(RaceGates, CentreIsAPass) {
+  const CrossingResult r = fly_through(gate_along_x(), 0.0, 0.0);
+  EXPECT_EQ(r.crossing, Crossing::pass);
+  EXPECT_NEAR(r.fraction, 0.6, 1e-12);
+}
+
+TEST(RaceGates, InsideTheOpeningIsAPass) {
+  EXPECT_EQ(fly_through(gate_along_x(), 0.4, -0.4).crossing, Crossing::pass);
+  EXPECT_EQ(fly_through(gate_along_x(), -0.5, 0.3).crossing, Crossing::pass);
+}
+
+TEST(RaceGates, BodyTouchingTheFrameIsAMiss) {
+  // The centre is inside the opening but the 0.2 m body is not: 0.6 > 0.75 − 0.2.
+  EXPECT_EQ(fly_through(gate_along_x(), 0.6, 0.0).crossing, Crossing::miss);
+  EXPECT_EQ(fly_through(gate_along_x(), 0.0, -0.7).crossing, Crossing::miss);
+  EXPECT_EQ(fly_through(gate_along_x(), 0.56, 0.56).crossing, Crossing::miss);
+}
+
+TEST(RaceGates, EdgeOfTheAllowedRegion) {
+  const double half = 0.75 - kBody;
+  EXPECT_EQ(fly_through(gate_along_x(), half - 1e-9, 0.0).crossing, Crossing::pass);
+  EXPECT_EQ(fly_through(gate_along_x(), 0.0, half - 1e-9).crossing, Crossing::pass);
+  EXPECT_EQ(fly_through(gate_along_x(), half + 1e-9, 0.0).crossing, Crossing::miss);
+  EXPECT_EQ(fly_through(gate_along_x(), -half - 1e-9, half - 1e-9).crossing, Crossing::miss);
+}
+
+TEST(RaceGates, OutsideTheGateNearbyIsAMiss) {
+  EXPECT_EQ(fly_through(gate_along_x(), 2.0, 0.0).crossing, Crossing::miss);
+  EXPECT_EQ(fly_through(gate_along_x(), 0.0, -1.5).crossing, Crossing::miss);
+}
+
+TEST(RaceGates, FarAwayOrBackwardsIsNoCrossing) {
+  const Gate g = gate_along_x();
+  EXPECT_EQ(fly_through(g, 10.0, 0.0).crossing, Crossing::none);
+  // Backwards through the centre.
+  EXPECT_EQ(check_crossing(g, g.nominal_centre, g.nominal_centre + Eigen::Vector3d(0.2, 0, 0),
+                           g.nominal_centre - Eigen::Vector3d(0.2, 0, 0), kBody)
+                .crossing,
+            Crossing::none);
+  // A step that stays in front of the plane.
+  EXPECT_EQ(check_crossing(g, g.nominal_centre, g.nominal_centre - Eigen::Vector3d(0.5, 0, 0),
+                           g.nominal_centre - Eigen::Vector3d(0.1, 0, 0), kBody)
+                .crossing,
+            Crossing::none);
+}
+
+TEST(RaceGates, ObliqueGateUsesItsOwnAxes) {
+  Gate g;
+  g.nominal_centre = {1.0, 1.0, 1.0};
+  g.normal = Eigen::Vector3d(1.0, 1.0, 0.0).normalized();
+  const Eigen::Vector3d lateral = g.lateral();
+  EXPECT_LT((lateral - Eigen::Vector3d(-1.0, 1.0, 0.0).normalized()).norm(), 1e-15);
+  const Eigen::Vector3d through = g.nominal_centre + 0.5 * lateral;
+  const CrossingResult r = check_crossing(g, g.nominal_centre, through - 0.1 * g.normal,
+                                          through + 0.1 * g.normal, kBody);
+  EXPECT_EQ(r.crossing, Crossing::pass);
+  EXPECT_NEAR(r.lateral, 0.5, 1e-12);
+}
+
+TEST(RaceGates, MovingGateSlidesWithinItsAmplitudeAtConstantSpeed) {
+  Gate g = gate_along_x();
+  g.dynamic = true;
+  g.phase = 7.0;
+  double previous = g.offset(0.0);
+  for (int i = 1; i <= 2000; ++i) {
+    const double t = 0.05 * i;
+    const double o = g.offset(t);
+    EXPECT_LE(std::abs(o), g.amplitude + 1e-12);
+    EXPECT_LE(std::abs(o - previous), g.speed * 0.05 + 1e-12);
+    previous = o;
+  }
+  EXPECT_NEAR(g.offset(-g.phase), -g.amplitude, 1e-12);
+  EXPECT_NEAR(g.offset(20.0 - g.phase), g.amplitude, 1e-12);
+  EXPECT_LT((g.centre(20.0 - g.phase) - g.nominal_centre - Eigen::Vector3d(0, 1, 0)).norm(), 1e-12);
+  g.dynamic = false;
+  EXPECT_EQ(g.offset(3.0), 0.0);
+}
+
+TEST(RaceGates, CircuitHasEightGatesFourDynamicOnALapOf60To100m) {
+  const Track a = make_stadium_track(1), b = make_stadium_track(1), c = make_stadium_track(2);
+  ASSERT_EQ(a.gates.size(), 8u);
+  int dynamic = 0;
+  for (const Gate& g : a.gates) dynamic += g.dynamic ? 1 : 0;
+  EXPECT_EQ(dynamic, 4);
+  EXPECT_GE(a.lap_length(), 60.0);
+  EXPECT_LE(a.lap_length(), 100.0);
+  EXPECT_EQ(a.gate_instances(), 24);
+  for (std::size_t i = 0; i < a.gates.size(); ++i) EXPECT_EQ(a.gates[i].phase, b.gates[i].phase);
+  EXPECT_NE(a.gates[0].phase, c.gates[0].phase);
+}
+
+}  // namespace
+}  // namespace dyntraj::race

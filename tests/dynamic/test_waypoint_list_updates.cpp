@@ -1,0 +1,84 @@
+// Waypoint-list updates in flight (reordering, re-appending passed ids): each case is a bug fuzzing
+// once found (tests/fuzz/fuzz_dynamic.cpp), named after what went wrong; each input is also a seed
+// in tests/fuzz/corpus/dynamic/.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <vector>
+
+#include "dyntraj/dyntraj.hpp"
+
+namespace {
+
+using dyntraj::DynamicTrajectory;
+using dyntraj::DynamicTrajectoryOptions;
+using dyntraj::ModificationOutcome;
+using dyntraj::State;
+using dyntraj::Waypoint;
+using Eigen::Vector3d;
+
+DynamicTrajectoryOptions simulated() {
+  DynamicTrajectoryOptions o;
+  o.allocation.limits.velocity = 5.0;
+  o.allocation.limits.acceleration = 5.0;
+  o.mode = dyntraj::RegenerationMode::simulated_clock;
+  o.simulated_computation_time = 0.4;
+  return o;
+}
+
+void expect_increasing_and_ahead(DynamicTrajectory& traj, const char* when) {
+  double previous = traj.now();
+  for (const auto& w : traj.waypoint_times()) {
+    EXPECT_GT(w.time, previous) << when << ": waypoint " << w.id;
+    previous = w.time;
+  }
+}
+
+// fuzz_dynamic crash-9166e9f8: a mid-flight set_waypoints listing known ids in another order was
+// timed by the old reference until its regeneration went live, so waypoint_times() ran backwards
+// (and an old time could mark a waypoint of the new list passed that was never flown to).
+TEST(WaypointListUpdates, ReorderedSetWaypointsKeepsTimesInFlightOrder) {
+  DynamicTrajectory traj(State{}, simulated());
+  traj.set_waypoints(std::vector<Waypoint>{{1, Vector3d(4, 0, 0)},
+                                           {2, Vector3d(8, 2, 0)},
+                                           {3, Vector3d(12, 0, 0)},
+                                           {4, Vector3d(16, 2, 0)}});
+  traj.set_time(0.5);
+  const auto r = traj.set_waypoints(std::vector<Waypoint>{{1, Vector3d(4, 0, 0)},
+                                                          {3, Vector3d(8, 2, 0)},
+                                                          {2, Vector3d(12, 0, 0)},
+                                                          {4, Vector3d(16, 2, 0)}});
+  ASSERT_EQ(r.outcome, ModificationOutcome::regenerate);
+  expect_increasing_and_ahead(traj, "before the swap");
+  for (double t = 0.5; t < 3.0; t += 0.01) traj.set_time(t);
+  ASSERT_TRUE(traj.swap_time(r.request).has_value());
+  expect_increasing_and_ahead(traj, "after the swap");
+  for (const auto& w : traj.waypoint_times())
+    for (const Waypoint& target : traj.waypoints())
+      if (target.id == w.id)
+        EXPECT_LE((traj.preview(w.time).position - target.position).norm(), 1e-6) << w.id;
+}
+
+// The same with a passed id appended again (a circuit's next lap): the old passing time made the
+// new waypoint count as passed the moment it was appended, and it was never flown to.
+TEST(WaypointListUpdates, ReappendedPassedIdIsFlownTo) {
+  DynamicTrajectory traj(State{}, simulated());
+  traj.set_waypoints(std::vector<Waypoint>{
+      {1, Vector3d(3, 0, 0)}, {2, Vector3d(6, 2, 0)}, {3, Vector3d(9, 0, 0)}});
+  double t = 0.0;
+  while (traj.passed_waypoints().empty()) traj.set_time(t += 0.01);
+  ASSERT_EQ(traj.passed_waypoints().front().id, 1);
+  const auto r = traj.append_waypoint({1, Vector3d(12, 2, 0)});
+  ASSERT_EQ(r.outcome, ModificationOutcome::regenerate);
+  EXPECT_EQ(traj.passed_waypoints().size(), 1u) << "the appended waypoint 1 counts as passed";
+  for (const double end = t + 3.0; t < end; t += 0.01) traj.set_time(t);
+  ASSERT_TRUE(traj.swap_time(r.request).has_value());
+  const auto times = traj.waypoint_times();
+  const auto it = std::find_if(times.begin(), times.end(), [](const auto& w) { return w.id == 1; });
+  ASSERT_NE(it, times.end()) << "the appended waypoint 1 is not in the live plan";
+  EXPECT_LE((traj.preview(it->time).position - Vector3d(12, 2, 0)).norm(), 1e-6);
+  expect_increasing_and_ahead(traj, "after the swap");
+}
+
+}  // namespace
