@@ -19,3 +19,8 @@ else()
   message(STATUS "dyntraj: ${dyntraj_contract_checker} not found, skipping the cli_contract test "
                  "(set DYNTRAJ_SHARED_DIR to enable it)")
 endif()
+
+add_test(NAME cli_docs
+         COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/test_cli_docs.py
+                 $<TARGET_FILE:dyntraj_cli> ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli_docs PROPERTIES LABELS cli TIMEOUT 120)

@@ -1,0 +1,138 @@
+#!/usr/bin/env python3
+"""Regenerates the result tables of docs/*.md from the programs that measure them.
+
+usage: scripts/docs_tables.py [--build DIR] PAGE [PAGE ...]     PAGE: race | benchmarks | accuracy |
+                                                                      reliability | all
+
+Every generated table in docs/PAGE.md sits between two markers,
+
+    <!-- table NAME: scripts/docs_tables.py PAGE -->
+    ...
+    <!-- end table NAME -->
+
+and this script replaces what is between them with the program's fresh output, preceded by one
+line naming the command and the machine (CPU, core count, compiler, load average). Nothing else in
+the page changes. The programs come from the Release build tree (default build/release; build it
+with scripts/test.sh or `cmake --build --preset release`); benchmarks build their own (scripts/bench.sh).
+"""
+
+import argparse
+import os
+import pathlib
+import re
+import subprocess
+import sys
+import tempfile
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+
+
+def machine(build: pathlib.Path) -> str:
+    cpu = "unknown CPU"
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    compiler = "unknown compiler"
+    cache = build / "CMakeCache.txt"
+    if cache.exists():
+        for line in cache.read_text().splitlines():
+            if line.startswith("CMAKE_CXX_COMPILER:"):
+                path = line.split("=", 1)[1]
+                try:
+                    compiler = subprocess.run([path, "--version"], capture_output=True,
+                                              text=True).stdout.splitlines()[0]
+                except (OSError, IndexError):
+                    compiler = path
+    load = os.getloadavg()[0]
+    return f"{cpu}, {os.cpu_count()} cores, {compiler}, load average {load:.1f} at the start"
+
+
+def run(command, **kwargs) -> str:
+    print("docs_tables: running", " ".join(str(c) for c in command), file=sys.stderr)
+    return subprocess.run([str(c) for c in command], check=True, capture_output=True, text=True,
+                          **kwargs).stdout
+
+
+def race_sweep(build, gate_speed):
+    with tempfile.TemporaryDirectory() as out:
+        run([build / "tools/dyntraj/dyntraj", "race", "--sweep", "--modifiers", "gaussian,bump",
+             "--gate-speed", gate_speed, "--threads", "2", "--no-plots", "--out", out])
+        text = pathlib.Path(out, "results.md").read_text()
+    # One level below the page's own "## Gates at …" heading.
+    return re.sub(r"^## ", "### ", text, flags=re.M).strip()
+
+
+def race_tables(build):
+    return {
+        "race-gates-0.1": (f"dyntraj race --sweep --modifiers gaussian,bump --gate-speed 0.1",
+                           lambda: race_sweep(build, "0.1")),
+        "race-gates-0.5": (f"dyntraj race --sweep --modifiers gaussian,bump --gate-speed 0.5",
+                           lambda: race_sweep(build, "0.5")),
+    }
+
+
+def benchmark_tables(build):
+    def bench():
+        return run([ROOT / "scripts/bench.sh", "--repetitions", "3"]).strip()
+    return {
+        "google-benchmarks": ("scripts/bench.sh --repetitions 3", bench),
+        "rho-curve": ("build/release/benchmarks/rho_curve 14",
+                      lambda: run([build / "benchmarks/rho_curve", "14"]).strip()),
+        "mav-comparison": ("build/release/benchmarks/mav_comparison",
+                           lambda: run([build / "benchmarks/mav_comparison"]).strip()),
+    }
+
+
+def accuracy_tables(build):
+    return {
+        "robustness-sweep": ("build/release/benchmarks/robustness_sweep",
+                             lambda: run([build / "benchmarks/robustness_sweep"]).strip()),
+    }
+
+
+def reliability_tables(build):
+    def soak():
+        text = run([build / "benchmarks/soak", "--minutes", "30"])
+        return text.strip()
+    return {"soak": ("build/release/benchmarks/soak --minutes 30", soak)}
+
+
+PAGES = {"race": race_tables, "benchmarks": benchmark_tables, "accuracy": accuracy_tables,
+         "reliability": reliability_tables}
+
+
+def regenerate(page: str, build: pathlib.Path) -> None:
+    path = ROOT / "docs" / f"{page}.md"
+    text = path.read_text()
+    for name, (command, make) in PAGES[page](build).items():
+        begin = f"<!-- table {name}: scripts/docs_tables.py {page} -->"
+        end = f"<!-- end table {name} -->"
+        if begin not in text or end not in text:
+            print(f"docs_tables: {path}: no markers for table {name}", file=sys.stderr)
+            continue
+        header = machine(build)
+        body = make()
+        block = f"{begin}\n_Command: `{command}`. Machine: {header}._\n\n{body}\n{end}"
+        text = re.sub(re.escape(begin) + r".*?" + re.escape(end), lambda _: block, text,
+                      flags=re.S)
+        path.write_text(text)  # after every table: a later failure keeps the earlier ones
+        print(f"docs_tables: {path.relative_to(ROOT)}: table {name} regenerated", file=sys.stderr)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--build", type=pathlib.Path, default=ROOT / "build/release")
+    parser.add_argument("pages", nargs="+", choices=[*PAGES, "all"])
+    args = parser.parse_args()
+    pages = list(PAGES) if "all" in args.pages else args.pages
+    for page in pages:
+        regenerate(page, args.build.resolve())
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

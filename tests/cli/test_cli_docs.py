@@ -1,0 +1,132 @@
+#!/usr/bin/env python3
+"""The command-line program and its documentation agree: every key the `solve` and `replay` parsers
+accept, and every `race` option, appears in docs/cli.md; `--help` of the program and of each
+subcommand prints usage on stdout, exits 0 and names docs/cli.md.
+
+The accepted keys are asked of the program itself, not copied here: an unknown key placed in each
+object of a valid input makes the parser refuse it with the list of keys it allows there.
+
+usage: test_cli_docs.py PATH/TO/dyntraj REPO_ROOT
+"""
+import copy
+import json
+import re
+import subprocess
+import sys
+import unittest
+from pathlib import Path
+
+EXE = None
+ROOT = None
+PROBE = "zz_not_a_key"
+
+SOLVE = {
+    "minimize": "snap",
+    "waypoints": [{"id": 0, "position": [0, 0, 1], "velocity": [0, 0, 0]},
+                  {"id": 1, "position": [4, 2, 1]}],
+    "segment_times": [2.0],
+    "limits": {"velocity": 5.0, "acceleration": 8.0},
+    "samples": {"per_segment": 3},
+}
+REPLAY = {
+    "parameters": {"minimize": "snap", "limits": {"velocity": 5, "acceleration": 5}},
+    "computation_time": 0.2,
+    "start": {"position": [0, 0, 1]},
+    "events": [
+        {"t": 0.0, "set_waypoints": [{"id": 1, "position": [5, 0, 1]}, {"id": 2, "position": [9, 3, 1]}]},
+        {"t": 0.5, "modify": {"id": 2, "position": [9, 3.5, 1]}},
+        {"t": 0.6, "remove": {"id": 2}},
+    ],
+    "sample": {"dt": 0.5, "until": 1.0},
+}
+# Every object of the inputs above, as a path of keys and indices.
+SOLVE_OBJECTS = [(), ("waypoints", 0), ("limits",), ("samples",)]
+REPLAY_OBJECTS = [(), ("parameters",), ("parameters", "limits"), ("start",), ("events", 0),
+                  ("events", 0, "set_waypoints", 0), ("events", 1, "modify"), ("events", 2, "remove"),
+                  ("sample",)]
+
+
+def run(args, stdin=b""):
+    p = subprocess.run([EXE] + list(args), input=stdin, capture_output=True, timeout=120)
+    return p.returncode, p.stdout.decode(), p.stderr.decode()
+
+
+def allowed_keys(command, document, path):
+    """The keys the parser allows in the object at `path`, from its refusal of a probe key."""
+    probe = copy.deepcopy(document)
+    target = probe
+    for step in path:
+        target = target[step]
+    target[PROBE] = 1
+    code, out, err = run([command, "-"], json.dumps(probe).encode())
+    if code != 2:
+        raise AssertionError(f"{command}: a probe key at {path} was not refused (exit {code})")
+    match = re.search(r"\(allowed: ([^)]*)\)", err)
+    if not match or PROBE not in err:
+        raise AssertionError(f"{command}: refusal of the probe key at {path} lists no keys: {err!r}")
+    return [key.strip() for key in match.group(1).split(",")]
+
+
+def docs_text():
+    return (ROOT / "docs" / "cli.md").read_text()
+
+
+def section(text, heading):
+    start = text.index(heading)
+    end = text.find("\n## ", start + len(heading))
+    return text[start:end if end >= 0 else len(text)]
+
+
+class DocumentedKeys(unittest.TestCase):
+    def check(self, command, document, paths):
+        doc = section(docs_text(), f"## `dyntraj {command}`")
+        seen = set()
+        for path in paths:
+            for key in allowed_keys(command, document, path):
+                seen.add(key)
+                self.assertTrue(f"`{key}" in doc.replace(".", "`"),
+                                f"{command}: key {key!r} (allowed at {path}) is not in docs/cli.md")
+        return seen
+
+    def test_every_solve_key_is_documented(self):
+        seen = self.check("solve", SOLVE, SOLVE_OBJECTS)
+        # The probe reached every level: the keys of each object are among what was seen.
+        self.assertTrue({"waypoints", "per_segment", "jerk", "velocity"} <= seen, seen)
+
+    def test_every_replay_key_is_documented(self):
+        seen = self.check("replay", REPLAY, REPLAY_OBJECTS)
+        self.assertTrue({"parameters", "n_smooth", "set_waypoints", "until", "remove"} <= seen, seen)
+
+    def test_every_race_option_is_documented(self):
+        code, out, err = run(["race", "--help"])
+        self.assertEqual(code, 0, err)
+        options = set(re.findall(r"--[a-z][a-z-]*", out))
+        self.assertGreater(len(options), 10, out)
+        doc = section(docs_text(), "## `dyntraj race`")
+        for option in options:
+            self.assertTrue(re.search(r"`" + re.escape(option) + r"[ `,]", doc),
+                            f"race option {option} is not in docs/cli.md")
+
+    def test_an_undocumented_option_is_refused(self):
+        code, out, err = run(["race", "--" + PROBE.replace("_", "-")])
+        self.assertEqual(code, 2)
+        self.assertEqual(out, "")
+        self.assertEqual(len(err.strip().splitlines()), 1, err)
+
+
+class Help(unittest.TestCase):
+    def test_help_goes_to_stdout_exits_0_and_names_the_docs(self):
+        for args in (["--help"], ["-h"], ["solve", "--help"], ["replay", "--help"], ["race", "--help"],
+                     ["race", "-h"]):
+            code, out, err = run(args)
+            self.assertEqual(code, 0, f"{args}: {err}")
+            self.assertIn("usage", out, args)
+            self.assertIn("docs/cli.md", out, args)
+            self.assertEqual(err, "", args)
+
+
+if __name__ == "__main__":
+    if len(sys.argv) < 3:
+        sys.exit(__doc__)
+    EXE, ROOT = sys.argv[1], Path(sys.argv[2])
+    unittest.main(argv=[sys.argv[0]] + sys.argv[3:])
