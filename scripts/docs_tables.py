@@ -1,10 +1,10 @@
 #!/usr/bin/env python3
 """Regenerates the result tables of docs/*.md from the programs that measure them.
 
-usage: scripts/docs_tables.py [--build DIR] PAGE [PAGE ...]     PAGE: race | benchmarks | accuracy |
-                                                                      reliability | all
+usage: scripts/docs_tables.py [--build DIR] PAGE [PAGE ...]     PAGE: readme | race | benchmarks |
+                                                                      accuracy | reliability | all
 
-Every generated table in docs/PAGE.md sits between two markers,
+Every generated table in docs/PAGE.md (README.md for `readme`) sits between two markers,
 
     <!-- table NAME: scripts/docs_tables.py PAGE -->
     ...
@@ -13,7 +13,7 @@ Every generated table in docs/PAGE.md sits between two markers,
 and this script replaces what is between them with the program's fresh output, preceded by one
 line naming the command and the machine (CPU, core count, compiler, load average). Nothing else in
 the page changes. The programs come from the Release build tree (default build/release; build it
-with scripts/test.sh or `cmake --build --preset release`); benchmarks build their own (scripts/bench.sh).
+with scripts/test.sh or `cmake --build --preset release`).
 """
 
 import argparse
@@ -77,9 +77,13 @@ def race_tables(build):
 
 def benchmark_tables(build):
     def bench():
-        return run([ROOT / "scripts/bench.sh", "--repetitions", "3"]).strip()
+        programs = sorted((build / "benchmarks").glob("bench_*"))
+        programs = [p for p in programs if p.is_file() and os.access(p, os.X_OK)]
+        return run([sys.executable, ROOT / "scripts/bench_table.py", "--repetitions", "3",
+                    *programs]).strip()
     return {
-        "google-benchmarks": ("scripts/bench.sh --repetitions 3", bench),
+        "google-benchmarks": ("scripts/bench_table.py --repetitions 3 build/release/benchmarks/bench_*",
+                              bench),
         "rho-curve": ("build/release/benchmarks/rho_curve 14",
                       lambda: run([build / "benchmarks/rho_curve", "14"]).strip()),
         "mav-comparison": ("build/release/benchmarks/mav_comparison",
@@ -96,17 +100,30 @@ def accuracy_tables(build):
 
 def reliability_tables(build):
     def soak():
-        text = run([build / "benchmarks/soak", "--minutes", "30"])
+        text = run([build / "benchmarks/soak", "--minutes", "10"])
         return text.strip()
-    return {"soak": ("build/release/benchmarks/soak --minutes 30", soak)}
+    return {"soak": ("build/release/benchmarks/soak --minutes 10", soak)}
 
 
-PAGES = {"race": race_tables, "benchmarks": benchmark_tables, "accuracy": accuracy_tables,
+def readme_tables(build):
+    headline = ("BM_SolveMinimumSnapReusedSolver/26$|BM_EvaluateState$|BM_GenerateTrajectory/26$|"
+                "BM_CreateAndEvaluateModifiers/64$|BM_EvaluateIdle|BM_ModifyInsideSecurityZone")
+
+    def bench():
+        programs = sorted(p for p in (build / "benchmarks").glob("bench_*")
+                          if p.is_file() and os.access(p, os.X_OK))
+        return run([sys.executable, ROOT / "scripts/bench_table.py", "--repetitions", "3",
+                    "--filter", headline, *programs]).strip()
+    return {"headline": (f"scripts/bench_table.py --repetitions 3 --filter '{headline}' "
+                         "build/release/benchmarks/bench_*", bench)}
+
+
+PAGES = {"readme": readme_tables, "race": race_tables, "benchmarks": benchmark_tables, "accuracy": accuracy_tables,
          "reliability": reliability_tables}
 
 
 def regenerate(page: str, build: pathlib.Path) -> None:
-    path = ROOT / "docs" / f"{page}.md"
+    path = ROOT / "README.md" if page == "readme" else ROOT / "docs" / f"{page}.md"
     text = path.read_text()
     for name, (command, make) in PAGES[page](build).items():
         begin = f"<!-- table {name}: scripts/docs_tables.py {page} -->"
