@@ -114,6 +114,16 @@ class DocumentedKeys(unittest.TestCase):
         self.assertEqual(len(err.strip().splitlines()), 1, err)
 
 
+class ShippedExamples(unittest.TestCase):
+    """The example inputs the README and docs/cli.md run are valid and answer ok."""
+
+    def test_example_inputs_run(self):
+        for command, name in (("solve", "gates.json"), ("replay", "replay.json")):
+            code, out, err = run([command, str(ROOT / "examples" / "data" / name)])
+            self.assertEqual(code, 0, f"{command} {name}: {err}")
+            self.assertEqual(json.loads(out)["status"], "ok")
+
+
 class Help(unittest.TestCase):
     def test_help_goes_to_stdout_exits_0_and_names_the_docs(self):
         for args in (["--help"], ["-h"], ["solve", "--help"], ["replay", "--help"], ["race", "--help"],
