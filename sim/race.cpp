@@ -86,8 +86,26 @@ void check_config(const RaceConfig& c) {
   require(positive(c.control_rate) && c.control_rate <= c.physics_rate, "control_rate",
           "must be > 0 and <= physics_rate");
   require(non_negative(c.log_rate), "log_rate", "must be >= 0");
-  require(positive(c.body_radius) && c.body_radius < 0.75, "body_radius",
+  double opening = 1.5;  // the stadium's
+  if (c.track) {
+    require(!c.track->gates.empty(), "track.gates", "must hold at least one gate");
+    opening = c.track->gates.front().opening;
+    for (const Gate& g : c.track->gates) {
+      require(g.nominal_centre.allFinite(), "track.gates[].position", "must be finite");
+      require(std::abs(g.normal.norm() - 1.0) < 1e-9, "track.gates[].normal",
+              "must be a unit vector");
+      require(positive(g.opening), "track.gates[].size", "must be > 0");
+      require(!g.dynamic || (positive(g.amplitude) && non_negative(g.speed) && g.speed <= 10.0 &&
+                             std::isfinite(g.phase)),
+              "track.gates[].motion", "needs amplitude > 0, speed in [0, 10] m/s, a finite phase");
+      opening = std::min(opening, g.opening);
+    }
+    require(c.track->start.allFinite() && c.track->finish.allFinite(), "track.start",
+            "must be finite");
+  }
+  require(positive(c.body_radius) && c.body_radius < 0.5 * opening, "body_radius",
           "must be > 0 and smaller than half the gate opening");
+  require(non_negative(c.perception_latency), "perception_latency", "must be >= 0");
   require(positive(c.crash_distance), "crash_distance", "must be > 0");
 }
 
@@ -116,13 +134,37 @@ DynamicTrajectoryOptions planner_options(const RaceConfig& config) {
   return o;
 }
 
+Track race_track(const RaceConfig& config) {
+  if (!config.track) {
+    Track track = make_stadium_track(config.seed, config.laps);
+    for (Gate& gate : track.gates)
+      if (gate.dynamic) gate.speed = config.gate_speed;
+    return track;
+  }
+  Track track = *config.track;
+  track.laps = config.laps;
+  std::mt19937_64 rng(config.seed);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (Gate& gate : track.gates) {
+    const double u = unit(rng);  // drawn for every gate: one gate's motion never shifts another's
+    if (!gate.dynamic || !gate.random_phase) continue;
+    gate.phase = gate.profile == GateProfile::sine ? u : u * 4.0 * gate.amplitude / gate.speed;
+  }
+  return track;
+}
+
+void set_gate_speed(RaceConfig& config, double speed) {
+  config.gate_speed = speed;
+  if (config.track)
+    for (Gate& gate : config.track->gates)
+      if (gate.dynamic) gate.speed = speed;
+}
+
 RaceResult run_race(const RaceConfig& config) {
   check_config(config);
   RaceResult result;
   result.config = config;
-  result.track = make_stadium_track(config.seed, config.laps);
-  for (Gate& gate : result.track.gates)
-    if (gate.dynamic) gate.speed = config.gate_speed;
+  result.track = race_track(config);
   const Track& track = result.track;
   const int instances = track.gate_instances();
   const WaypointId finish_id = instances;
@@ -229,6 +271,14 @@ RaceResult run_race(const RaceConfig& config) {
     g.vertical = c.vertical;
     g.speed = state.velocity.norm();
     if (crossing == Crossing::pass) ++result.gates_passed;
+    if (crossing != Crossing::none)
+      result.worst_gate_offset =
+          std::max(result.worst_gate_offset, std::hypot(c.lateral, c.vertical));
+    if ((k + 1) % static_cast<int>(track.gates.size()) == 0) {
+      double lap_start = 0.0;
+      for (double lap : result.lap_times) lap_start += lap;
+      result.lap_times.push_back(t - lap_start);
+    }
   };
 
   for (std::int64_t i = 0;; ++i) {
@@ -256,8 +306,8 @@ RaceResult run_race(const RaceConfig& config) {
           return reached[static_cast<std::size_t>(k)] - t >= security;  // full: outside the zone
         };
         for (std::size_t g = 0; g < track.gates.size(); ++g) {
-          const Eigen::Vector3d seen =
-              track.gates[g].centre(t) + noise(perception_rng, config.perception_noise);
+          const Eigen::Vector3d seen = track.gates[g].centre(t - config.perception_latency) +
+                                       noise(perception_rng, config.perception_noise);
           for (int k = static_cast<int>(g); k < instances;
                k += static_cast<int>(track.gates.size())) {
             if (!active[static_cast<std::size_t>(k)]) continue;

@@ -44,6 +44,9 @@ struct RaceConfig {
   /// options.modifier_kind: the paper's Gaussian or the compact, limit-aware bump.
   ModifierKind modifier = ModifierKind::gaussian;
   std::uint64_t seed = 1;  ///< gate phases and noise
+  /// The track; empty = the built-in stadium (make_stadium_track), whose moving gates slide at
+  /// `gate_speed`. A given track keeps its gates' own speeds (set_gate_speed changes them).
+  std::optional<Track> track;
   int laps = 3;
   /// [s] What each regeneration is charged on the simulated clock (deterministic). The default is
   /// the measured cost of allocate_times on the race's 25 waypoints (docs/race.md).
@@ -56,6 +59,7 @@ struct RaceConfig {
   double perception_rate = 30.0;       ///< [Hz]
   double perception_threshold = 0.15;  ///< a gate is re-sent when it moved more than this [m]
   double perception_noise = 0.0;       ///< σ of the Gaussian noise on observed centres [m]
+  double perception_latency = 0.0;  ///< observations show the gates as they were this long ago [s]
   /// [s] Moves that would regenerate are held back (re-tried at the next perception tick) while a
   /// waypoint lies within hold_time after the end of the stitching window a regeneration started
   /// now would use: restarting just before a waypoint, the time allocation gives the segment to it
@@ -139,6 +143,11 @@ struct RaceResult {
   int waypoints_passed = 0;
   double initial_duration = 0.0;  ///< [s] of the first trajectory, to the finish point
   std::size_t modify_calls = 0;   ///< modify_waypoint calls made by perception
+  /// [s] Duration of each lap the vehicle completed: from the previous lap's last gate (the start
+  /// for the first) to this lap's last gate, whether its gates were passed or missed.
+  std::vector<double> lap_times;
+  /// [m] Largest in-plane distance of a crossing point from its gate's centre, passes and misses.
+  double worst_gate_offset = 0.0;
   std::vector<GateOutcome> gates;
   std::vector<PlannerEvent> events;
   std::vector<double> swap_times;
@@ -152,5 +161,10 @@ struct RaceResult {
 [[nodiscard]] RaceResult run_race(const RaceConfig& config);
 /// Validates the configuration (InvalidInput naming the field).
 void check_config(const RaceConfig& config);
+/// The track a configuration flies: its own, or the stadium drawn from its seed; moving gates
+/// with `random_phase` get their phase from the seed.
+[[nodiscard]] Track race_track(const RaceConfig& config);
+/// Sets the speed of every moving gate: `gate_speed`, and the gates of `track` if there is one.
+void set_gate_speed(RaceConfig& config, double speed);
 
 }  // namespace dyntraj::race

@@ -1,12 +1,27 @@
 #include "track.hpp"
 
 #include <cmath>
+#include <numbers>
 #include <random>
 
 namespace dyntraj::race {
 
+Eigen::Vector3d Gate::lateral() const {
+  const Eigen::Vector3d horizontal = Eigen::Vector3d::UnitZ().cross(normal);
+  const double norm = horizontal.norm();
+  if (norm > 1e-6) return std::abs(norm - 1.0) < 1e-12 ? horizontal : horizontal / norm;
+  return Eigen::Vector3d::UnitX().cross(normal).normalized();
+}
+
+Eigen::Vector3d Gate::up() const {
+  if (normal.z() == 0.0) return Eigen::Vector3d::UnitZ();  // upright: exactly e3
+  return normal.cross(lateral()).normalized();
+}
+
 double Gate::offset(double t) const {
   if (!dynamic || amplitude <= 0.0 || speed <= 0.0) return 0.0;
+  if (profile == GateProfile::sine)
+    return amplitude * std::sin(2.0 * std::numbers::pi * phase + speed / amplitude * t);
   // Period 4A/v: up from −A to +A, then back down.
   const double period = 4.0 * amplitude / speed;
   double u = std::fmod(t + phase, period);
@@ -27,7 +42,7 @@ CrossingResult check_crossing(const Gate& gate, const Eigen::Vector3d& centre,
   const Eigen::Vector3d in_plane = point - centre;
   result.fraction = fraction;
   result.lateral = gate.lateral().dot(in_plane);
-  result.vertical = in_plane.z();
+  result.vertical = gate.up().dot(in_plane);
   if (std::hypot(result.lateral, result.vertical) > near_radius) return result;
   const double half = 0.5 * gate.opening - body_radius;
   result.crossing = std::abs(result.lateral) <= half && std::abs(result.vertical) <= half

@@ -1,30 +1,45 @@
 #pragma once
-/// The race track: gates (some moving), the 3-lap track and the gate-passing geometry.
+/// The race track: gates (some moving, any orientation), laps, and the gate-passing geometry.
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstdint>
 #include <optional>
+#include <string>
 #include <vector>
 
 namespace dyntraj::race {
 
-/// A square gate opening in a vertical plane. `normal` is the direction it must be flown through
-/// (horizontal), `lateral` = e3 × normal lies in the opening's plane, vertical is e3.
+/// How a moving gate's centre travels along its axis.
+enum class GateProfile {
+  triangle,  ///< constant speed between ±amplitude (the built-in stadium's gates)
+  sine,      ///< amplitude·sin(2π·phase + (speed/amplitude)·t): peak speed `speed`
+};
+
+/// A square gate opening in the plane through its centre with normal `normal`, the direction it
+/// must be flown through (any unit vector). The opening's axes are `lateral()` (horizontal unless
+/// the gate faces straight up or down) and `up()`, with lateral × up = normal.
 struct Gate {
   Eigen::Vector3d nominal_centre = Eigen::Vector3d::Zero();  ///< [m]
-  Eigen::Vector3d normal = Eigen::Vector3d::UnitX();         ///< unit, horizontal
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitX();         ///< unit
   double opening = 1.5;                                      ///< side of the square opening [m]
-  bool dynamic = false;                                      ///< slides along `lateral()` when true
-  double amplitude = 1.0;  ///< the centre stays within ±amplitude of nominal [m]
-  double speed = 0.1;      ///< constant sliding speed [m/s]
-  double phase = 0.0;      ///< [s] time offset into the triangle wave
+  bool dynamic = false;                                      ///< moves along `axis` when true
+  std::optional<Eigen::Vector3d> axis;  ///< unit direction of motion; empty = lateral()
+  GateProfile profile = GateProfile::triangle;
+  double amplitude = 1.0;     ///< the centre stays within ±amplitude of nominal [m]
+  double speed = 0.1;         ///< triangle: constant speed; sine: peak speed [m/s]
+  double phase = 0.0;         ///< triangle: [s] time offset into the wave; sine: [turns]
+  bool random_phase = false;  ///< the race draws `phase` from its seed instead
 
-  [[nodiscard]] Eigen::Vector3d lateral() const { return Eigen::Vector3d::UnitZ().cross(normal); }
-  /// Lateral offset of the centre at time t [m]: a triangle wave between ±amplitude at `speed`.
+  /// Unit, in the opening's plane: e3 × normal normalised, or e1 × normal when the gate faces
+  /// (nearly) straight up or down.
+  [[nodiscard]] Eigen::Vector3d lateral() const;
+  /// Unit, in the opening's plane: normal × lateral() (e3 for an upright gate).
+  [[nodiscard]] Eigen::Vector3d up() const;
+  /// Offset of the centre along the axis at time t [m], within ±amplitude.
   [[nodiscard]] double offset(double t) const;
   [[nodiscard]] Eigen::Vector3d centre(double t) const {
-    return nominal_centre + offset(t) * lateral();
+    return nominal_centre + offset(t) * axis.value_or(lateral());
   }
 };
 
@@ -38,8 +53,8 @@ enum class Crossing {
 struct CrossingResult {
   Crossing crossing = Crossing::none;
   double fraction = 0.0;  ///< where on the step the plane was crossed, 0..1
-  double lateral = 0.0;   ///< offset of the crossing point from the centre along lateral [m]
-  double vertical = 0.0;  ///< … along e3 [m]
+  double lateral = 0.0;   ///< offset of the crossing point from the centre along lateral() [m]
+  double vertical = 0.0;  ///< … along up() [m]
 };
 
 /// Whether the straight step from `from` to `to` crosses the plane through `centre` with normal
@@ -55,6 +70,7 @@ struct CrossingResult {
 struct Track {
   std::vector<Gate> gates;  ///< one lap, in flight order
   int laps = 3;
+  std::string name = "stadium";                      ///< the scenario's name, for outputs
   Eigen::Vector3d start = Eigen::Vector3d::Zero();   ///< the vehicle hovers here at t = 0 [m]
   Eigen::Vector3d finish = Eigen::Vector3d::Zero();  ///< where the last lap ends, at rest [m]
 

@@ -1,7 +1,9 @@
 // Gate geometry: plane crossing with the whole body inside the opening; gate motion; the track.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "track.hpp"
 
@@ -80,6 +82,79 @@ TEST(RaceGates, ObliqueGateUsesItsOwnAxes) {
                                           through + 0.1 * g.normal, kBody);
   EXPECT_EQ(r.crossing, Crossing::pass);
   EXPECT_NEAR(r.lateral, 0.5, 1e-12);
+}
+
+/// A straight step of ±0.1 m along the gate's normal through centre + a·lateral + b·up.
+CrossingResult through_tilted(const Gate& g, double a, double b, double direction = 1.0) {
+  const Eigen::Vector3d point = g.nominal_centre + a * g.lateral() + b * g.up();
+  return check_crossing(g, g.nominal_centre, point - direction * 0.1 * g.normal,
+                        point + direction * 0.1 * g.normal, kBody);
+}
+
+TEST(RaceGates, TiltedGatesPassAndMissIn3D) {
+  const std::vector<Eigen::Vector3d> normals = {
+      Eigen::Vector3d(0.6, 0.0, 0.8), Eigen::Vector3d(0.5, -0.5, -0.7).normalized(),
+      Eigen::Vector3d::UnitZ(), -Eigen::Vector3d::UnitZ()};
+  for (const Eigen::Vector3d& normal : normals) {
+    Gate g;
+    g.nominal_centre = {3.0, -2.0, 4.0};
+    g.normal = normal;
+    // The opening's axes are orthonormal and span the gate's plane.
+    EXPECT_NEAR(g.lateral().norm(), 1.0, 1e-15);
+    EXPECT_NEAR(g.up().norm(), 1.0, 1e-15);
+    EXPECT_NEAR(g.lateral().dot(g.normal), 0.0, 1e-15);
+    EXPECT_NEAR(g.up().dot(g.normal), 0.0, 1e-15);
+    EXPECT_NEAR(g.lateral().dot(g.up()), 0.0, 1e-15);
+    const double half = 0.5 * g.opening - kBody;
+    EXPECT_EQ(through_tilted(g, 0.0, 0.0).crossing, Crossing::pass) << normal.transpose();
+    const CrossingResult corner = through_tilted(g, half - 1e-9, -(half - 1e-9));
+    EXPECT_EQ(corner.crossing, Crossing::pass);
+    EXPECT_NEAR(corner.lateral, half, 1e-8);
+    EXPECT_NEAR(corner.vertical, -half, 1e-8);
+    EXPECT_EQ(through_tilted(g, half + 1e-6, 0.0).crossing, Crossing::miss);
+    EXPECT_EQ(through_tilted(g, 0.0, -half - 1e-6).crossing, Crossing::miss);
+    EXPECT_EQ(through_tilted(g, 0.0, 0.0, -1.0).crossing, Crossing::none);  // the wrong way
+  }
+}
+
+TEST(RaceGates, StackedGatesFlownInOppositeDirections) {
+  // A split-S: the same x-y, 3 m apart in height, one flown along +x, the other along -x.
+  Gate upper, lower;
+  upper.nominal_centre = {10.0, 0.0, 4.5};
+  upper.normal = Eigen::Vector3d::UnitX();
+  lower.nominal_centre = {10.0, 0.0, 1.5};
+  lower.normal = -Eigen::Vector3d::UnitX();
+  const Eigen::Vector3d a = upper.nominal_centre - Eigen::Vector3d(0.1, 0, 0);
+  const Eigen::Vector3d b = upper.nominal_centre + Eigen::Vector3d(0.1, 0, 0);
+  EXPECT_EQ(check_crossing(upper, upper.nominal_centre, a, b, kBody).crossing, Crossing::pass);
+  EXPECT_EQ(check_crossing(lower, lower.nominal_centre, a, b, kBody).crossing, Crossing::none);
+  const Eigen::Vector3d c = lower.nominal_centre + Eigen::Vector3d(0.1, 0, 0);
+  const Eigen::Vector3d d = lower.nominal_centre - Eigen::Vector3d(0.1, 0, 0);
+  EXPECT_EQ(check_crossing(lower, lower.nominal_centre, c, d, kBody).crossing, Crossing::pass);
+  EXPECT_EQ(check_crossing(upper, upper.nominal_centre, c, d, kBody).crossing, Crossing::none);
+  // Flying the upper gate's plane forwards through the lower opening is a miss of the upper gate.
+  EXPECT_EQ(check_crossing(upper, upper.nominal_centre, d, c, kBody).crossing, Crossing::miss);
+}
+
+TEST(RaceGates, SineMotionHasItsAmplitudePeakSpeedAndPhase) {
+  Gate g = gate_along_x();
+  g.dynamic = true;
+  g.profile = GateProfile::sine;
+  g.amplitude = 0.8;
+  g.speed = 0.4;
+  g.phase = 0.25;  // a quarter turn: starts at +amplitude
+  g.axis = Eigen::Vector3d::UnitZ();
+  EXPECT_NEAR(g.offset(0.0), 0.8, 1e-15);
+  double peak_speed = 0.0, peak_offset = 0.0;
+  const double dt = 1e-3;
+  for (int i = 0; i < 20000; ++i) {
+    const double t = i * dt;
+    peak_speed = std::max(peak_speed, std::abs(g.offset(t + dt) - g.offset(t)) / dt);
+    peak_offset = std::max(peak_offset, std::abs(g.offset(t)));
+  }
+  EXPECT_NEAR(peak_speed, 0.4, 1e-3);
+  EXPECT_NEAR(peak_offset, 0.8, 1e-6);
+  EXPECT_NEAR((g.centre(0.0) - g.nominal_centre - Eigen::Vector3d(0, 0, 0.8)).norm(), 0.0, 1e-15);
 }
 
 TEST(RaceGates, MovingGateSlidesWithinItsAmplitudeAtConstantSpeed) {

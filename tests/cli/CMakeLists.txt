@@ -24,3 +24,12 @@ add_test(NAME cli_docs
          COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/test_cli_docs.py
                  $<TARGET_FILE:dyntraj_cli> ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli_docs PROPERTIES LABELS cli TIMEOUT 120)
+
+# Race scenario files: the parser and every shipped scenario (sim/scenarios/).
+find_package(GTest REQUIRED)
+include(GoogleTest)
+add_executable(test_scenario_files test_scenario_files.cpp)
+target_link_libraries(test_scenario_files PRIVATE dyntraj_cli_input GTest::gtest GTest::gtest_main)
+target_compile_definitions(test_scenario_files
+                           PRIVATE DYNTRAJ_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/sim/scenarios")
+gtest_discover_tests(test_scenario_files DISCOVERY_TIMEOUT 60 PROPERTIES LABELS cli TIMEOUT 300)

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 #include <iostream>
+#include <optional>
 #include <ostream>
 #include <span>
 #include <sstream>
@@ -17,6 +18,7 @@
 #include "dyntraj/error.hpp"
 #include "output.hpp"
 #include "race.hpp"
+#include "scenario_input.hpp"
 #include "sweep.hpp"
 
 namespace dyntraj::cli {
@@ -25,7 +27,8 @@ namespace {
 using race::RaceConfig;
 
 constexpr std::string_view kUsage =
-    "dyntraj race [--speed V] [--delay D] [--strategy full|regen-only|lgm-only|ideal] "
+    "dyntraj race [--scenario FILE] [--speed V] [--delay D] [--strategy "
+    "full|regen-only|lgm-only|ideal] "
     "[--modifier gaussian|bump] [--modifiers gaussian,bump (sweep)] [--seed N] "
     "[--laps N] [--out DIR] [--sweep] [--seeds N] [--no-plots] [--measured-computation] "
     "[--acceleration A] [--threshold M] [--hold-time S] [--gate-speed V] [--perception-noise M] "
@@ -61,8 +64,24 @@ struct Options {
   bool help = false;                    ///< print the usage and exit 0
 };
 
+/// The value of --scenario (or --scenario=FILE), if given: loaded before every other option, so
+/// each of them overrides what the file says.
+std::optional<std::string_view> scenario_argument(std::span<const std::string_view> args) {
+  std::optional<std::string_view> file;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    if (args[i] == "--scenario") {
+      if (i + 1 >= args.size()) throw InvalidInput("--scenario: missing value");
+      file = args[++i];
+    } else if (args[i].starts_with("--scenario=")) {
+      file = args[i].substr(std::string_view("--scenario=").size());
+    }
+  }
+  return file;
+}
+
 Options parse(std::span<const std::string_view> args) {
   Options o;
+  if (const auto file = scenario_argument(args)) load_scenario(*file, o.config);
   for (std::size_t i = 0; i < args.size(); ++i) {
     std::string_view name = args[i];
     std::string_view value;
@@ -80,7 +99,9 @@ Options parse(std::span<const std::string_view> args) {
       if (i + 1 >= args.size()) throw InvalidInput(std::string(name) + ": missing value");
       return args[++i];
     };
-    if (name == "--speed")
+    if (name == "--scenario")
+      static_cast<void>(next());  // loaded first (scenario_argument)
+    else if (name == "--speed")
       o.config.speed_limit = parse_double(name, next());
     else if (name == "--delay")
       o.config.delay = parse_double(name, next());
@@ -123,7 +144,7 @@ Options parse(std::span<const std::string_view> args) {
     else if (name == "--hold-time")
       o.config.hold_time = parse_double(name, next());
     else if (name == "--gate-speed")
-      o.config.gate_speed = parse_double(name, next());
+      race::set_gate_speed(o.config, parse_double(name, next()));
     else if (name == "--perception-noise")
       o.config.perception_noise = parse_double(name, next());
     else if (name == "--computation-time")

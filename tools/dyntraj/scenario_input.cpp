@@ -1,0 +1,179 @@
+#include "scenario_input.hpp"
+
+#include <cmath>
+#include <string>
+
+#include "dyntraj/error.hpp"
+
+namespace dyntraj::cli {
+
+namespace {
+
+using race::Gate;
+using race::GateProfile;
+using race::RaceConfig;
+using race::Track;
+
+constexpr double kMaxCoordinate = 1e4;  ///< [m] a track fits in a few kilometres
+
+double number_in(const JsonField& field, double low, double high) {
+  const double x = field.number();
+  if (!(x >= low && x <= high))
+    field.fail("must be within [" + describe(low) + ", " + describe(high) + "], got " +
+               describe(field.value()));
+  return x;
+}
+
+Eigen::Vector3d point(const JsonField& field) {
+  Eigen::Vector3d p = field.vector3();
+  for (int k = 0; k < 3; ++k) p[k] = number_in(field.element(k), -kMaxCoordinate, kMaxCoordinate);
+  return p;
+}
+
+Eigen::Vector3d direction(const JsonField& field) {
+  const Eigen::Vector3d d = point(field);
+  if (!(d.norm() > 1e-9)) field.fail("must be a nonzero direction, got " + describe(field.value()));
+  return d.normalized();
+}
+
+void parse_motion(const JsonField& field, Gate& gate) {
+  field.expect_object({"axis", "amplitude", "speed", "phase", "profile"});
+  gate.dynamic = true;
+  gate.profile = GateProfile::sine;
+  if (auto a = field.find("axis")) gate.axis = direction(*a);
+  if (auto a = field.find("amplitude")) gate.amplitude = number_in(*a, 1e-3, 100.0);
+  if (auto s = field.find("speed")) gate.speed = number_in(*s, 0.0, 10.0);
+  if (auto p = field.find("profile")) {
+    const std::string name = p->string();
+    if (name == "sine")
+      gate.profile = GateProfile::sine;
+    else if (name == "triangle")
+      gate.profile = GateProfile::triangle;
+    else
+      p->fail("must be \"sine\" or \"triangle\", got " + describe(p->value()));
+  }
+  if (auto p = field.find("phase"))
+    gate.phase = number_in(*p, -1e6, 1e6);
+  else
+    gate.random_phase = true;
+}
+
+/// The gates, with every absent normal the direction from the previous gate (the start for the
+/// first) to the next one (the first again after the last: the next lap).
+std::vector<Gate> parse_gates(const JsonField& field, const Eigen::Vector3d& start) {
+  const std::size_t n = field.array_size();
+  if (n == 0) field.fail("must hold at least one gate");
+  if (n > 1000) field.fail("holds more than 1000 gates");
+  std::vector<Gate> gates(n);
+  std::vector<bool> has_normal(n, false);
+  for (std::size_t i = 0; i < n; ++i) {
+    const JsonField g = field.element(i);
+    g.expect_object({"position", "normal", "size", "motion"});
+    gates[i].nominal_centre = point(g.at("position"));
+    if (auto d = g.find("normal")) {
+      gates[i].normal = direction(*d);
+      has_normal[i] = true;
+    }
+    if (auto s = g.find("size")) gates[i].opening = number_in(*s, 0.1, 100.0);
+    if (auto m = g.find("motion")) parse_motion(*m, gates[i]);
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    if (has_normal[i]) continue;
+    const Eigen::Vector3d previous = i == 0 ? start : gates[i - 1].nominal_centre;
+    const Eigen::Vector3d next = gates[(i + 1) % n].nominal_centre;
+    const Eigen::Vector3d d = next - previous;
+    if (!(d.norm() > 1e-9))
+      field.element(i).fail("needs a \"normal\": its previous and next gates coincide");
+    gates[i].normal = d.normalized();
+  }
+  return gates;
+}
+
+void parse_track(const JsonField& field, RaceConfig& config) {
+  field.expect_object({"start", "finish", "laps", "gates"});
+  Track track;
+  track.start = Eigen::Vector3d(-2.0, -7.0, 2.0);  // the stadium's
+  if (auto s = field.find("start")) {
+    s->expect_object({"position"});
+    track.start = point(s->at("position"));
+  }
+  track.finish = track.start;
+  if (auto f = field.find("finish")) {
+    f->expect_object({"position"});
+    track.finish = point(f->at("position"));
+  }
+  if (auto l = field.find("laps")) {
+    const std::int64_t laps = l->integer();
+    if (laps < 1 || laps > 100) l->fail("must be between 1 and 100, got " + std::to_string(laps));
+    config.laps = static_cast<int>(laps);
+  }
+  track.gates = parse_gates(field.at("gates"), track.start);
+  track.laps = config.laps;
+  config.track = std::move(track);
+}
+
+void parse_vehicle(const JsonField& field, RaceConfig& config) {
+  field.expect_object(
+      {"mass", "thrust_to_weight", "drag", "thrust_time_constant", "max_body_rate", "radius"});
+  race::QuadrotorParams& v = config.vehicle;
+  if (auto m = field.find("mass")) {
+    const double mass = number_in(*m, 0.05, 100.0);
+    v.inertia *= mass / v.mass;  // the same shape, scaled with the mass
+    v.mass = mass;
+  }
+  if (auto t = field.find("thrust_to_weight")) v.thrust_to_weight = number_in(*t, 1.1, 20.0);
+  if (auto d = field.find("drag")) v.drag = number_in(*d, 0.0, 10.0);
+  if (auto t = field.find("thrust_time_constant"))
+    v.thrust_time_constant = number_in(*t, 1e-3, 1.0);
+  if (auto r = field.find("max_body_rate")) {
+    const Eigen::Vector3d rate = r->vector3();
+    for (int k = 0; k < 3; ++k) number_in(r->element(k), 0.1, 100.0);
+    v.max_body_rate = rate;
+  }
+  if (auto r = field.find("radius")) config.body_radius = number_in(*r, 0.01, 5.0);
+}
+
+}  // namespace
+
+void apply_scenario(const Json& document, RaceConfig& result) {
+  RaceConfig config = result;  // all or nothing
+  const JsonField root(document, "");
+  root.expect_object({"name", "track", "vehicle", "limits", "perception", "computation"});
+  parse_track(root.at("track"), config);
+  if (auto n = root.find("name")) config.track->name = n->string();
+  if (auto v = root.find("vehicle")) parse_vehicle(*v, config);
+  if (auto l = root.find("limits")) {
+    l->expect_object({"velocity", "acceleration"});
+    if (auto v = l->find("velocity")) config.speed_limit = number_in(*v, 0.1, 100.0);
+    if (auto a = l->find("acceleration")) config.acceleration_limit = number_in(*a, 0.1, 200.0);
+  }
+  if (auto p = root.find("perception")) {
+    p->expect_object({"rate", "noise", "latency", "threshold"});
+    if (auto r = p->find("rate")) config.perception_rate = number_in(*r, 0.1, 1000.0);
+    if (auto n = p->find("noise")) config.perception_noise = number_in(*n, 0.0, 10.0);
+    if (auto l = p->find("latency")) config.perception_latency = number_in(*l, 0.0, 10.0);
+    if (auto t = p->find("threshold")) config.perception_threshold = number_in(*t, 0.0, 10.0);
+  }
+  if (auto c = root.find("computation")) {
+    c->expect_object({"delay", "time"});
+    if (auto d = c->find("delay")) config.delay = number_in(*d, 0.0, 100.0);
+    if (auto t = c->find("time")) config.nominal_computation_time = number_in(*t, 1e-6, 100.0);
+  }
+  for (const Gate& gate : config.track->gates)
+    if (!(config.body_radius < 0.5 * gate.opening))
+      throw InvalidInput("vehicle.radius: " + describe(config.body_radius) +
+                         " m does not fit a gate of size " + describe(gate.opening) + " m");
+  race::check_config(config);
+  result = std::move(config);
+}
+
+void load_scenario(std::string_view path, RaceConfig& config) {
+  const Json document = read_json_input(path);
+  try {
+    apply_scenario(document, config);
+  } catch (const InvalidInput& e) {
+    throw InvalidInput("--scenario " + std::string(path) + ": " + e.what());
+  }
+}
+
+}  // namespace dyntraj::cli
