@@ -77,8 +77,40 @@ std::string summary_json(const RaceResult& r) {
       << ", \"mean_speed\": " << format_number(r.mean_speed)
       << ", \"time_elapsed\": " << format_number(r.time_elapsed)
       << ", \"gates_passed\": " << r.gates_passed << ", \"gates_total\": " << r.gates_total
-      << ", \"success\": " << format_number(r.success) << "}";
+      << ", \"success\": " << format_number(r.success)
+      << ", \"scenario\": " << json_string(r.track.name) << ", \"lap_times\": [";
+  for (std::size_t i = 0; i < r.lap_times.size(); ++i)
+    out << (i == 0 ? "" : ", ") << format_number(r.lap_times[i]);
+  out << "], \"worst_gate_offset\": " << format_number(r.worst_gate_offset)
+      << ", \"crashed\": " << (r.crashed ? "true" : "false") << "}";
   return out.str();
+}
+
+double mean_lap_time(const RaceResult& r) {
+  if (r.lap_times.empty() || static_cast<int>(r.lap_times.size()) < r.config.laps) return 0.0;
+  double sum = 0.0;
+  for (double lap : r.lap_times) sum += lap;
+  return sum / static_cast<double>(r.lap_times.size());
+}
+
+std::vector<double> lap_time_vs_ideal(std::span<const RaceResult> results) {
+  const auto same_problem = [](const RaceConfig& a, const RaceConfig& b) {
+    return a.speed_limit == b.speed_limit && a.seed == b.seed && a.modifier == b.modifier &&
+           a.gate_speed == b.gate_speed && a.perception_noise == b.perception_noise &&
+           a.laps == b.laps;
+  };
+  std::vector<double> ratios(results.size(), 0.0);
+  for (std::size_t i = 0; i < results.size(); ++i) {
+    const double own = mean_lap_time(results[i]);
+    if (own <= 0.0) continue;
+    for (const RaceResult& ideal : results) {
+      if (!ideal.config.ideal || !same_problem(ideal.config, results[i].config)) continue;
+      const double reference = mean_lap_time(ideal);
+      if (reference > 0.0) ratios[i] = own / reference;
+      break;
+    }
+  }
+  return ratios;
 }
 
 void write_run(const RaceResult& r, const std::filesystem::path& dir, bool logs) {
@@ -226,8 +258,12 @@ std::string results_csv(std::span<const RaceResult> results) {
          "max_reference_acceleration,speed_overshoot,acceleration_overshoot,switch_on_jump_"
          "position,"
          "switch_on_jump_velocity,max_waypoint_miss,mean_waypoint_miss,modifiers_widened,"
-         "modifiers_scaled,rejected,modifiers_reshaped,carried_over\n";
-  for (const RaceResult& r : results) {
+         "modifiers_scaled,rejected,modifiers_reshaped,carried_over,scenario,gate_speed,"
+         "perception_noise,laps_completed,mean_lap_time,lap_time_vs_ideal,worst_gate_offset,"
+         "crashed\n";
+  const std::vector<double> ratios = lap_time_vs_ideal(results);
+  for (std::size_t k = 0; k < results.size(); ++k) {
+    const RaceResult& r = results[k];
     const RaceConfig& c = r.config;
     out << format_number(c.speed_limit) << ',' << format_number(c.ideal ? 0.0 : c.delay) << ','
         << strategy_name(c) << ',' << c.seed << ',' << format_number(r.max_reference_speed) << ','
@@ -240,7 +276,10 @@ std::string results_csv(std::span<const RaceResult> results) {
         << format_number(r.switch_on_jump_velocity) << ',' << format_number(r.max_waypoint_miss)
         << ',' << format_number(r.mean_waypoint_miss) << ',' << r.stats.modifiers_widened << ','
         << r.stats.modifiers_scaled << ',' << r.stats.rejected << ',' << r.stats.modifiers_reshaped
-        << ',' << r.stats.carried_over << '\n';
+        << ',' << r.stats.carried_over << ',' << r.track.name << ',' << format_number(c.gate_speed)
+        << ',' << format_number(c.perception_noise) << ',' << r.lap_times.size() << ','
+        << format_number(mean_lap_time(r)) << ',' << format_number(ratios[k]) << ','
+        << format_number(r.worst_gate_offset) << ',' << (r.crashed ? 1 : 0) << '\n';
   }
   return out.str();
 }
@@ -389,22 +428,136 @@ std::string reference_tables(std::span<const RaceResult> results) {
 
 }  // namespace
 
-std::string results_markdown(std::span<const RaceResult> results) {
-  std::vector<ModifierKind> kinds;
-  for (const RaceResult& r : results)
-    if (std::find(kinds.begin(), kinds.end(), r.config.modifier) == kinds.end())
-      kinds.push_back(r.config.modifier);
-  std::sort(kinds.begin(), kinds.end());
-  if (kinds.empty()) kinds.push_back(ModifierKind::gaussian);
-  std::ostringstream out;
-  for (ModifierKind kind : kinds) {
-    std::vector<RaceResult> of_kind;
-    for (const RaceResult& r : results)
-      if (r.config.modifier == kind) of_kind.push_back(r);
-    if (kinds.size() > 1)
-      out << (kind == kinds.front() ? "" : "\n") << "## Modifier: " << to_string(kind) << "\n\n";
-    out << success_tables(of_kind) << '\n' << reference_tables(of_kind);
+namespace {
+
+/// Per strategy, a row per speed × delay: mean lap time, against `ideal`, worst gate offset and
+/// crashes (means over seeds, worst where said).
+std::string lap_tables(std::span<const RaceResult> results) {
+  struct Cell {
+    double lap = 0.0, ratio = 0.0, offset = 0.0;
+    int laps_runs = 0, ratio_runs = 0, crashes = 0, runs = 0;
+  };
+  const std::vector<double> ratios = lap_time_vs_ideal(results);
+  std::map<std::tuple<int, double, double>, Cell> cells;  // strategy, speed, delay
+  for (std::size_t k = 0; k < results.size(); ++k) {
+    const RaceResult& r = results[k];
+    const RaceConfig& c = r.config;
+    Cell& cell = cells[{strategy_rank(c), c.speed_limit, c.ideal ? 0.0 : c.delay}];
+    if (const double lap = mean_lap_time(r); lap > 0.0) {
+      cell.lap += lap;
+      ++cell.laps_runs;
+    }
+    if (ratios[k] > 0.0) {
+      cell.ratio += ratios[k];
+      ++cell.ratio_runs;
+    }
+    cell.offset = std::max(cell.offset, r.worst_gate_offset);
+    cell.crashes += r.crashed ? 1 : 0;
+    ++cell.runs;
   }
+  const auto fmt = [](const char* f, double x) {
+    char b[48];
+    std::snprintf(b, sizeof b, f, x);
+    return std::string(b);
+  };
+  std::ostringstream out;
+  out << "Laps: mean lap time over the runs that completed every lap [s], the same against the "
+         "`ideal` run of the same seed, the worst in-plane offset of a gate crossing from its "
+         "centre [m], crashes.\n\n| strategy | speed limit | delay | lap time | vs ideal | worst "
+         "offset | crashes |\n|---|---|---|---|---|---|---|\n";
+  for (const auto& [key, c] : cells)
+    out << "| " << rank_name(std::get<0>(key)) << " | " << format_number(std::get<1>(key))
+        << " m/s | " << format_number(std::get<2>(key)) << " s | "
+        << (c.laps_runs > 0 ? fmt("%.2f", c.lap / c.laps_runs) : std::string("–")) << " | "
+        << (c.ratio_runs > 0 ? fmt("%.3f", c.ratio / c.ratio_runs) : std::string("–")) << " | "
+        << fmt("%.2f", c.offset) << " | " << c.crashes << " / " << c.runs << " |\n";
+  return out.str();
+}
+
+/// Where `full` holds ≥ 95 % and the other planners do not: one row per difficulty, delay and
+/// speed limit.
+std::string discrimination_table(std::span<const RaceResult> results) {
+  struct Cell {
+    double sum[3] = {0.0, 0.0, 0.0};
+    int runs[3] = {0, 0, 0};
+  };
+  std::map<std::tuple<int, double, double, double, double>, Cell> cells;
+  for (const RaceResult& r : results) {
+    const RaceConfig& c = r.config;
+    const int rank = strategy_rank(c);
+    if (rank > 2) continue;  // ideal
+    Cell& cell = cells[{static_cast<int>(c.modifier), c.gate_speed, c.perception_noise, c.delay,
+                        c.speed_limit}];
+    cell.sum[rank] += r.success;
+    ++cell.runs[rank];
+  }
+  std::ostringstream out;
+  out << "Where `full` holds: mean success per cell; **bold** where `full` is at least 95 % and "
+         "`regen-only` and `lgm-only` are both below it.\n\n| modifier | gate speed | noise | "
+         "delay | speed limit | full | regen-only | lgm-only "
+         "|\n|---|---|---|---|---|---|---|---|\n";
+  const auto percent = [](double x) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%.1f %%", 100.0 * x);
+    return std::string(b);
+  };
+  for (const auto& [key, c] : cells) {
+    double mean[3];
+    for (int k = 0; k < 3; ++k) mean[k] = c.runs[k] > 0 ? c.sum[k] / c.runs[k] : -1.0;
+    const bool holds =
+        mean[0] >= 0.95 && mean[1] >= 0.0 && mean[1] < 0.95 && mean[2] >= 0.0 && mean[2] < 0.95;
+    out << "| " << to_string(static_cast<ModifierKind>(std::get<0>(key))) << " | "
+        << format_number(std::get<1>(key)) << " m/s | " << format_number(std::get<2>(key))
+        << " m | " << format_number(std::get<3>(key)) << " s | " << format_number(std::get<4>(key))
+        << " m/s |";
+    for (int k = 0; k < 3; ++k) {
+      const std::string cell = mean[k] < 0.0 ? "–" : percent(mean[k]);
+      out << ' ' << (holds && k == 0 ? "**" + cell + "**" : cell) << " |";
+    }
+    out << '\n';
+  }
+  return out.str();
+}
+
+}  // namespace
+
+std::string results_markdown(std::span<const RaceResult> results) {
+  // One block per modifier kind and difficulty (gate speed, perception noise).
+  using Block = std::tuple<int, double, double>;
+  std::vector<Block> blocks;
+  for (const RaceResult& r : results) {
+    const Block b{static_cast<int>(r.config.modifier), r.config.gate_speed,
+                  r.config.perception_noise};
+    if (std::find(blocks.begin(), blocks.end(), b) == blocks.end()) blocks.push_back(b);
+  }
+  std::sort(blocks.begin(), blocks.end());
+  if (blocks.empty()) blocks.emplace_back(0, 0.0, 0.0);
+  bool difficulty = false;
+  for (const Block& b : blocks)
+    difficulty = difficulty || std::get<1>(b) != std::get<1>(blocks.front()) ||
+                 std::get<2>(b) != std::get<2>(blocks.front());
+  std::ostringstream out;
+  out << "Scenario: " << (results.empty() ? std::string("stadium") : results.front().track.name)
+      << "\n\n";
+  for (const Block& block : blocks) {
+    std::vector<RaceResult> of_block;
+    for (const RaceResult& r : results)
+      if (Block{static_cast<int>(r.config.modifier), r.config.gate_speed,
+                r.config.perception_noise} == block)
+        of_block.push_back(r);
+    const auto kind = static_cast<ModifierKind>(std::get<0>(block));
+    if (blocks.size() > 1) {
+      out << (block == blocks.front() ? "" : "\n") << "## Modifier: " << to_string(kind);
+      if (difficulty)
+        out << ", gate speed " << format_number(std::get<1>(block)) << " m/s, perception noise "
+            << format_number(std::get<2>(block)) << " m";
+      out << "\n\n";
+    }
+    out << success_tables(of_block) << '\n'
+        << reference_tables(of_block) << '\n'
+        << lap_tables(of_block);
+  }
+  out << "\n## Where full holds\n\n" << discrimination_table(results);
   return out.str();
 }
 

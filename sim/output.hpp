@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <span>
 #include <string>
+#include <vector>
 
 #include "race.hpp"
 
@@ -26,6 +27,11 @@ void write_run(const RaceResult& result, const std::filesystem::path& dir, bool 
 
 /// One row per run, the summary's keys as columns.
 [[nodiscard]] std::string results_csv(std::span<const RaceResult> results);
+/// Mean lap time of a run that completed every lap [s]; 0 otherwise.
+[[nodiscard]] double mean_lap_time(const RaceResult& result);
+/// Per run, its mean lap time over that of the `ideal` run on the same problem (speed limit,
+/// seed, modifier kind, gate speed, noise, laps) in `results`; 0 where either is missing.
+[[nodiscard]] std::vector<double> lap_time_vs_ideal(std::span<const RaceResult> results);
 /// The paper's layout: one table per delay, a row per speed limit, a column per strategy; each cell
 /// the mean success over seeds (minimum in brackets) and the mean top speed.
 [[nodiscard]] std::string results_markdown(std::span<const RaceResult> results);

@@ -15,22 +15,31 @@ namespace dyntraj::race {
 
 std::vector<RaceConfig> sweep_runs(const SweepConfig& sweep) {
   std::vector<RaceConfig> runs;
+  const std::vector<double> gate_speeds =
+      sweep.gate_speeds.empty() ? std::vector<double>{sweep.base.gate_speed} : sweep.gate_speeds;
+  const std::vector<double> noises = sweep.perception_noises.empty()
+                                         ? std::vector<double>{sweep.base.perception_noise}
+                                         : sweep.perception_noises;
   for (ModifierKind modifier : sweep.modifiers)
-    for (double speed : sweep.speed_limits)
-      for (std::size_t d = 0; d < sweep.delays.size(); ++d)
-        for (const std::string& strategy : sweep.strategies) {
-          RaceConfig planner = sweep.base;
-          set_strategy(planner, strategy, "strategies");
-          if (planner.ideal && d > 0) continue;
-          for (int s = 0; s < sweep.seeds; ++s) {
-            RaceConfig c = planner;
-            c.modifier = modifier;
-            c.speed_limit = speed;
-            c.delay = planner.ideal ? 0.0 : sweep.delays[d];
-            c.seed = sweep.first_seed + static_cast<std::uint64_t>(s);
-            runs.push_back(c);
-          }
-        }
+    for (double gate_speed : gate_speeds)
+      for (double noise : noises)
+        for (double speed : sweep.speed_limits)
+          for (std::size_t d = 0; d < sweep.delays.size(); ++d)
+            for (const std::string& strategy : sweep.strategies) {
+              RaceConfig planner = sweep.base;
+              set_strategy(planner, strategy, "strategies");
+              if (planner.ideal && d > 0) continue;
+              for (int s = 0; s < sweep.seeds; ++s) {
+                RaceConfig c = planner;
+                c.modifier = modifier;
+                set_gate_speed(c, gate_speed);
+                c.perception_noise = noise;
+                c.speed_limit = speed;
+                c.delay = planner.ideal ? 0.0 : sweep.delays[d];
+                c.seed = sweep.first_seed + static_cast<std::uint64_t>(s);
+                runs.push_back(c);
+              }
+            }
   return runs;
 }
 
@@ -39,6 +48,8 @@ std::string run_name(const RaceConfig& c) {
   name << 'v' << format_number(c.speed_limit) << "_d" << format_number(c.delay) << '_'
        << strategy_name(c) << "_s" << c.seed;
   if (c.modifier != ModifierKind::gaussian) name << '_' << to_string(c.modifier);
+  if (c.gate_speed != 0.1) name << "_g" << format_number(c.gate_speed);
+  if (c.perception_noise != 0.0) name << "_n" << format_number(c.perception_noise);
   return name.str();
 }
 

@@ -31,7 +31,9 @@ constexpr std::string_view kUsage =
     "full|regen-only|lgm-only|ideal] "
     "[--modifier gaussian|bump] [--modifiers gaussian,bump (sweep)] [--seed N] "
     "[--laps N] [--out DIR] [--sweep] [--seeds N] [--no-plots] [--measured-computation] "
-    "[--acceleration A] [--threshold M] [--hold-time S] [--gate-speed V] [--perception-noise M] "
+    "[--acceleration A] [--threshold M] [--hold-time S] [--gate-speed V] [--gate-speeds V,V "
+    "(sweep)] "
+    "[--perception-noise M] [--noises M,M (sweep)] "
     "[--computation-time S] [--threads N]";
 
 double parse_double(std::string_view option, std::string_view text) {
@@ -53,6 +55,22 @@ long long parse_integer(std::string_view option, std::string_view text, long lon
   return value;
 }
 
+/// A comma-separated list of numbers, each within [low, high].
+std::vector<double> parse_list(std::string_view option, std::string_view text, double low,
+                               double high) {
+  std::vector<double> values;
+  for (;;) {
+    const auto comma = text.find(',');
+    const double x = parse_double(option, text.substr(0, comma));
+    if (x < low || x > high)
+      throw InvalidInput(std::string(option) + ": " + std::string(text.substr(0, comma)) +
+                         " is outside [" + std::to_string(low) + ", " + std::to_string(high) + "]");
+    values.push_back(x);
+    if (comma == std::string_view::npos) return values;
+    text = text.substr(comma + 1);
+  }
+}
+
 struct Options {
   RaceConfig config;
   std::filesystem::path out = "race_output";
@@ -61,6 +79,8 @@ struct Options {
   bool plots = true;
   unsigned threads = 0;
   std::vector<ModifierKind> modifiers;  ///< sweep: empty = config.modifier only
+  std::vector<double> gate_speeds;      ///< sweep: empty = config.gate_speed only
+  std::vector<double> noises;           ///< sweep: empty = config.perception_noise only
   bool help = false;                    ///< print the usage and exit 0
 };
 
@@ -143,6 +163,10 @@ Options parse(std::span<const std::string_view> args) {
       o.config.perception_threshold = parse_double(name, next());
     else if (name == "--hold-time")
       o.config.hold_time = parse_double(name, next());
+    else if (name == "--gate-speeds")
+      o.gate_speeds = parse_list(name, next(), 0.0, 10.0);
+    else if (name == "--noises")
+      o.noises = parse_list(name, next(), 0.0, 10.0);
     else if (name == "--gate-speed")
       race::set_gate_speed(o.config, parse_double(name, next()));
     else if (name == "--perception-noise")
@@ -176,6 +200,8 @@ int run_sweep(const Options& o, std::ostream& out) {
   sweep.base.log_rate = 0.0;
   sweep.seeds = o.seeds;
   sweep.first_seed = o.config.seed;
+  sweep.gate_speeds = o.gate_speeds;
+  sweep.perception_noises = o.noises;
   sweep.modifiers =
       o.modifiers.empty() ? std::vector<ModifierKind>{o.config.modifier} : o.modifiers;
   const std::vector<RaceConfig> runs = race::sweep_runs(sweep);
