@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
 """PNG plots of `dyntraj race` outputs (matplotlib; Debian: python3-matplotlib).
 
-    plot_race.py run DIR     track_top_view.png, references.png from one race's CSV logs
-    plot_race.py sweep DIR   success_vs_delay.png, top_speed.png from a sweep's results.csv
-                             (and *_bump.png for the bump modifier's runs)
+    plot_race.py run DIR     track_top_view.png, track_side_view.png, references.png from one
+                             race's CSV logs (the flown path coloured by speed)
+    plot_race.py sweep DIR   success_vs_delay.png, lap_time_vs_delay.png, top_speed.png from a
+                             sweep's results.csv (and *_bump.png for the bump modifier's runs)
 """
 import csv
 import json
@@ -84,6 +85,36 @@ def plot_run(folder):
     fig.savefig(os.path.join(folder, "track_top_view.png"), dpi=120)
     plt.close(fig)
 
+    # Side view: height over the horizontal distance flown, gates as their vertical opening.
+    fig, ax = plt.subplots(figsize=(11, 4))
+    z = column(log, "z")
+    along = [0.0]
+    for i in range(1, len(x)):
+        along.append(along[-1] + ((x[i] - x[i - 1]) ** 2 + (y[i] - y[i - 1]) ** 2) ** 0.5)
+    points = list(zip(along, z))
+    lines = LineCollection([[points[i], points[i + 1]] for i in range(len(points) - 1)],
+                           cmap="viridis", linewidth=1.6)
+    lines.set_array(speed[:-1])
+    ax.add_collection(lines)
+    fig.colorbar(lines, ax=ax, label="speed [m/s]")
+    for r in gates:
+        if r["time"] in ("", "0") and r["result"] == "not reached":
+            continue
+        t_gate = float(r["time"])
+        k = min(range(len(log)), key=lambda i: abs(float(log[i]["t"]) - t_gate))
+        colour = "black" if r["result"] == "pass" else "red"
+        ax.plot([along[k], along[k]], [z[k] - float(r["vertical"]) - 0.75,
+                                       z[k] - float(r["vertical"]) + 0.75], color=colour,
+                linewidth=2.5)
+    ax.set_xlim(0, along[-1] if along[-1] > 0 else 1)
+    ax.set_ylim(min(z) - 1, max(z) + 1)
+    ax.set_xlabel("horizontal distance flown [m]")
+    ax.set_ylabel("z [m]")
+    ax.set_title(title + " (gates: black passed, red missed)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(os.path.join(folder, "track_side_view.png"), dpi=120)
+    plt.close(fig)
+
     # Per-axis references with modifier and swap moments.
     t = column(log, "t")
     modifiers = [float(r["t"]) for r in events if r["outcome"] == "modifier"]
@@ -134,19 +165,24 @@ def plot_sweep_kind(folder, rows, suffix):
         return sum(values) / len(values) if values else float("nan")
 
     for key, name, label in (("success", "success_vs_delay.png", "success (gates passed / total)"),
+                             ("mean_lap_time", "lap_time_vs_delay.png", "mean lap time [s]"),
                              ("max_speed", "top_speed.png", "top speed [m/s]")):
+        if rows and key not in rows[0]:
+            continue
         fig, axes = plt.subplots(1, len(speeds), figsize=(4 * len(speeds), 3.8), sharey=True,
                                  squeeze=False)
         for a, v in zip(axes[0], speeds):
             for s in STRATEGIES:
                 if s == "ideal":
                     values = [float(r[key]) for r in rows
-                              if r["strategy"] == s and float(r["speed_limit"]) == v]
+                              if r["strategy"] == s and float(r["speed_limit"]) == v and
+                              float(r[key]) > 0]
                     if values:
                         a.axhline(mean(values), color=COLOURS[s], linestyle="--", label=s)
                     continue
                 ys = [mean([float(r[key]) for r in rows if r["strategy"] == s and
-                            float(r["speed_limit"]) == v and float(r["delay"]) == d])
+                            float(r["speed_limit"]) == v and float(r["delay"]) == d and
+                            (key != "mean_lap_time" or float(r[key]) > 0)])
                       for d in delays]
                 if any(y == y for y in ys):
                     a.plot(delays, ys, marker="o", color=COLOURS[s], label=s)
