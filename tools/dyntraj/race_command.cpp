@@ -27,14 +27,11 @@ namespace {
 using race::RaceConfig;
 
 constexpr std::string_view kUsage =
-    "dyntraj race [--scenario FILE] [--speed V] [--delay D] [--strategy "
-    "full|regen-only|lgm-only|ideal] "
-    "[--modifier gaussian|bump] [--modifiers gaussian,bump (sweep)] [--seed N] "
-    "[--laps N] [--out DIR] [--sweep] [--seeds N] [--no-plots] [--measured-computation] "
-    "[--acceleration A] [--threshold M] [--hold-time S] [--gate-speed V] [--gate-speeds V,V "
-    "(sweep)] "
-    "[--perception-noise M] [--noises M,M (sweep)] "
-    "[--computation-time S] [--threads N]";
+    "dyntraj race [--scenario FILE] [--speed V] [--acceleration A] [--delay D] "
+    "[--computation-time S] [--measured-computation] [--strategy full|regen-only|lgm-only|ideal] "
+    "[--modifier gaussian|bump] [--seed N] [--laps N] [--gate-speed V] [--threshold M] "
+    "[--perception-noise M] [--hold-time S] [--out DIR] [--no-plots] [--sweep] [--seeds N] "
+    "[--speeds V,V] [--modifiers gaussian,bump] [--gate-speeds V,V] [--noises M,M] [--threads N]";
 
 double parse_double(std::string_view option, std::string_view text) {
   double value = 0.0;
@@ -79,6 +76,7 @@ struct Options {
   bool plots = true;
   unsigned threads = 0;
   std::vector<ModifierKind> modifiers;  ///< sweep: empty = config.modifier only
+  std::vector<double> speeds;           ///< sweep: speed limits; empty = 5, 10, 15, 20 m/s
   std::vector<double> gate_speeds;      ///< sweep: empty = config.gate_speed only
   std::vector<double> noises;           ///< sweep: empty = config.perception_noise only
   bool help = false;                    ///< print the usage and exit 0
@@ -163,6 +161,8 @@ Options parse(std::span<const std::string_view> args) {
       o.config.perception_threshold = parse_double(name, next());
     else if (name == "--hold-time")
       o.config.hold_time = parse_double(name, next());
+    else if (name == "--speeds")
+      o.speeds = parse_list(name, next(), 0.1, 100.0);
     else if (name == "--gate-speeds")
       o.gate_speeds = parse_list(name, next(), 0.0, 10.0);
     else if (name == "--noises")
@@ -200,6 +200,7 @@ int run_sweep(const Options& o, std::ostream& out) {
   sweep.base.log_rate = 0.0;
   sweep.seeds = o.seeds;
   sweep.first_seed = o.config.seed;
+  if (!o.speeds.empty()) sweep.speed_limits = o.speeds;
   sweep.gate_speeds = o.gate_speeds;
   sweep.perception_noises = o.noises;
   sweep.modifiers =
