@@ -17,6 +17,7 @@ with scripts/test.sh or `cmake --build --preset release`).
 """
 
 import argparse
+import json
 import os
 import pathlib
 import re
@@ -66,8 +67,31 @@ def race_sweep(build, gate_speed):
     return re.sub(r"^## ", "### ", text, flags=re.M).strip()
 
 
+def scenario_sweep(build, scenario):
+    """A difficulty sweep on one shipped scenario at its own speed limit: the table of where `full`
+    holds, then the whole results.md folded."""
+    path = ROOT / "sim" / "scenarios" / f"{scenario}.json"
+    speed = json.loads(path.read_text()).get("limits", {}).get("velocity", 10)
+    with tempfile.TemporaryDirectory() as out:
+        run([build / "tools/dyntraj/dyntraj", "race", "--sweep", "--scenario", path, "--speeds",
+             speed, "--gate-speeds", "0.3,1", "--noises", "0,0.1", "--seeds", "3", "--threads", "2",
+             "--no-plots", "--out", out])
+        text = pathlib.Path(out, "results.md").read_text()
+    holds = text[text.index("## Where full holds"):].split("\n", 2)[2].strip()
+    rest = re.sub(r"^## ", "#### ", text[:text.index("## Where full holds")], flags=re.M).strip()
+    return f"{holds}\n\n<details><summary>All tables</summary>\n\n{rest}\n\n</details>"
+
+
+SCENARIOS = ["climb-and-dive", "split-s", "slalom", "figure-eight"]
+
+
 def race_tables(build):
-    return {
+    tables = {
+        f"race-{name}": (f"dyntraj race --sweep --scenario sim/scenarios/{name}.json --speeds V "
+                         "--gate-speeds 0.3,1 --noises 0,0.1 --seeds 3 (V: the file's limit)",
+                         lambda name=name: scenario_sweep(build, name))
+        for name in SCENARIOS}
+    return {**tables,
         "race-gates-0.1": (f"dyntraj race --sweep --modifiers gaussian,bump --gate-speed 0.1",
                            lambda: race_sweep(build, "0.1")),
         "race-gates-0.5": (f"dyntraj race --sweep --modifiers gaussian,bump --gate-speed 0.5",

@@ -13,6 +13,7 @@ import json
 import re
 import subprocess
 import sys
+import tempfile
 import unittest
 from pathlib import Path
 
@@ -39,11 +40,22 @@ REPLAY = {
     ],
     "sample": {"dt": 0.5, "until": 1.0},
 }
+SCENARIO = {
+    "name": "probe",
+    "track": {"start": {"position": [0, 0, 1]}, "finish": {"position": [0, 0, 1]}, "laps": 1,
+              "gates": [{"position": [5, 0, 1], "size": 1.5,
+                         "motion": {"axis": [0, 1, 0], "amplitude": 1, "speed": 0.2}}]},
+    "vehicle": {"mass": 1}, "limits": {"velocity": 5}, "perception": {"rate": 30},
+    "computation": {"delay": 0.1},
+}
 # Every object of the inputs above, as a path of keys and indices.
 SOLVE_OBJECTS = [(), ("waypoints", 0), ("limits",), ("samples",)]
 REPLAY_OBJECTS = [(), ("parameters",), ("parameters", "limits"), ("start",), ("events", 0),
                   ("events", 0, "set_waypoints", 0), ("events", 1, "modify"), ("events", 2, "remove"),
                   ("sample",)]
+SCENARIO_OBJECTS = [(), ("track",), ("track", "start"), ("track", "finish"), ("track", "gates", 0),
+                    ("track", "gates", 0, "motion"), ("vehicle",), ("limits",), ("perception",),
+                    ("computation",)]
 
 
 def run(args, stdin=b""):
@@ -58,7 +70,13 @@ def allowed_keys(command, document, path):
     for step in path:
         target = target[step]
     target[PROBE] = 1
-    code, out, err = run([command, "-"], json.dumps(probe).encode())
+    if command == "race":  # a scenario file, loaded before anything runs
+        with tempfile.NamedTemporaryFile("w", suffix=".json", delete=False) as f:
+            json.dump(probe, f)
+        code, out, err = run(["race", "--scenario", f.name, "--no-plots", "--out", f.name + ".out"])
+        Path(f.name).unlink()
+    else:
+        code, out, err = run([command, "-"], json.dumps(probe).encode())
     if code != 2:
         raise AssertionError(f"{command}: a probe key at {path} was not refused (exit {code})")
     match = re.search(r"\(allowed: ([^)]*)\)", err)
@@ -97,6 +115,10 @@ class DocumentedKeys(unittest.TestCase):
         seen = self.check("replay", REPLAY, REPLAY_OBJECTS)
         self.assertTrue({"parameters", "n_smooth", "set_waypoints", "until", "remove"} <= seen, seen)
 
+    def test_every_scenario_key_is_documented(self):
+        seen = self.check("race", SCENARIO, SCENARIO_OBJECTS)
+        self.assertTrue({"gates", "amplitude", "thrust_to_weight", "latency", "delay"} <= seen, seen)
+
     def test_every_race_option_is_documented(self):
         code, out, err = run(["race", "--help"])
         self.assertEqual(code, 0, err)
@@ -122,6 +144,35 @@ class ShippedExamples(unittest.TestCase):
             code, out, err = run([command, str(ROOT / "examples" / "data" / name)])
             self.assertEqual(code, 0, f"{command} {name}: {err}")
             self.assertEqual(json.loads(out)["status"], "ok")
+
+
+class ScenarioCommandLine(unittest.TestCase):
+    """Every command-line option overrides the scenario file, in whatever order they are given."""
+
+    def test_options_override_the_file(self):
+        scenario = str(ROOT / "sim" / "scenarios" / "split-s.json")
+        with tempfile.TemporaryDirectory() as out:
+            for args in (["--scenario", scenario, "--speed", "6", "--laps", "1"],
+                         ["--speed", "6", "--laps=1", "--scenario=" + scenario]):
+                code, text, err = run(["race", *args, "--no-plots", "--out", out])
+                self.assertEqual(code, 0, err)
+                summary = json.loads(text.strip().splitlines()[-1])
+                self.assertEqual(summary["scenario"], "split-s")
+                self.assertEqual(summary["speed_limit"], 6)
+                self.assertLessEqual(len(summary["lap_times"]), 1)
+                self.assertEqual(summary["gates_total"], 5)  # one lap of five gates
+                self.assertEqual(summary["delay"], 0.5)      # from the file
+
+    def test_a_bad_scenario_is_one_line_naming_the_file_and_key(self):
+        with tempfile.NamedTemporaryFile("w", suffix=".json") as f:
+            json.dump({"track": {"gates": [{"position": [1, 2]}]}}, f)
+            f.flush()
+            code, out, err = run(["race", "--scenario", f.name, "--no-plots"])
+        self.assertEqual(code, 2)
+        self.assertEqual(out, "")
+        self.assertEqual(len(err.strip().splitlines()), 1, err)
+        self.assertIn(f.name, err)
+        self.assertIn("track.gates[0].position", err)
 
 
 class Help(unittest.TestCase):
