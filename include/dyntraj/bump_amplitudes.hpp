@@ -130,9 +130,8 @@ inline constexpr double kMinReciprocalCondition = 1e-12;
 /// waypoint that did not move but lies inside one of those windows would be dragged along, so it
 /// gets a compensating bump whose window runs from its previous waypoint (or t_mod, whichever is
 /// later) to its next one (or as far again after it, for the last): such a window holds no other
-/// waypoint, so the compensators change nothing but their own waypoint and the set closes at once.
-/// (Giving them the moved bump's wide window instead makes neighbouring bumps fight: measured on a
-/// straight flight with 1 s spacing, amplitudes of 20–1300× the move for w_a = 2.5–3 s.) The
+/// waypoint, so the compensators change nothing but their own waypoint and the set closes at once
+/// (docs/dynamic-trajectory.md says why not the moved bump's window). The
 /// amplitudes then come from solve_bump_amplitudes, so F + bumps hits every waypoint: the moved
 /// ones at w̃_j, the others where they were, within 1e-9 m; only moved bumps whose windows hold each
 /// other's waypoints couple. With no other waypoint inside the window this is the single bump of

@@ -169,8 +169,8 @@ struct BumpLimitOptions {
   bool allow_widening = true;     ///< try wider windows after µ first
   double max_width_after = 10.0;  ///< widest window after µ tried [s]
   double width_tolerance = 0.01;  ///< relative precision of the smallest sufficient width
-  bool allow_reshaping = false;  ///< then try later peaks and shorter windows after µ (off: README)
-  bool allow_scaling = true;     ///< then scale the amplitudes down
+  bool allow_reshaping = false;   ///< then try later peaks and shorter windows after µ
+  bool allow_scaling = true;      ///< then scale the amplitudes down
   double scale_tolerance = 1e-4;  ///< precision of the largest sufficient amplitude scale
 };
 
@@ -205,7 +205,7 @@ struct LimitedBumps {
 ///     spreads the move over a longer rise (peak acceleration per metre 6.10/w² at f = 0, 3.33/w²
 ///     at f = ½, for w = t_j − t_mod) and moves its braking past the waypoint; a shorter window
 ///     after it keeps the bump off a peak of the trajectory there. Either changes the velocity at
-///     the waypoint, which still is hit exactly. (Race at 20 m/s: docs/dynamic-trajectory.md.);
+///     the waypoint, which still is hit exactly;
 ///  4. if allowed, the amplitudes (of the plan with the lowest peak ratio seen) are scaled by the
 ///     largest s ∈ [0, 1] (to scale_tolerance) that meets the limits → scaled, with
 ///     residual_miss = (1 − s)·max‖d_j‖. Unmoved waypoints stay exact (their constraints are

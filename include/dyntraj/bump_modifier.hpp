@@ -117,14 +117,8 @@ inline void add_bump(const Eigen::Vector3d& amplitude, double mu, double start, 
 /// itself are untouched (a waypoint's fixed derivatives survive). It is a polynomial of degree 13
 /// between breakpoints start, µ, end, so F = base + bumps is piecewise polynomial and
 /// feasibility.hpp's exact maxima apply. Per metre of A over a side of width w the peaks are
-/// 2.145/w (speed), 6.096/w² (acceleration), 65.37/w³ (jerk), 1174/w⁴ (snap); the paper's
-/// Gaussian with σ = w/3.5 has 2.123/w, 12.25/w², 59.17/w³, 450.2/w⁴: the bump's peak speed is
-/// 1 % higher, its peak acceleration half. The acceleration is what the limits cut (a late move
-/// has a narrow window before µ): the C⁴ smoothstep of degree 9 that this shape replaced had
-/// 2.461/w, 9.372/w², 78.75/w³, 622.5/w⁴; in the race sweep this shape alone passes every gate
-/// at 15 m/s and at gate speed 0.5 where that one lost some (20 m/s at gate speed 0.1 still
-/// misses a few; docs/dynamic-trajectory.md). The symmetric (1 − u²)⁵ (2.081/w, 10/w²) needs
-/// equal widths for C² at µ and moves the acceleration at the waypoint by −10A/w².
+/// 2.145/w (speed), 6.096/w² (acceleration), 65.37/w³ (jerk), 1174/w⁴ (snap); the comparison with
+/// the Gaussian and the shapes it replaced is in docs/dynamic-trajectory.md.
 ///
 /// A valid modifier has finite A, start < µ < end, all finite, and |A|_∞·max(1, w⁻⁴) ≤
 /// detail::kMaxModifierPeak for the narrower side w (BumpModifier::check and BasicModifierSet::add

@@ -214,8 +214,8 @@ class MinimumDerivativeSolver {
 /// straight line at constant speed through two free waypoints).
 ///
 /// Throws InvalidInput naming the field for bad input (see validate_minimum_derivative_input),
-/// when the constraints do not determine a unique optimum, and when the result would miss README
-/// Accuracy's tolerances in double precision (segment times too disparate,
+/// when the constraints do not determine a unique optimum, and when the result would miss the
+/// tolerances of docs/accuracy.md in double precision (segment times too disparate,
 /// detail::accuracy_problem): never a trajectory that is silently out of tolerance.
 [[nodiscard]] inline MinimumDerivativeResult solve_minimum_derivative(
     std::span<const Waypoint> waypoints, std::span<const double> segment_times,

@@ -17,8 +17,8 @@ struct TimeAllocationOptions {
   DynamicLimits limits;                ///< v_max, a_max (required, > 0), optional j_max
   Minimize minimize = Minimize::snap;  ///< the derivative whose squared integral J is minimised
   /// ρ in  J(T)/J(T₀) + ρ·ΣT/ΣT₀ (T₀: the limit-scaled initial guess). Dimensionless: ρ above 2s −
-  /// 1 pushes every segment against the limits (fast), small ρ gives slower, smoother trajectories.
-  /// 30: within the default budget it ends closer to the fastest times than 100 does (README).
+  /// 1 pushes every segment against the limits (fast), small ρ gives slower, smoother trajectories
+  /// (the default's choice: docs/time-allocation.md).
   double time_weight = 30.0;
   /// Fix zero velocity, acceleration (and jerk, below s) at the first and last waypoint wherever
   /// the waypoint does not give them. The start state of a moving vehicle goes in
@@ -36,10 +36,9 @@ struct TimeAllocationOptions {
   /// A regeneration passes the timing of the trajectory it replaces, so a small move of a waypoint
   /// changes the times a little instead of re-deriving them from scratch.
   std::vector<double> initial_segment_times;
-  /// Objective evaluations allowed to the optimiser (each O(n)). 40 keeps 26 waypoints well under a
-  /// millisecond; the duration then lies ~6 % (worst ~17 %) above the converged optimum on the
-  /// benchmark circuits (README). A hard cap over all passes; 0 returns the guess (with a warm
-  /// start: the warm start) repaired to the limits.
+  /// Objective evaluations allowed to the optimiser (each O(n); the default's cost and quality:
+  /// docs/time-allocation.md). A hard cap over all passes; 0 returns the guess (with a warm start:
+  /// the warm start) repaired to the limits.
   int max_evaluations = 40;
   double max_wall_time = 0.0;  ///< [s] time budget of the optimiser over the whole call, 0 = none
 };
@@ -94,7 +93,7 @@ struct TimeAllocationResult {
 /// between fully fixed swap points are the caller's. A fixed derivative above a limit at a waypoint
 /// that touches a free segment is `infeasible` at once; within the limits, some fixed states still
 /// leave no feasible times (e.g. minimum snap from ‖v‖ = 0.9 v_max, ‖a‖ = 0.9 a_max pointing away
-/// from the path, README): the status is then `infeasible`, never a trajectory above a limit.
+/// from the path): the status is then `infeasible`, never a trajectory above a limit.
 ///
 /// Throws InvalidInput naming the field for malformed input (fewer than 2 waypoints, non-finite
 /// values, limits not > 0, a fixed derivative of order ≥ s, wrong fixed_segment_times size), and

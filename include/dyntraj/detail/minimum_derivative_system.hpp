@@ -255,8 +255,8 @@ class MinimumDerivativeSystem {
     return PiecewisePolynomial(T_, kCount, std::move(coefficients));
   }
 
-  /// `trajectory()` for results that leave the library: throws InvalidInput unless it meets README
-  /// Accuracy's waypoint tolerance (see accuracy_problem). Kept out of `solve`, which time
+  /// `trajectory()` for results that leave the library: throws InvalidInput unless it meets the
+  /// waypoint tolerance of docs/accuracy.md (see accuracy_problem). Kept out of `solve`, which time
   /// allocation calls ~50 times per generation; results that leave the library go through it.
   [[nodiscard]] PiecewisePolynomial checked_trajectory() const {
     PiecewisePolynomial p = trajectory();

@@ -1,7 +1,6 @@
 #pragma once
-/// Cholesky factorisation of a tiny fixed-size SPD block (m ≤ 3 here) with plain loops: Eigen's
-/// general LLT solve dispatches to blocked level-3 kernels, which cost far more than the arithmetic
-/// at this size (measured: two thirds of a banded solve).
+/// Cholesky factorisation of a tiny fixed-size SPD block (m ≤ 3 here) with plain loops, instead of
+/// Eigen's general LLT (docs/design.md, Decisions).
 
 #include <Eigen/Core>
 #include <cmath>
