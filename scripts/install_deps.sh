@@ -10,6 +10,9 @@ packages=(
   nlohmann-json3-dev                           # the dyntraj tool only
   libgtest-dev googletest libbenchmark-dev     # tests and benchmarks
   python3 python3-matplotlib python3-numpy     # demo summary and race plots
+  python3-dev pybind11-dev python3-pytest      # the Python package (python/) and its tests
+  python3-distributed                          # its Dask cluster test (dyntraj.sweep executor)
+  python3-setuptools python3-wheel python3-pip # pip install --no-build-isolation .
   valgrind                                     # memcheck of the unit tests (.ci/run)
   "$@"
 )

@@ -1,0 +1,146 @@
+#include "convert.hpp"
+
+#include <cmath>
+
+namespace dyntraj::python {
+
+namespace {
+
+[[noreturn]] void fail(std::string_view field, const std::string& what) {
+  throw InvalidInput(std::string(field) + ": " + what);
+}
+
+std::string shape_of(const py::array& a) {
+  std::string text = "(";
+  for (py::ssize_t k = 0; k < a.ndim(); ++k)
+    text += std::to_string(a.shape(k)) + (a.ndim() == 1 ? "," : k + 1 < a.ndim() ? ", " : "");
+  return text + ")";
+}
+
+}  // namespace
+
+std::string describe(py::handle value) {
+  std::string text;
+  try {
+    text = py::repr(value).cast<std::string>();
+  } catch (const py::error_already_set&) {
+    text = "<unprintable " + std::string(py::str(value.get_type().attr("__name__"))) + ">";
+  }
+  return text.size() > 60 ? text.substr(0, 57) + "..." : text;
+}
+
+DoubleArray to_double_array(py::handle value, std::string_view field) {
+  if (value.is_none() || py::isinstance<py::str>(value) || py::isinstance<py::bytes>(value))
+    fail(field, "expected numbers, got " + describe(value));
+  DoubleArray a = DoubleArray::ensure(value);  // null (error cleared) when numpy cannot convert
+  if (!a) fail(field, "expected numbers, got " + describe(value));
+  return a;
+}
+
+Eigen::Vector3d to_vec3(py::handle value, std::string_view field) {
+  const DoubleArray a = to_double_array(value, field);
+  if (a.ndim() != 1 || a.shape(0) != 3)
+    fail(field, "expected 3 numbers (shape (3,)), got shape " + shape_of(a));
+  return {a.at(0), a.at(1), a.at(2)};
+}
+
+std::optional<Eigen::Vector3d> to_optional_vec3(py::handle value, std::string_view field) {
+  if (value.is_none()) return std::nullopt;
+  return to_vec3(value, field);
+}
+
+DoubleArray to_times(py::handle value, std::string_view field) {
+  DoubleArray a = to_double_array(value, field);
+  if (a.ndim() != 1) fail(field, "expected a 1-D array of times, got shape " + shape_of(a));
+  const double* t = a.data();
+  for (py::ssize_t i = 0; i < a.shape(0); ++i)
+    if (!std::isfinite(t[i]))
+      throw InvalidInput(std::string(field) + "[" + std::to_string(i) + "] is not finite");
+  return a;
+}
+
+std::vector<double> to_doubles(py::handle value, std::string_view field) {
+  const DoubleArray a = to_double_array(value, field);
+  if (a.ndim() != 1) fail(field, "expected a 1-D sequence of numbers, got shape " + shape_of(a));
+  return {a.data(), a.data() + a.shape(0)};
+}
+
+double to_double(py::handle value, std::string_view field) {
+  // bool is an int in Python; a flag passed as a number is a mistake worth naming.
+  if (py::isinstance<py::bool_>(value) ||
+      !(py::isinstance<py::int_>(value) || py::isinstance<py::float_>(value) ||
+        py::hasattr(value, "__float__")))
+    fail(field, "expected a number, got " + describe(value));
+  try {
+    return py::cast<double>(py::float_(py::reinterpret_borrow<py::object>(value)));
+  } catch (const py::error_already_set&) {
+    fail(field, "expected a number, got " + describe(value));
+  }
+}
+
+bool to_bool(py::handle value, std::string_view field) {
+  if (!py::isinstance<py::bool_>(value))
+    fail(field, "expected True or False, got " + describe(value));
+  return value.cast<bool>();
+}
+
+long long to_integer(py::handle value, std::string_view field, long long low, long long high) {
+  if (py::isinstance<py::bool_>(value) || !py::hasattr(value, "__index__"))
+    fail(field, "expected an integer, got " + describe(value));
+  long long x = 0;
+  try {
+    x = py::cast<long long>(py::reinterpret_borrow<py::object>(value));
+  } catch (const py::cast_error&) {
+    fail(field, "expected an integer in [" + std::to_string(low) + ", " + std::to_string(high) +
+                    "], got " + describe(value));
+  }
+  if (x < low || x > high)
+    fail(field, "expected an integer in [" + std::to_string(low) + ", " + std::to_string(high) +
+                    "], got " + std::to_string(x));
+  return x;
+}
+
+std::string to_text(py::handle value, std::string_view field) {
+  if (!py::isinstance<py::str>(value)) fail(field, "expected a string, got " + describe(value));
+  return value.cast<std::string>();
+}
+
+std::vector<Waypoint> to_waypoints(py::handle value, std::string_view field, WaypointId first_id) {
+  if (!py::isinstance<py::sequence>(value) || py::isinstance<py::str>(value))
+    fail(field, "expected a list of dyntraj.Waypoint, got " + describe(value));
+  const auto list = py::reinterpret_borrow<py::sequence>(value);
+  std::vector<Waypoint> waypoints;
+  waypoints.reserve(list.size());
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    const py::object item = list[i];
+    if (!py::isinstance<PyWaypoint>(item))
+      throw InvalidInput(std::string(field) + "[" + std::to_string(i) +
+                         "]: expected a dyntraj.Waypoint, got " + describe(item));
+    const auto& w = item.cast<const PyWaypoint&>();
+    waypoints.push_back(w.waypoint);
+    waypoints.back().id = w.id.value_or(first_id + static_cast<WaypointId>(i));
+  }
+  return waypoints;
+}
+
+Minimize to_minimize(py::handle value, std::string_view field) {
+  const std::string name = to_text(value, field);
+  const std::optional<Minimize> m = minimize_from_string(name);
+  if (!m) fail(field, "must be \"acceleration\", \"jerk\" or \"snap\", got \"" + name + "\"");
+  return *m;
+}
+
+py::array_t<double> to_numpy(const Eigen::Vector3d& v) {
+  py::array_t<double> a(3);
+  double* d = a.mutable_data();
+  d[0] = v[0];
+  d[1] = v[1];
+  d[2] = v[2];
+  return a;
+}
+
+py::object to_numpy_or_none(const std::optional<Eigen::Vector3d>& v) {
+  return v ? py::object(to_numpy(*v)) : py::none();
+}
+
+}  // namespace dyntraj::python

@@ -1,0 +1,101 @@
+#pragma once
+/// Python ↔ C++ conversions of the bindings: every malformed Python value becomes an InvalidInput
+/// (raised as dyntraj.InvalidInput, a ValueError) naming the field, never a crash.
+
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "dyntraj/error.hpp"
+#include "dyntraj/minimum_derivative.hpp"
+#include "dyntraj/state.hpp"
+#include "dyntraj/waypoint.hpp"
+
+namespace dyntraj::python {
+
+namespace py = pybind11;
+
+/// A float64, C-contiguous numpy array.
+using DoubleArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
+
+/// A Waypoint as Python sees it: the id is optional (None: its index in the list it is passed in).
+struct PyWaypoint {
+  Waypoint waypoint;
+  std::optional<WaypointId> id;
+};
+
+/// Short description of a Python value for messages: its repr, cut to 60 characters.
+std::string describe(py::handle value);
+
+/// `value` as a float64 array, or InvalidInput "`field`: expected numbers, got …".
+DoubleArray to_double_array(py::handle value, std::string_view field);
+
+/// Three numbers (list, tuple or array of shape (3,)); non-finite values pass (the C++ checks name
+/// them).
+Eigen::Vector3d to_vec3(py::handle value, std::string_view field);
+/// None → empty, else to_vec3.
+std::optional<Eigen::Vector3d> to_optional_vec3(py::handle value, std::string_view field);
+
+/// A 1-D array of finite times [s] (shape (N,), N ≥ 0).
+DoubleArray to_times(py::handle value, std::string_view field);
+/// A 1-D sequence of numbers as a vector (non-finite values pass: the C++ checks name them).
+std::vector<double> to_doubles(py::handle value, std::string_view field);
+
+/// A number (int or float, numpy scalars included); InvalidInput naming `field` otherwise.
+double to_double(py::handle value, std::string_view field);
+/// A boolean.
+bool to_bool(py::handle value, std::string_view field);
+/// A whole number in [low, high].
+long long to_integer(py::handle value, std::string_view field, long long low, long long high);
+/// A str.
+std::string to_text(py::handle value, std::string_view field);
+
+/// A sequence of dyntraj.Waypoint; a waypoint without id gets `first_id + its index`.
+std::vector<Waypoint> to_waypoints(py::handle value, std::string_view field,
+                                   WaypointId first_id = 0);
+
+/// "acceleration" | "jerk" | "snap".
+Minimize to_minimize(py::handle value, std::string_view field = "minimize");
+
+py::array_t<double> to_numpy(const Eigen::Vector3d& v);
+py::object to_numpy_or_none(const std::optional<Eigen::Vector3d>& v);
+
+/// Evaluates `evaluate(t)` at every time in `times` (GIL released for the loop) into a dict of
+/// (N, 3) arrays position … snap, plus "t" (the times as float64, shape (N,)).
+template <class Evaluate>
+py::dict sample_states(py::handle times, const Evaluate& evaluate) {
+  const DoubleArray t = to_times(times, "times");
+  const py::ssize_t n = t.shape(0);
+  static constexpr const char* kNames[5] = {"position", "velocity", "acceleration", "jerk", "snap"};
+  py::array_t<double> arrays[5];
+  double* out[5];
+  for (int k = 0; k < 5; ++k) {
+    arrays[k] = py::array_t<double>({n, py::ssize_t{3}});
+    out[k] = arrays[k].mutable_data();
+  }
+  const double* in = t.data();
+  {
+    py::gil_scoped_release release;
+    for (py::ssize_t i = 0; i < n; ++i) {
+      const State s = evaluate(in[i]);
+      for (int k = 0; k < 5; ++k) {
+        const Eigen::Vector3d& d = s.derivative(k);
+        out[k][3 * i] = d[0];
+        out[k][3 * i + 1] = d[1];
+        out[k][3 * i + 2] = d[2];
+      }
+    }
+  }
+  py::dict result;
+  result["t"] = t;
+  for (int k = 0; k < 5; ++k) result[kNames[k]] = arrays[k];
+  return result;
+}
+
+}  // namespace dyntraj::python

@@ -1,0 +1,323 @@
+/// Waypoint, State, Trajectory, solve and allocate_times.
+
+#include <pybind11/stl.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <limits>
+#include <memory>
+#include <utility>
+
+#include "bindings.hpp"
+#include "convert.hpp"
+#include "dyntraj/feasibility.hpp"
+#include "dyntraj/minimum_derivative.hpp"
+#include "dyntraj/piecewise_polynomial.hpp"
+#include "dyntraj/time_allocation.hpp"
+
+namespace dyntraj::python {
+
+namespace {
+
+using Trajectory = std::shared_ptr<PiecewisePolynomial>;  ///< immutable once built
+
+/// An allocation result with its trajectory shared (one Python object however often it is read).
+struct Allocation {
+  TimeAllocationResult result;
+  Trajectory trajectory;  ///< null when infeasible
+};
+
+State make_state(py::handle position, py::handle velocity, py::handle acceleration, py::handle jerk,
+                 py::handle snap) {
+  State s;
+  const py::handle given[5] = {position, velocity, acceleration, jerk, snap};
+  static constexpr const char* kNames[5] = {"position", "velocity", "acceleration", "jerk", "snap"};
+  for (int k = 0; k < 5; ++k)
+    if (!given[k].is_none()) s.derivative(k) = to_vec3(given[k], kNames[k]);
+  return s;
+}
+
+std::string vec3_text(const Eigen::Vector3d& v) {
+  char text[96];
+  std::snprintf(text, sizeof text, "[%g, %g, %g]", v[0], v[1], v[2]);
+  return text;
+}
+
+/// (segments, 3, coefficient_count) copy of the coefficients.
+py::array_t<double> coefficient_array(const PiecewisePolynomial& p) {
+  const py::ssize_t segments = p.segment_count(), count = p.coefficient_count();
+  py::array_t<double> a({segments, py::ssize_t{3}, count});
+  std::copy(p.coefficients().begin(), p.coefficients().end(), a.mutable_data());
+  return a;
+}
+
+Trajectory trajectory_from_arrays(py::handle segment_times, py::handle coefficients) {
+  std::vector<double> T = to_doubles(segment_times, "segment_times");
+  const DoubleArray c = to_double_array(coefficients, "coefficients");
+  if (c.ndim() != 3 || c.shape(0) != static_cast<py::ssize_t>(T.size()) || c.shape(1) != 3)
+    throw InvalidInput("coefficients: expected shape (" + std::to_string(T.size()) +
+                       ", 3, coefficient_count)");
+  return std::make_shared<PiecewisePolynomial>(T, static_cast<int>(c.shape(2)),
+                                               std::vector<double>(c.data(), c.data() + c.size()));
+}
+
+py::array_t<double> to_numpy(const std::vector<double>& v) {
+  py::array_t<double> a(static_cast<py::ssize_t>(v.size()));
+  std::copy(v.begin(), v.end(), a.mutable_data());
+  return a;
+}
+
+Trajectory solve(py::handle waypoints, py::handle segment_times, py::handle minimize) {
+  const std::vector<Waypoint> w = to_waypoints(waypoints, "waypoints");
+  const std::vector<double> T = to_doubles(segment_times, "segment_times");
+  const Minimize m = to_minimize(minimize);
+  py::gil_scoped_release release;
+  return std::make_shared<PiecewisePolynomial>(solve_minimum_derivative(w, T, m).trajectory);
+}
+
+Allocation allocate(py::handle waypoints, py::handle velocity, py::handle acceleration,
+                    py::handle jerk, py::handle minimize, py::handle time_weight,
+                    py::handle rest_to_rest, py::handle fixed_segment_times,
+                    py::handle initial_segment_times, py::handle max_evaluations,
+                    py::handle max_wall_time) {
+  const std::vector<Waypoint> w = to_waypoints(waypoints, "waypoints");
+  TimeAllocationOptions o;
+  o.limits.velocity = to_double(velocity, "velocity");
+  o.limits.acceleration = to_double(acceleration, "acceleration");
+  if (!jerk.is_none()) o.limits.jerk = to_double(jerk, "jerk");
+  o.minimize = to_minimize(minimize);
+  o.time_weight = to_double(time_weight, "time_weight");
+  o.rest_to_rest = to_bool(rest_to_rest, "rest_to_rest");
+  if (!fixed_segment_times.is_none())
+    o.fixed_segment_times = to_doubles(fixed_segment_times, "fixed_segment_times");
+  if (!initial_segment_times.is_none())
+    o.initial_segment_times = to_doubles(initial_segment_times, "initial_segment_times");
+  o.max_evaluations =
+      static_cast<int>(to_integer(max_evaluations, "max_evaluations", 0, 1'000'000'000));
+  o.max_wall_time = to_double(max_wall_time, "max_wall_time");
+  Allocation a;
+  {
+    py::gil_scoped_release release;
+    a.result = allocate_times(w, o);
+  }
+  if (a.result.ok())
+    a.trajectory = std::make_shared<PiecewisePolynomial>(std::move(a.result.trajectory));
+  a.result.trajectory = PiecewisePolynomial();
+  return a;
+}
+
+/// Best-of-`repeats` wall time [s] of the plain C++ loop `out[i] = trajectory.evaluate(t[i])`:
+/// the reference side of the sample benchmark (benchmarks/python/bench_sample.py).
+double sample_loop_seconds(const PiecewisePolynomial& trajectory, py::handle times, int repeats) {
+  const DoubleArray t = to_times(times, "times");
+  const py::ssize_t n = t.shape(0);
+  std::vector<State> out(static_cast<std::size_t>(n));
+  double best = 1e300;
+  py::gil_scoped_release release;
+  for (int r = 0; r < repeats; ++r) {
+    const auto start = std::chrono::steady_clock::now();
+    for (py::ssize_t i = 0; i < n; ++i)
+      out[static_cast<std::size_t>(i)] = trajectory.evaluate(t.data()[i]);
+    const auto stop = std::chrono::steady_clock::now();
+    best = std::min(best, std::chrono::duration<double>(stop - start).count());
+    // Keeps the stores observable so the loop is not optimised away.
+    volatile double sink = out[static_cast<std::size_t>(n / 2)].position[0];
+    (void)sink;
+  }
+  return best;
+}
+
+}  // namespace
+
+void bind_trajectory(py::module_& m) {
+  py::class_<PyWaypoint>(m, "Waypoint",
+                         "A point the trajectory passes: position fixed, each derivative given is "
+                         "fixed too, each one left None is free.")
+      .def(py::init([](py::handle position, py::handle velocity, py::handle acceleration,
+                       py::handle jerk, py::handle id) {
+             PyWaypoint w;
+             w.waypoint.position = to_vec3(position, "position");
+             w.waypoint.velocity = to_optional_vec3(velocity, "velocity");
+             w.waypoint.acceleration = to_optional_vec3(acceleration, "acceleration");
+             w.waypoint.jerk = to_optional_vec3(jerk, "jerk");
+             if (!id.is_none()) {
+               w.id = to_integer(id, "id", std::numeric_limits<WaypointId>::min(),
+                                 std::numeric_limits<WaypointId>::max());
+               w.waypoint.id = *w.id;
+             }
+             return w;
+           }),
+           py::arg("position"), py::arg("velocity") = py::none(),
+           py::arg("acceleration") = py::none(), py::arg("jerk") = py::none(),
+           py::arg("id") = py::none())
+      .def_property(
+          "position", [](const PyWaypoint& w) { return to_numpy(w.waypoint.position); },
+          [](PyWaypoint& w, py::handle v) { w.waypoint.position = to_vec3(v, "position"); },
+          "[m], shape (3,)")
+      .def_property(
+          "velocity", [](const PyWaypoint& w) { return to_numpy_or_none(w.waypoint.velocity); },
+          [](PyWaypoint& w, py::handle v) {
+            w.waypoint.velocity = to_optional_vec3(v, "velocity");
+          },
+          "[m/s], shape (3,), or None (free)")
+      .def_property(
+          "acceleration",
+          [](const PyWaypoint& w) { return to_numpy_or_none(w.waypoint.acceleration); },
+          [](PyWaypoint& w, py::handle v) {
+            w.waypoint.acceleration = to_optional_vec3(v, "acceleration");
+          },
+          "[m/s²], shape (3,), or None (free)")
+      .def_property(
+          "jerk", [](const PyWaypoint& w) { return to_numpy_or_none(w.waypoint.jerk); },
+          [](PyWaypoint& w, py::handle v) { w.waypoint.jerk = to_optional_vec3(v, "jerk"); },
+          "[m/s³], shape (3,), or None (free)")
+      .def_property_readonly(
+          "id", [](const PyWaypoint& w) { return w.id; },
+          "The caller's name for it, or None: its index in the list it is passed in")
+      .def("__repr__", [](const PyWaypoint& w) {
+        std::string text = "Waypoint(position=" + vec3_text(w.waypoint.position);
+        if (w.waypoint.velocity) text += ", velocity=" + vec3_text(*w.waypoint.velocity);
+        if (w.waypoint.acceleration)
+          text += ", acceleration=" + vec3_text(*w.waypoint.acceleration);
+        if (w.waypoint.jerk) text += ", jerk=" + vec3_text(*w.waypoint.jerk);
+        if (w.id) text += ", id=" + std::to_string(*w.id);
+        return text + ")";
+      });
+
+  py::class_<State>(m, "State", "Position and derivatives up to snap at one instant.")
+      .def(py::init(&make_state), py::arg("position") = py::none(),
+           py::arg("velocity") = py::none(), py::arg("acceleration") = py::none(),
+           py::arg("jerk") = py::none(), py::arg("snap") = py::none())
+      .def_property_readonly(
+          "position", [](const State& s) { return to_numpy(s.position); }, "[m], shape (3,)")
+      .def_property_readonly(
+          "velocity", [](const State& s) { return to_numpy(s.velocity); }, "[m/s], shape (3,)")
+      .def_property_readonly(
+          "acceleration", [](const State& s) { return to_numpy(s.acceleration); },
+          "[m/s²], shape (3,)")
+      .def_property_readonly(
+          "jerk", [](const State& s) { return to_numpy(s.jerk); }, "[m/s³], shape (3,)")
+      .def_property_readonly(
+          "snap", [](const State& s) { return to_numpy(s.snap); }, "[m/s⁴], shape (3,)")
+      .def("__repr__", [](const State& s) {
+        return "State(position=" + vec3_text(s.position) + ", velocity=" + vec3_text(s.velocity) +
+               ", acceleration=" + vec3_text(s.acceleration) + ")";
+      });
+
+  py::class_<PiecewisePolynomial, std::shared_ptr<PiecewisePolynomial>>(
+      m, "Trajectory",
+      "A piecewise polynomial from t = 0 [s]; clamped outside [0, duration] (start state before, "
+      "final position at rest after). Immutable: safe to share between threads.")
+      .def(py::init([](py::handle segment_times, py::handle coefficients) {
+             return trajectory_from_arrays(segment_times, coefficients);
+           }),
+           py::arg("segment_times"), py::arg("coefficients"),
+           "From segment durations [s] and coefficients of shape (segments, 3, count), ascending "
+           "powers of the local time.")
+      .def_property_readonly("duration", &PiecewisePolynomial::duration, "Σ T_i [s]")
+      .def_property_readonly("segment_count", &PiecewisePolynomial::segment_count)
+      .def_property_readonly("coefficient_count", &PiecewisePolynomial::coefficient_count)
+      .def_property_readonly(
+          "segment_times",
+          [](const PiecewisePolynomial& p) { return to_numpy(p.segment_durations()); },
+          "T_i [s], shape (segments,)")
+      .def_property_readonly("coefficients", &coefficient_array,
+                             "Shape (segments, 3, coefficient_count), ascending powers of τ = t − "
+                             "t_i [m/s^j]")
+      .def(
+          "evaluate",
+          [](const PiecewisePolynomial& p, py::handle t) { return p.evaluate(to_double(t, "t")); },
+          py::arg("t"), "State at time t [s] (clamped outside [0, duration]).")
+      .def(
+          "sample",
+          [](const PiecewisePolynomial& p, py::handle times) {
+            return sample_states(times, [&p](double t) noexcept { return p.evaluate(t); });
+          },
+          py::arg("times"),
+          "States at every time [s] of a 1-D array, in one C++ loop without the GIL: dict of "
+          "(N, 3) float64 arrays 'position' … 'snap', and 't' (N,).")
+      .def(
+          "max_norm",
+          [](const PiecewisePolynomial& p, py::handle order) {
+            const NormMaximum peak =
+                max_norm(p, static_cast<int>(to_integer(order, "order", 1, 4)));
+            return py::make_tuple(peak.value, peak.time);
+          },
+          py::arg("order"),
+          "Exact max of ‖p^(order)‖ (order 1..4) over the trajectory and the time it is reached: "
+          "(value [m/s^order], time [s]).")
+      .def(py::pickle(
+          [](const PiecewisePolynomial& p) {
+            return py::make_tuple(to_numpy(p.segment_durations()), coefficient_array(p));
+          },
+          [](const py::tuple& state) {
+            if (state.size() != 2) throw InvalidInput("Trajectory state: expected 2 items");
+            return trajectory_from_arrays(state[0], state[1]);
+          }))
+      .def("__repr__", [](const PiecewisePolynomial& p) {
+        return "Trajectory(segments=" + std::to_string(p.segment_count()) +
+               ", duration=" + std::to_string(p.duration()) + ")";
+      });
+
+  py::class_<Allocation>(m, "AllocationResult", "What allocate_times returns.")
+      .def_property_readonly(
+          "trajectory", [](const Allocation& a) { return a.trajectory; },
+          "The trajectory (within the limits on its free segments), or None when infeasible")
+      .def_property_readonly(
+          "segment_times", [](const Allocation& a) { return to_numpy(a.result.segment_times); },
+          "T_i [s]")
+      .def_property_readonly(
+          "status", [](const Allocation& a) { return std::string(to_string(a.result.status)); },
+          "'converged' | 'evaluation_limit' | 'time_limit' | 'optimizer_failed' | 'infeasible'")
+      .def_property_readonly(
+          "ok", [](const Allocation& a) { return a.result.ok(); }, "A trajectory was returned")
+      .def_property_readonly(
+          "message", [](const Allocation& a) { return a.result.message; }, "Why it stopped")
+      .def_property_readonly(
+          "duration", [](const Allocation& a) { return a.result.duration; }, "[s]")
+      .def_property_readonly(
+          "cost", [](const Allocation& a) { return a.result.cost; }, "J of the trajectory")
+      .def_property_readonly(
+          "max_speed", [](const Allocation& a) { return a.result.max_speed; }, "[m/s], exact")
+      .def_property_readonly(
+          "max_acceleration", [](const Allocation& a) { return a.result.max_acceleration; },
+          "[m/s²], exact")
+      .def_property_readonly(
+          "max_jerk", [](const Allocation& a) { return a.result.max_jerk; }, "[m/s³], exact")
+      .def_property_readonly(
+          "evaluations", [](const Allocation& a) { return a.result.evaluations; },
+          "Objective evaluations used")
+      .def_property_readonly(
+          "time_scale", [](const Allocation& a) { return a.result.time_scale; },
+          "Final stretch that enforced the limits")
+      .def_property_readonly(
+          "wall_time", [](const Allocation& a) { return a.result.wall_time; }, "[s] whole call")
+      .def("__repr__", [](const Allocation& a) {
+        return "AllocationResult(status='" + std::string(to_string(a.result.status)) +
+               "', duration=" + std::to_string(a.result.duration) + ")";
+      });
+
+  m.def(
+      "solve",
+      [](py::handle waypoints, py::handle segment_times, py::handle minimize) {
+        return solve(waypoints, segment_times, minimize);
+      },
+      py::arg("waypoints"), py::arg("segment_times"), py::arg("minimize") = "snap",
+      "Minimum-derivative trajectory through the waypoints for fixed segment times [s] "
+      "(one per segment); minimize: 'acceleration' | 'jerk' | 'snap'. Raises InvalidInput "
+      "(ValueError) naming the field.");
+  m.def("allocate_times", &allocate, py::arg("waypoints"), py::kw_only(), py::arg("velocity"),
+        py::arg("acceleration"), py::arg("jerk") = py::none(), py::arg("minimize") = "snap",
+        py::arg("time_weight") = 30.0, py::arg("rest_to_rest") = true,
+        py::arg("fixed_segment_times") = py::none(), py::arg("initial_segment_times") = py::none(),
+        py::arg("max_evaluations") = 40, py::arg("max_wall_time") = 0.0,
+        "Segment times under speed [m/s], acceleration [m/s²] (and jerk [m/s³]) limits, and the "
+        "trajectory through them. rest_to_rest fixes zero derivatives at both ends where the "
+        "waypoints leave them free. An infeasible problem returns status 'infeasible' and "
+        "trajectory None; malformed input raises InvalidInput (ValueError).");
+  m.def("_sample_loop_seconds", &sample_loop_seconds, py::arg("trajectory"), py::arg("times"),
+        py::arg("repeats") = 5);
+}
+
+}  // namespace dyntraj::python

@@ -1,0 +1,124 @@
+"""DynamicTrajectory through Python: the simulated clock, moves before and inside the security
+zone, sampling without advancing the clock, and the steady clock's worker from Python threads."""
+import threading
+
+import numpy as np
+import pytest
+
+import dyntraj
+
+W = dyntraj.Waypoint
+LIMITS = dict(velocity=5, acceleration=5)
+
+
+def course():
+    return [W(position=[4, 0, 1]), W(position=[8, 3, 1]), W(position=[12, 0, 2]), W(position=[16, 2, 2])]
+
+
+def flying(**options):
+    dt = dyntraj.DynamicTrajectory(start=dyntraj.State(position=[0, 0, 1]), limits=LIMITS,
+                                   clock="simulated", computation_time=0.05, **options)
+    first = dt.set_waypoints(course())
+    assert first.outcome == "regenerate" and dt.has_trajectory
+    return dt
+
+
+def reach_time(dt, wid):
+    return dict(dt.waypoint_times())[wid]
+
+
+def test_first_trajectory_starts_at_rest_and_meets_the_waypoints():
+    dt = flying()
+    s = dt.preview(0.0)
+    np.testing.assert_allclose(s.position, [0, 0, 1], atol=1e-12)
+    np.testing.assert_allclose(s.velocity, 0, atol=1e-12)
+    for (wid, t), w in zip(dt.waypoint_times(), course()):
+        np.testing.assert_allclose(dt.preview(t).position, w.position, atol=1e-9)
+    assert [w.id for w in dt.waypoints()] == [0, 1, 2, 3]
+
+
+def test_sample_is_preview_and_does_not_advance_the_clock():
+    dt = flying()
+    times = np.linspace(0, 10, 41)
+    S = dt.sample(times)
+    assert dt.now == 0.0
+    for k, t in enumerate(times):
+        np.testing.assert_array_equal(S["acceleration"][k], dt.preview(t).acceleration)
+    dt.evaluate(1.25)
+    assert dt.now == 1.25
+    dt.set_time(1.5)
+    assert dt.now == 1.5
+
+
+def test_a_far_move_regenerates_and_the_new_reference_passes_the_target():
+    dt = flying()
+    dt.set_time(0.5)
+    target = np.array([12, 1.5, 2])
+    swaps = dt.stats()["swaps"]
+    r = dt.modify_waypoint(2, target)
+    assert r.outcome == "regenerate" and r.accepted and r.request > 0
+    dt.set_time(0.5 + 0.2)  # past the charged computation: the new plan is live
+    t_w = reach_time(dt, 2)
+    np.testing.assert_allclose(dt.preview(t_w).position, target, atol=1e-6)
+    assert dt.stats()["swaps"] > swaps
+
+
+def test_a_late_move_becomes_a_modifier_that_still_hits_the_target():
+    dt = flying(modifier="bump")
+    t_w = reach_time(dt, 0)
+    dt.set_time(t_w - 0.8 * dt.security_time())
+    target = np.array([4, 0.3, 1])
+    r = dt.modify_waypoint(0, target)
+    assert r.outcome == "modifier" and r.limit_action in {"within_limits", "widened", "reshaped", "scaled"}
+    miss = np.linalg.norm(dt.preview(reach_time(dt, 0)).position - target)
+    assert miss <= r.residual_miss + 1e-6
+    assert dt.stats()["modifiers_added"] == 1
+
+
+def test_append_and_remove():
+    dt = flying()
+    r = dt.append_waypoints([W(position=[20, 0, 2])])
+    assert r.outcome == "regenerate"
+    assert [w.id for w in dt.waypoints()][-1] == 4  # the next unused id
+    assert dt.remove_waypoint(1).outcome == "regenerate"
+    dt.set_time(0.5)
+    assert 1 not in [w.id for w in dt.waypoints()]
+
+
+def test_the_clock_passes_waypoints():
+    dt = flying()
+    t0 = reach_time(dt, 0)
+    dt.set_time(t0 + 0.1)
+    assert [wid for wid, _ in dt.passed_waypoints()] == [0]
+    assert dt.waypoint_times()[0][0] == 1
+
+
+def test_steady_clock_evaluated_from_python_threads_while_waypoints_move():
+    dt = dyntraj.DynamicTrajectory(start=dyntraj.State(position=[0, 0, 1]), limits=LIMITS, clock="steady")
+    dt.set_waypoints(course())
+    stop = threading.Event()
+    bad = []
+    counts = [0, 0, 0]
+
+    def control_loop(k):
+        t = 0.0
+        while not stop.is_set():
+            s = dt.evaluate(t)
+            if not (np.all(np.isfinite(s.position)) and np.all(np.isfinite(s.acceleration))):
+                bad.append(t)
+            counts[k] += 1
+            t = min(t + 1e-4, 2.0)
+
+    threads = [threading.Thread(target=control_loop, args=(k,)) for k in range(3)]
+    for th in threads:
+        th.start()
+    try:
+        for step in range(20):
+            dt.modify_waypoint(3, [16, 2 + 0.05 * step, 2])
+            dt.wait_idle()
+    finally:
+        stop.set()
+        for th in threads:
+            th.join(timeout=10)
+    assert not bad and min(counts) > 0
+    assert dt.stats()["regenerations"] >= 2

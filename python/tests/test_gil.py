@@ -1,0 +1,63 @@
+"""The GIL is released around the long C++ calls: another Python thread keeps running while one
+thread is inside sample, allocate_times, a regeneration or a race."""
+import threading
+import time
+
+import numpy as np
+
+import dyntraj
+
+MARGIN = 0.02  # [s] around the call: the switch interval and thread start-up
+
+
+def progress_during(call, min_duration=0.15):
+    """Runs `call` on a thread (growing its size until it lasts min_duration) and counts the main
+    thread's loop iterations that fall strictly inside the call. Holding the GIL, the count is 0."""
+    for size in [1, 4, 16, 64, 256]:
+        window = {}
+
+        def worker():
+            window["enter"] = time.perf_counter()
+            call(size)
+            window["exit"] = time.perf_counter()
+
+        stamps = []
+        th = threading.Thread(target=worker)
+        th.start()
+        while th.is_alive():
+            stamps.append(time.perf_counter())
+        th.join()
+        if window["exit"] - window["enter"] >= min_duration:
+            lo, hi = window["enter"] + MARGIN, window["exit"] - MARGIN
+            return sum(lo < s < hi for s in stamps)
+    raise AssertionError("the call never lasted long enough to measure")
+
+
+def test_two_threads_progress_during_sample():
+    traj = dyntraj.solve([dyntraj.Waypoint(position=[0, 0, 0]), dyntraj.Waypoint(position=[1, 2, 3]),
+                          dyntraj.Waypoint(position=[4, 0, 1])], [1.0, 2.0])
+    times = np.linspace(0, traj.duration, 200_000)
+    assert progress_during(lambda k: [traj.sample(times) for _ in range(k)]) > 100
+
+
+def test_two_threads_progress_during_allocation():
+    rng = np.random.default_rng(1)
+    wps = [dyntraj.Waypoint(position=p) for p in np.cumsum(rng.uniform(-3, 3, (400, 3)), axis=0)]
+    assert progress_during(lambda k: dyntraj.allocate_times(
+        wps, velocity=5, acceleration=5, max_evaluations=10 * k)) > 100
+
+
+def test_two_threads_progress_during_a_regeneration():
+    rng = np.random.default_rng(2)
+    points = np.cumsum(rng.uniform(-3, 3, (256 * 50, 3)), axis=0)
+
+    def regenerate(k):
+        dt = dyntraj.DynamicTrajectory(limits=dict(velocity=5, acceleration=5), computation_time=0.01)
+        dt.set_waypoints([dyntraj.Waypoint(position=p) for p in points[:50 * k]])
+
+    assert progress_during(regenerate) > 100
+
+
+def test_two_threads_progress_during_a_race():
+    assert progress_during(lambda k: dyntraj.sweep(speeds=[10.0], delays=[0.5], strategies=["full"],
+                                                   seeds=k, laps=1, threads=1)) > 100
