@@ -1,8 +1,11 @@
 #!/usr/bin/env python3
-"""Cost per sample of Trajectory.sample (numpy in, dict of (N, 3) arrays out) against the plain
-C++ loop `out[i] = trajectory.evaluate(t[i])` on the same trajectory and times, in one run.
-Target (docs/python.md): Python within 2x of C++. Prints a Markdown table; exits 1 when a ratio is
-above --max-ratio (default 2). usage: bench_sample.py [--repeats R] [--max-ratio X]"""
+"""Cost per sample of Trajectory.sample (numpy in, dict of new (N, 3) arrays out) against the plain
+C++ loop `out[i] = trajectory.evaluate(t[i])` on the same trajectory and times, in one run: into a
+new std::vector<State> per call (the same work: sample returns new arrays) and into one reused
+vector, against which sample(times, out=earlier) (filling the arrays of an earlier call) is timed.
+Target (docs/python.md): within 2x of the C++ loop doing the same work. Prints a Markdown table;
+exits 1 when a ratio is above --max-ratio (default 2).
+usage: bench_sample.py [--repeats R] [--max-ratio X]"""
 import argparse
 import sys
 import time
@@ -32,17 +35,22 @@ def main():
                                   acceleration=15).trajectory
     print(f"trajectory: {traj.segment_count} segments, {traj.duration:.2f} s, "
           f"dyntraj {dyntraj.__version__}")
-    print("| samples | C++ loop [ns/sample] | Trajectory.sample [ns/sample] | ratio |")
-    print("|---:|---:|---:|---:|")
+    print("| samples | C++, new output | sample(times) | ratio | C++, reused output "
+          "| sample(times, out=) | ratio |")
+    print("|---:|---:|---:|---:|---:|---:|---:|")
     worst = 0.0
     for n in [100, 10_000, 100_000, 1_000_000]:
         times = np.linspace(0.0, traj.duration, n)
         traj.sample(times)  # warm-up: page in the output arrays once
         cpp = dyntraj._dyntraj._sample_loop_seconds(traj, times, args.repeats) / n * 1e9
+        reused = dyntraj._dyntraj._sample_loop_seconds(traj, times, args.repeats, False) / n * 1e9
         py = best_of(args.repeats, lambda: traj.sample(times)) / n * 1e9
-        worst = max(worst, py / cpp)
-        print(f"| {n} | {cpp:.1f} | {py:.1f} | {py / cpp:.2f} |")
-    print(f"worst ratio {worst:.2f} (target <= {args.max_ratio})")
+        out = traj.sample(times)
+        into = best_of(args.repeats, lambda: traj.sample(times, out=out)) / n * 1e9
+        worst = max(worst, py / cpp, into / reused)
+        print(f"| {n} | {cpp:.1f} | {py:.1f} | {py / cpp:.2f} | {reused:.1f} | {into:.1f} "
+              f"| {into / reused:.2f} |")
+    print(f"ns per sample; worst ratio {worst:.2f} (target <= {args.max_ratio})")
     return 0 if worst <= args.max_ratio else 1
 
 

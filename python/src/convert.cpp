@@ -130,6 +130,28 @@ Minimize to_minimize(py::handle value, std::string_view field) {
   return *m;
 }
 
+void sample_outputs(py::handle out, py::ssize_t n, py::array_t<double> (&arrays)[5]) {
+  if (out.is_none()) {
+    for (auto& a : arrays) a = py::array_t<double>({n, py::ssize_t{3}});
+    return;
+  }
+  if (!py::isinstance<py::dict>(out))
+    fail("out", "expected the dict of an earlier sample() call, got " + describe(out));
+  const auto dict = py::reinterpret_borrow<py::dict>(out);
+  for (int k = 0; k < 5; ++k) {
+    const std::string field = std::string("out[\"") + kSampleNames[k] + "\"]";
+    if (!dict.contains(kSampleNames[k])) fail(field, "missing");
+    const py::object a = dict[kSampleNames[k]];
+    constexpr int kFlags = py::array::c_style | py::array::forcecast;
+    if (!py::isinstance<py::array_t<double, kFlags>>(a))
+      fail(field, "expected a C-contiguous float64 array, got " + describe(a));
+    arrays[k] = a.cast<py::array_t<double>>();
+    if (arrays[k].ndim() != 2 || arrays[k].shape(0) != n || arrays[k].shape(1) != 3)
+      fail(field, "expected shape (" + std::to_string(n) + ", 3), got " + shape_of(arrays[k]));
+    if (!arrays[k].writeable()) fail(field, "is read-only");
+  }
+}
+
 py::array_t<double> to_numpy(const Eigen::Vector3d& v) {
   py::array_t<double> a(3);
   double* d = a.mutable_data();

@@ -66,19 +66,25 @@ Minimize to_minimize(py::handle value, std::string_view field = "minimize");
 py::array_t<double> to_numpy(const Eigen::Vector3d& v);
 py::object to_numpy_or_none(const std::optional<Eigen::Vector3d>& v);
 
+/// The names of sample()'s (N, 3) arrays, derivative order 0..4.
+inline constexpr const char* kSampleNames[5] = {"position", "velocity", "acceleration", "jerk",
+                                                "snap"};
+
+/// The five output arrays of sample(): new ones, or those of `out` (a dict from an earlier sample
+/// call: each a writable, C-contiguous float64 array of shape (n, 3), else InvalidInput).
+void sample_outputs(py::handle out, py::ssize_t n, py::array_t<double> (&arrays)[5]);
+
 /// Evaluates `evaluate(t)` at every time in `times` (GIL released for the loop) into a dict of
-/// (N, 3) arrays position … snap, plus "t" (the times as float64, shape (N,)).
+/// (N, 3) arrays position … snap, plus "t" (the times as float64, shape (N,)); into the arrays
+/// of `out` when it is not None.
 template <class Evaluate>
-py::dict sample_states(py::handle times, const Evaluate& evaluate) {
+py::dict sample_states(py::handle times, py::handle out, const Evaluate& evaluate) {
   const DoubleArray t = to_times(times, "times");
   const py::ssize_t n = t.shape(0);
-  static constexpr const char* kNames[5] = {"position", "velocity", "acceleration", "jerk", "snap"};
   py::array_t<double> arrays[5];
-  double* out[5];
-  for (int k = 0; k < 5; ++k) {
-    arrays[k] = py::array_t<double>({n, py::ssize_t{3}});
-    out[k] = arrays[k].mutable_data();
-  }
+  sample_outputs(out, n, arrays);
+  double* o[5];
+  for (int k = 0; k < 5; ++k) o[k] = arrays[k].mutable_data();
   const double* in = t.data();
   {
     py::gil_scoped_release release;
@@ -86,15 +92,15 @@ py::dict sample_states(py::handle times, const Evaluate& evaluate) {
       const State s = evaluate(in[i]);
       for (int k = 0; k < 5; ++k) {
         const Eigen::Vector3d& d = s.derivative(k);
-        out[k][3 * i] = d[0];
-        out[k][3 * i + 1] = d[1];
-        out[k][3 * i + 2] = d[2];
+        o[k][3 * i] = d[0];
+        o[k][3 * i + 1] = d[1];
+        o[k][3 * i + 2] = d[2];
       }
     }
   }
   py::dict result;
   result["t"] = t;
-  for (int k = 0; k < 5; ++k) result[kNames[k]] = arrays[k];
+  for (int k = 0; k < 5; ++k) result[kSampleNames[k]] = arrays[k];
   return result;
 }
 

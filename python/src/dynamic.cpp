@@ -263,12 +263,13 @@ void bind_dynamic(py::module_& m) {
           py::arg("t"), "F(t) without advancing the clock.")
       .def(
           "sample",
-          [](const DynamicTrajectory& d, py::handle times) {
-            return sample_states(times, [&d](double t) noexcept { return d.preview(t); });
+          [](const DynamicTrajectory& d, py::handle times, py::handle out) {
+            return sample_states(times, out, [&d](double t) noexcept { return d.preview(t); });
           },
-          py::arg("times"),
+          py::arg("times"), py::kw_only(), py::arg("out") = py::none(),
           "preview() at every time [s] of a 1-D array in one C++ loop without the GIL (does not "
-          "advance the clock): dict of (N, 3) arrays 'position' … 'snap', and 't'.")
+          "advance the clock): dict of (N, 3) arrays 'position' … 'snap', and 't'; out: as "
+          "Trajectory.sample.")
       .def("wait_idle", &DynamicTrajectory::wait_idle, py::call_guard<py::gil_scoped_release>(),
            "Steady clock: blocks until no regeneration runs or is wanted.")
       .def_property_readonly("now", &DynamicTrajectory::now, "The trajectory's time [s]")

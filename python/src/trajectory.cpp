@@ -108,21 +108,26 @@ Allocation allocate(py::handle waypoints, py::handle velocity, py::handle accele
 }
 
 /// Best-of-`repeats` wall time [s] of the plain C++ loop `out[i] = trajectory.evaluate(t[i])`:
-/// the reference side of the sample benchmark (benchmarks/python/bench_sample.py).
-double sample_loop_seconds(const PiecewisePolynomial& trajectory, py::handle times, int repeats) {
+/// the reference side of the sample benchmark (benchmarks/python/bench_sample.py). `fresh_output`:
+/// `out` is a new std::vector<State> each repeat (the same work as sample(), which returns new
+/// arrays), else one vector reused across repeats (its pages already mapped).
+double sample_loop_seconds(const PiecewisePolynomial& trajectory, py::handle times, int repeats,
+                           bool fresh_output) {
   const DoubleArray t = to_times(times, "times");
-  const py::ssize_t n = t.shape(0);
-  std::vector<State> out(static_cast<std::size_t>(n));
+  const auto n = static_cast<std::size_t>(t.shape(0));
+  const double* in = t.data();
   double best = 1e300;
   py::gil_scoped_release release;
+  std::vector<State> reused(fresh_output ? 0 : n);
   for (int r = 0; r < repeats; ++r) {
     const auto start = std::chrono::steady_clock::now();
-    for (py::ssize_t i = 0; i < n; ++i)
-      out[static_cast<std::size_t>(i)] = trajectory.evaluate(t.data()[i]);
+    std::vector<State> fresh(fresh_output ? n : 0);
+    std::vector<State>& out = fresh_output ? fresh : reused;
+    for (std::size_t i = 0; i < n; ++i) out[i] = trajectory.evaluate(in[i]);
     const auto stop = std::chrono::steady_clock::now();
     best = std::min(best, std::chrono::duration<double>(stop - start).count());
     // Keeps the stores observable so the loop is not optimised away.
-    volatile double sink = out[static_cast<std::size_t>(n / 2)].position[0];
+    volatile double sink = n > 0 ? out[n / 2].position[0] : 0.0;
     (void)sink;
   }
   return best;
@@ -231,12 +236,13 @@ void bind_trajectory(py::module_& m) {
           py::arg("t"), "State at time t [s] (clamped outside [0, duration]).")
       .def(
           "sample",
-          [](const PiecewisePolynomial& p, py::handle times) {
-            return sample_states(times, [&p](double t) noexcept { return p.evaluate(t); });
+          [](const PiecewisePolynomial& p, py::handle times, py::handle out) {
+            return sample_states(times, out, [&p](double t) noexcept { return p.evaluate(t); });
           },
-          py::arg("times"),
+          py::arg("times"), py::kw_only(), py::arg("out") = py::none(),
           "States at every time [s] of a 1-D array, in one C++ loop without the GIL: dict of "
-          "(N, 3) float64 arrays 'position' … 'snap', and 't' (N,).")
+          "(N, 3) float64 arrays 'position' … 'snap', and 't' (N,). out: the dict of an earlier "
+          "call with as many times, whose arrays are filled instead of new ones.")
       .def(
           "max_norm",
           [](const PiecewisePolynomial& p, py::handle order) {
@@ -317,7 +323,7 @@ void bind_trajectory(py::module_& m) {
         "waypoints leave them free. An infeasible problem returns status 'infeasible' and "
         "trajectory None; malformed input raises InvalidInput (ValueError).");
   m.def("_sample_loop_seconds", &sample_loop_seconds, py::arg("trajectory"), py::arg("times"),
-        py::arg("repeats") = 5);
+        py::arg("repeats") = 5, py::arg("fresh_output") = true);
 }
 
 }  // namespace dyntraj::python

@@ -147,3 +147,15 @@ def test_race_errors():
     raises("speed_limit", dyntraj.sweep, speeds=[10.0, -1.0])
     with pytest.raises(NotImplementedError, match="scenario"):
         dyntraj.race(scenario="sim/scenarios/stadium.json")
+
+
+def test_sample_out_errors():
+    traj = dyntraj.solve(GOOD, [1.0, 1.0])
+    S = traj.sample(np.linspace(0, 2, 5))
+    raises("out", traj.sample, [0.0], out=S)  # 1 time, arrays of 5
+    raises("out", traj.sample, S["t"], out=[1, 2])
+    raises('out["snap"]: missing', traj.sample, S["t"], out={k: v for k, v in S.items() if k != "snap"})
+    raises('out["jerk"]', traj.sample, S["t"], out=dict(S, jerk=S["jerk"].astype(np.float32)))
+    raises('out["jerk"]', traj.sample, S["t"], out=dict(S, jerk=np.asfortranarray(S["jerk"][:, ::-1])))
+    S["velocity"].setflags(write=False)
+    raises('out["velocity"]: is read-only', traj.sample, S["t"], out=S)

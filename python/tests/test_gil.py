@@ -61,3 +61,8 @@ def test_two_threads_progress_during_a_regeneration():
 def test_two_threads_progress_during_a_race():
     assert progress_during(lambda k: dyntraj.sweep(speeds=[10.0], delays=[0.5], strategies=["full"],
                                                    seeds=k, laps=1, threads=1)) > 100
+
+
+def test_the_probe_sees_a_call_that_holds_the_gil():
+    # sum over a range runs in C without ever releasing the GIL: no main-thread progress inside.
+    assert progress_during(lambda k: sum(range(k * 2_000_000))) == 0

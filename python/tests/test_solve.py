@@ -175,3 +175,14 @@ def test_an_infeasible_allocation_returns_no_trajectory():
     wps = [dyntraj.Waypoint(position=[0, 0, 0], velocity=[9, 0, 0]), dyntraj.Waypoint(position=[5, 0, 0])]
     res = dyntraj.allocate_times(wps, velocity=5.0, acceleration=5.0)
     assert res.status == "infeasible" and not res.ok and res.trajectory is None and res.message
+
+
+def test_sample_into_the_arrays_of_an_earlier_call():
+    traj = dyntraj.solve(waypoints_of(PROBLEM), PROBLEM["segment_times"])
+    first = traj.sample(np.linspace(0, 1, 50))
+    times = np.linspace(1, traj.duration, 50)
+    again = traj.sample(times, out=first)
+    fresh = traj.sample(times)
+    for name in ["position", "velocity", "acceleration", "jerk", "snap"]:
+        assert again[name] is first[name]
+        np.testing.assert_array_equal(again[name], fresh[name])
