@@ -29,15 +29,18 @@ endforeach()
 # `dyntraj_python` builds the whole package: the module and its Python files.
 add_custom_target(dyntraj_python ALL DEPENDS _dyntraj ${copied})
 
-# cmake --install: into <prefix>/lib/python3.X/{dist,site}-packages, where that Python looks when
-# the prefix is its own or /usr/local on Debian; any other prefix needs PYTHONPATH (docs/python.md).
-if(Python3_SITEARCH MATCHES "dist-packages")
-  set(dyntraj_site dist-packages)
+# cmake --install: where that Python looks under the prefix. Debian: /usr/local/lib/python3.X/
+# dist-packages (the default prefix) or /usr/lib/python3/dist-packages; elsewhere
+# lib/python3.X/site-packages. Any other prefix needs PYTHONPATH (docs/python.md).
+set(dyntraj_python_version python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR})
+if(NOT Python3_SITEARCH MATCHES "dist-packages")
+  set(dyntraj_site lib/${dyntraj_python_version}/site-packages)
+elseif(CMAKE_INSTALL_PREFIX STREQUAL "/usr")
+  set(dyntraj_site lib/python3/dist-packages)
 else()
-  set(dyntraj_site site-packages)
+  set(dyntraj_site lib/${dyntraj_python_version}/dist-packages)
 endif()
-set(DYNTRAJ_PYTHON_INSTALL_DIR
-    "${CMAKE_INSTALL_LIBDIR}/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/${dyntraj_site}"
+set(DYNTRAJ_PYTHON_INSTALL_DIR ${dyntraj_site}
     CACHE STRING "Where `cmake --install` puts the dyntraj Python package (relative to the prefix)")
 if(DYNTRAJ_INSTALL)
   install(TARGETS _dyntraj LIBRARY DESTINATION ${DYNTRAJ_PYTHON_INSTALL_DIR}/dyntraj
