@@ -122,3 +122,48 @@ def test_steady_clock_evaluated_from_python_threads_while_waypoints_move():
             th.join(timeout=10)
     assert not bad and min(counts) > 0
     assert dt.stats()["regenerations"] >= 2
+
+
+def test_a_replay_equals_the_cli(cli):
+    """The `dyntraj replay` loop (docs/cli.md) written with the Python API gives the same samples
+    and outcomes: events due at or before each sample time first, then set_time and evaluate."""
+    import json
+    waypoints = [{"id": i, "position": w.position.tolist()} for i, w in enumerate(course())]
+    events = [{"t": 0.0, "set_waypoints": waypoints},
+              {"t": 0.55, "modify": {"id": 2, "position": [12, 1.0, 2]}},
+              {"t": 3.62, "modify": {"id": 1, "position": [8, 3.01, 1]}},  # inside T_security
+              {"t": 4.0, "append": [{"id": 9, "position": [20, 0, 2]}]},
+              {"t": 4.5, "remove": {"id": 3}}]
+    problem = {"parameters": {"limits": LIMITS, "policy": "full"}, "computation_time": 0.05,
+               "start": {"position": [0, 0, 1]}, "events": events, "sample": {"dt": 0.05, "until": 8.0}}
+    code, out, err = cli(["replay", "-"], json.dumps(problem))
+    assert code == 0, err
+    expected = json.loads(out)
+
+    dt = dyntraj.DynamicTrajectory(start=dyntraj.State(position=[0, 0, 1]), limits=LIMITS,
+                                   computation_time=0.05, policy="full")
+    outcomes, pending = [], list(events)
+
+    def run(e):
+        dt.set_time(e["t"])
+        if "set_waypoints" in e:
+            r = dt.set_waypoints([W(**w) for w in e["set_waypoints"]])
+        elif "append" in e:
+            r = dt.append_waypoints([W(**w) for w in e["append"]])
+        elif "modify" in e:
+            r = dt.modify_waypoint(e["modify"]["id"], e["modify"]["position"])
+        else:
+            r = dt.remove_waypoint(e["remove"]["id"])
+        outcomes.append(r.outcome)
+
+    for k, sample in enumerate(expected["samples"]):
+        t = k * 0.05
+        while pending and pending[0]["t"] <= t:
+            run(pending.pop(0))
+        dt.set_time(t)
+        s = dt.evaluate(t)
+        assert sample["t"] == t
+        for name in ["position", "velocity", "acceleration", "jerk"]:
+            np.testing.assert_allclose(getattr(s, name), sample[name], rtol=0, atol=1e-12)
+    assert outcomes == [e["outcome"] for e in expected["events"]], outcomes
+    assert outcomes[1] == "regenerate" and "modifier" in outcomes[2:], outcomes  # both paths
