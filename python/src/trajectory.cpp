@@ -180,6 +180,22 @@ void bind_trajectory(py::module_& m) {
       .def_property_readonly(
           "id", [](const PyWaypoint& w) { return w.id; },
           "The caller's name for it, or None: its index in the list it is passed in")
+      .def(py::pickle(
+          [](const PyWaypoint& w) {
+            return py::make_tuple(
+                to_numpy(w.waypoint.position), to_numpy_or_none(w.waypoint.velocity),
+                to_numpy_or_none(w.waypoint.acceleration), to_numpy_or_none(w.waypoint.jerk), w.id);
+          },
+          [](const py::tuple& t) {
+            if (t.size() != 5) throw InvalidInput("Waypoint state: expected 5 items");
+            PyWaypoint w;
+            w.waypoint.position = to_vec3(t[0], "position");
+            w.waypoint.velocity = to_optional_vec3(t[1], "velocity");
+            w.waypoint.acceleration = to_optional_vec3(t[2], "acceleration");
+            w.waypoint.jerk = to_optional_vec3(t[3], "jerk");
+            if (!t[4].is_none()) w.waypoint.id = *(w.id = t[4].cast<WaypointId>());
+            return w;
+          }))
       .def("__repr__", [](const PyWaypoint& w) {
         std::string text = "Waypoint(position=" + vec3_text(w.waypoint.position);
         if (w.waypoint.velocity) text += ", velocity=" + vec3_text(*w.waypoint.velocity);
@@ -205,6 +221,15 @@ void bind_trajectory(py::module_& m) {
           "jerk", [](const State& s) { return to_numpy(s.jerk); }, "[m/s³], shape (3,)")
       .def_property_readonly(
           "snap", [](const State& s) { return to_numpy(s.snap); }, "[m/s⁴], shape (3,)")
+      .def(py::pickle(
+          [](const State& s) {
+            return py::make_tuple(to_numpy(s.position), to_numpy(s.velocity),
+                                  to_numpy(s.acceleration), to_numpy(s.jerk), to_numpy(s.snap));
+          },
+          [](const py::tuple& t) {
+            if (t.size() != 5) throw InvalidInput("State state: expected 5 items");
+            return make_state(t[0], t[1], t[2], t[3], t[4]);
+          }))
       .def("__repr__", [](const State& s) {
         return "State(position=" + vec3_text(s.position) + ", velocity=" + vec3_text(s.velocity) +
                ", acceleration=" + vec3_text(s.acceleration) + ")";

@@ -186,3 +186,16 @@ def test_sample_into_the_arrays_of_an_earlier_call():
     for name in ["position", "velocity", "acceleration", "jerk", "snap"]:
         assert again[name] is first[name]
         np.testing.assert_array_equal(again[name], fresh[name])
+
+
+def test_waypoints_and_states_pickle():
+    w = dyntraj.Waypoint(position=[1, 2, 3], acceleration=[0, 0, -1], id=4)
+    back = pickle.loads(pickle.dumps(w))
+    assert back.id == 4 and back.velocity is None and back.jerk is None
+    np.testing.assert_array_equal(back.position, w.position)
+    np.testing.assert_array_equal(back.acceleration, w.acceleration)
+    assert pickle.loads(pickle.dumps(dyntraj.Waypoint(position=[0, 0, 0]))).id is None
+    s = dyntraj.State(position=[1, 2, 3], velocity=[4, 5, 6], snap=[7, 8, 9])
+    back = pickle.loads(pickle.dumps(s))
+    for name in ["position", "velocity", "acceleration", "jerk", "snap"]:
+        np.testing.assert_array_equal(getattr(back, name), getattr(s, name))
