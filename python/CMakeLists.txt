@@ -7,6 +7,11 @@ file(GLOB DYNTRAJ_PYTHON_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/s
 set(CMAKE_INTERPROCEDURAL_OPTIMIZATION OFF)
 pybind11_add_module(_dyntraj MODULE ${DYNTRAJ_PYTHON_SOURCES})
 target_link_libraries(_dyntraj PRIVATE dyntraj::dyntraj dyntraj_sim)
+# Scenario files are parsed by the program's input library (tools/dyntraj), when it is built.
+if(TARGET dyntraj_cli_input)
+  target_link_libraries(_dyntraj PRIVATE dyntraj_cli_input)
+  target_compile_definitions(_dyntraj PRIVATE DYNTRAJ_PYTHON_SCENARIOS=1)
+endif()
 set(DYNTRAJ_PYTHON_PACKAGE_DIR ${CMAKE_CURRENT_BINARY_DIR}/dyntraj)
 set_target_properties(_dyntraj PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${DYNTRAJ_PYTHON_PACKAGE_DIR})
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")

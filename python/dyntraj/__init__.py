@@ -8,6 +8,8 @@ Vectors come back as float64 numpy arrays of shape (3,), samples as (N, 3). Inva
 See docs/python.md.
 """
 
+import os
+
 from ._dyntraj import (  # noqa: F401  (re-exported)
     AllocationResult,
     DynamicTrajectory,
@@ -44,20 +46,23 @@ SWEEP_DELAYS = (0.0, 0.5, 1.0)
 SWEEP_STRATEGIES = ("full", "regen-only", "lgm-only", "ideal")
 
 
-def _no_scenario(scenario):
-    # Scenario files (e.g. sim/scenarios/stadium.json) are not part of the simulator yet: the one
-    # track is the stadium of `dyntraj race`. This is where a scenario file will be read.
-    if scenario is not None:
-        raise NotImplementedError(
-            "scenario: scenario files are not supported yet; the race flies the built-in stadium "
-            "track (leave scenario=None)")
+def _with_scenario(scenario, options):
+    """``options`` with the scenario file's JSON text under "scenario" (read here, so the config
+    dicts a sweep ships to other processes or machines carry the track themselves)."""
+    if scenario is None:
+        return options
+    try:
+        with open(os.fspath(scenario), encoding="utf-8") as f:
+            text = f.read()
+    except OSError as e:
+        raise InvalidInput(f"scenario: cannot read {scenario}: {e.strerror}") from None
+    return {"scenario": text, **options}
 
 
 def race_config(scenario=None, **options):
     """The complete, checked configuration of one race for the keywords of :func:`race`: a dict
     that :func:`race` and :func:`sweep` workers accept. Raises InvalidInput (ValueError)."""
-    _no_scenario(scenario)
-    return _dyntraj._race_config(**options)
+    return _dyntraj._race_config(**_with_scenario(scenario, options))
 
 
 def race(scenario=None, **options):
@@ -68,12 +73,12 @@ def race(scenario=None, **options):
     ('gaussian' | 'bump'), ``seed``, ``laps``, ``gate_speed`` [m/s], ``threshold`` [m],
     ``perception_noise`` [m], ``hold_time`` [s], ``computation_time`` [s],
     ``measured_computation``; also ``minimize``, ``perception_rate`` [Hz],
-    ``state_noise_position`` [m], ``state_noise_velocity`` [m/s]. ``scenario`` is reserved for
-    scenario files (not supported yet). Deterministic for the same keywords unless
+    ``state_noise_position`` [m], ``state_noise_velocity`` [m/s]. ``scenario``: a scenario file
+    (e.g. ``sim/scenarios/split-s.json``, keys in docs/cli.md); the keywords override it.
+    Deterministic for the same keywords unless
     ``measured_computation=True``. The GIL is released while the race runs.
     """
-    _no_scenario(scenario)
-    return _dyntraj._run_race(_dyntraj._race_config(**options))
+    return _dyntraj._run_race(_dyntraj._race_config(**_with_scenario(scenario, options)))
 
 
 def _run_one(config):
@@ -95,8 +100,7 @@ def sweep(speeds=SWEEP_SPEEDS, delays=SWEEP_DELAYS, strategies=SWEEP_STRATEGIES,
     either way (same seeds, same rows), in the same order. Returns a list of dicts (summary keys
     first), ready for ``pandas.DataFrame(rows)``.
     """
-    _no_scenario(scenario)
-    configs = _dyntraj._sweep_configs(dict(options), list(speeds), list(delays), list(strategies),
+    configs = _dyntraj._sweep_configs(_with_scenario(scenario, dict(options)), list(speeds), list(delays), list(strategies),
                                       list(modifiers), seeds, first_seed)
     if executor is None:
         return _dyntraj._run_races(configs, threads)

@@ -14,5 +14,6 @@ def race_config(scenario: Optional[str] = None, **options: Any) -> dict[str, Any
 def race(scenario: Optional[str] = None, **options: Any) -> dict[str, Any]: ...
 def sweep(speeds: Sequence[float] = ..., delays: Sequence[float] = ..., strategies: Sequence[str] = ...,
           modifiers: Sequence[str] = ..., seeds: int = 5, first_seed: int = 1,
-          executor: Optional[Any] = None,  # a concurrent.futures.Executor or a dask Client threads: int = 0, scenario: Optional[str] = None,
+          executor: Optional[Any] = None,  # a concurrent.futures.Executor or a dask Client
+          threads: int = 0, scenario: Optional[str] = None,
           **options: Any) -> list[dict[str, Any]]: ...

@@ -11,6 +11,10 @@
 #include "bindings.hpp"
 #include "convert.hpp"
 #include "sweep.hpp"
+#if DYNTRAJ_PYTHON_SCENARIOS
+#include "json_input.hpp"
+#include "scenario_input.hpp"
+#endif
 
 namespace dyntraj::python {
 
@@ -20,12 +24,28 @@ using race::RaceConfig;
 
 /// The one place Python race keywords (named as the `dyntraj race` options) become a RaceConfig.
 /// Unknown keys raise InvalidInput naming them; check_config then checks the values.
+/// The key "scenario" holds a scenario file's JSON text (the Python layer reads the file, so a
+/// config dict needs no shared file system); it is applied first and every other key overrides it.
 RaceConfig race_config(const py::dict& options) {
   RaceConfig c;
   c.log_rate = 0.0;  // the summary needs no log
+  if (options.contains("scenario")) {
+#if DYNTRAJ_PYTHON_SCENARIOS
+    const std::string text = to_text(options["scenario"], "scenario");
+    try {
+      cli::apply_scenario(cli::parse_json_text(text), c);
+    } catch (const InvalidInput& e) {
+      throw InvalidInput(std::string("scenario: ") + e.what());
+    }
+#else
+    throw InvalidInput("scenario: this module was built without the dyntraj program's input library");
+#endif
+  }
   for (const auto& [key, value] : options) {
     const std::string name = py::str(key);
-    if (name == "speed")
+    if (name == "scenario")
+      continue;
+    else if (name == "speed")
       c.speed_limit = to_double(value, name);
     else if (name == "acceleration")
       c.acceleration_limit = to_double(value, name);
@@ -46,7 +66,7 @@ RaceConfig race_config(const py::dict& options) {
     else if (name == "measured_computation")
       c.measured_computation = to_bool(value, name);
     else if (name == "gate_speed")
-      c.gate_speed = to_double(value, name);
+      race::set_gate_speed(c, to_double(value, name));
     else if (name == "perception_rate")
       c.perception_rate = to_double(value, name);
     else if (name == "threshold")
@@ -105,6 +125,9 @@ py::dict row(const race::RaceResult& r) {
   d["gates_total"] = r.gates_total;
   d["success"] = r.success;
   d["modifier"] = std::string(to_string(r.config.modifier));
+  d["scenario"] = r.track.name;
+  d["lap_times"] = r.lap_times;
+  d["worst_gate_offset"] = r.worst_gate_offset;
   d["laps"] = r.config.laps;
   d["crashed"] = r.crashed;
   d["end_reason"] = r.end_reason;
@@ -159,7 +182,18 @@ py::list sweep_configs(const py::dict& base, py::handle speeds, py::handle delay
   py::list out;
   for (const RaceConfig& c : race::sweep_runs(sweep)) {
     race::check_config(c);  // every speed and delay of the grid, before anything runs
-    out.append(config_dict(c));
+    if (!base.contains("scenario")) {
+      out.append(config_dict(c));
+      continue;
+    }
+    // A scenario's track is not a dict: ship the caller's keys and the grid's instead.
+    py::dict d = py::dict(base);
+    d["speed"] = c.speed_limit;
+    d["delay"] = c.delay;
+    d["strategy"] = std::string(race::strategy_name(c));
+    d["modifier"] = std::string(to_string(c.modifier));
+    d["seed"] = c.seed;
+    out.append(d);
   }
   return out;
 }
@@ -190,7 +224,11 @@ py::list run_races(py::handle configs, py::handle threads) {
 
 void bind_race(py::module_& m) {
   m.def(
-      "_race_config", [](const py::kwargs& kwargs) { return config_dict(race_config(kwargs)); },
+      "_race_config",
+      [](const py::kwargs& kwargs) {
+        const RaceConfig c = race_config(kwargs);  // checks every key
+        return kwargs.contains("scenario") ? py::dict(kwargs) : config_dict(c);
+      },
       "The complete, checked race configuration for the keywords (dyntraj.race's).");
   m.def("_run_race", &run_race, py::arg("config"),
         "One race for a configuration dict; returns its summary row.");

@@ -27,9 +27,11 @@ def test_race_equals_the_cli(cli, tmp_path):
     assert code == 0, err
     expected = json.loads(out)
     got = dyntraj.race(laps=1, speed=12, delay=0.3, strategy="full", modifier="bump", seed=3)
-    assert list(got)[:len(SUMMARY_KEYS)] == SUMMARY_KEYS == list(expected)
-    for key in SUMMARY_KEYS:
-        if isinstance(expected[key], float):
+    assert list(got)[:len(SUMMARY_KEYS)] == SUMMARY_KEYS == list(expected)[:len(SUMMARY_KEYS)]
+    for key in SUMMARY_KEYS + ["lap_times", "worst_gate_offset", "crashed"]:
+        if isinstance(expected[key], list):
+            assert got[key] == pytest.approx(expected[key], abs=1e-6), key
+        elif isinstance(expected[key], float):
             assert got[key] == pytest.approx(expected[key], abs=1e-6), key  # printed to 1e-6
         else:
             assert got[key] == expected[key], key
@@ -70,3 +72,38 @@ def test_sweep_on_a_dask_cluster_gives_the_same_rows(rows):
                                   worker_dashboard_address=None) as cluster, \
             distributed.Client(cluster, timeout=60) as client:
         assert dyntraj.sweep(executor=client, **GRID) == rows
+
+
+SCENARIOS = os.path.join(os.path.dirname(__file__), "..", "..", "sim", "scenarios")
+
+
+def test_race_on_a_scenario_file_equals_the_cli(cli, tmp_path):
+    scenario = os.path.join(SCENARIOS, "split-s.json")
+    code, out, err = cli(["race", "--scenario", scenario, "--laps", "1", "--strategy", "full",
+                          "--no-plots", "--out", str(tmp_path)])
+    assert code == 0, err
+    expected = json.loads(out)
+    got = dyntraj.race(scenario=scenario, laps=1, strategy="full")
+    assert got["scenario"] == expected["scenario"] == "split-s"
+    assert got["gates_total"] == expected["gates_total"] == 5
+    for key in ("success", "time_elapsed", "max_speed", "worst_gate_offset"):
+        assert got[key] == pytest.approx(expected[key], abs=1e-6), key
+
+
+def test_scenario_sweeps_are_the_same_on_any_executor():
+    scenario = os.path.join(SCENARIOS, "slalom.json")
+    grid = dict(speeds=[8.0], delays=[0.5], strategies=["full"], seeds=2, laps=1)
+    local = dyntraj.sweep(scenario=scenario, **grid)
+    with concurrent.futures.ProcessPoolExecutor(max_workers=2) as pool:
+        pooled = dyntraj.sweep(scenario=scenario, executor=pool, **grid)
+    assert [r["scenario"] for r in local] == ["slalom"] * 2
+    assert local == pooled
+
+
+def test_bad_scenarios_raise_value_errors_naming_the_key(tmp_path):
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"track": {"gates": [{"position": [1, 2, 3], "width": 2}]}}')
+    with pytest.raises(ValueError, match=r"track\.gates\[0\]\.width"):
+        dyntraj.race(scenario=str(bad))
+    with pytest.raises(ValueError, match="cannot read"):
+        dyntraj.race(scenario=str(tmp_path / "missing.json"))
