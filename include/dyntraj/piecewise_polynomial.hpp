@@ -63,6 +63,7 @@ class PiecewisePolynomial {
     for (std::size_t k = 0; k < coefficients_.size(); ++k)
       if (!std::isfinite(coefficients_[k]))
         throw InvalidInput("coefficients[" + std::to_string(k) + "] is not finite");
+    build_buckets();
   }
 
   [[nodiscard]] bool empty() const noexcept { return breakpoints_.size() < 2; }
@@ -93,10 +94,12 @@ class PiecewisePolynomial {
     return Polynomial(std::vector<double>(c, c + coefficient_count_));
   }
 
-  /// Index of the segment holding global time t (clamped to the first and last segment).
+  /// Index of the segment holding global time t (clamped to the first and last segment); a
+  /// breakpoint belongs to the segment it starts. O(1) for t inside (0, duration): see locate.
   [[nodiscard]] int segment_index(double t) const noexcept {
-    const auto it = std::upper_bound(breakpoints_.begin() + 1, breakpoints_.end() - 1, t);
-    return static_cast<int>(it - (breakpoints_.begin() + 1));
+    if (empty() || !(t > 0.0)) return 0;
+    if (t >= duration()) return segment_count() - 1;
+    return bucketed_index(t);
   }
 
   /// Derivative `order` (0..7) of the position at global time t, clamped as described above.
@@ -114,9 +117,35 @@ class PiecewisePolynomial {
   /// One Horner pass carries all five derivatives at once (r_k ← r_k·τ + r_{k−1}, then r_k·k!), the
   /// three axes side by side: no table lookups on the control loop's path.
   [[nodiscard]] State evaluate(double t) const noexcept {
-    State s;
-    if (empty()) return s;
+    if (empty()) return State{};
     const auto [i, tau] = locate(t);
+    State s = evaluate_segment(i, tau);
+    if (t > duration()) s.velocity = s.acceleration = s.jerk = s.snap = Eigen::Vector3d::Zero();
+    return s;
+  }
+
+  /// A caller's own memory of the segment it evaluated last (one per control loop or thread; never
+  /// shared between threads). Any value is safe: a stale hint only costs the table lookup.
+  struct SegmentHint {
+    int segment = 0;
+  };
+
+  /// evaluate(t), same result, for a caller that samples nearby times in turn: the hinted segment
+  /// is tried first and the hint updated, so monotone sampling skips the lookup.
+  [[nodiscard]] State evaluate(double t, SegmentHint& hint) const noexcept {
+    const int i = hint.segment;
+    if (static_cast<unsigned>(i) < static_cast<unsigned>(segment_count()) && breakpoints_[i] <= t &&
+        t < breakpoints_[i + 1]) [[likely]]
+      return evaluate_segment(i, t - breakpoints_[i]);
+    if (!(t > 0.0) || t >= duration()) return evaluate(t);  // clamped (also NaN, empty)
+    hint.segment = bucketed_index(t);
+    return evaluate_segment(hint.segment, t - breakpoints_[hint.segment]);
+  }
+
+  /// Position..snap on a known segment i (0 ≤ i < segment_count()) at local time τ [s], no
+  /// lookup and no clamping (τ outside [0, T_i] extrapolates). The cost evaluate(t) adds is
+  /// finding i.
+  [[nodiscard]] State evaluate_segment(int i, double tau) const noexcept {
     double r[5][3] = {};
     const double* c = coefficients(i, 0);
     for (int j = coefficient_count_ - 1; j >= 0; --j)
@@ -125,8 +154,8 @@ class PiecewisePolynomial {
         r[0][axis] = r[0][axis] * tau + c[axis * coefficient_count_ + j];
       }
     static constexpr double kFactorial[5] = {1.0, 1.0, 2.0, 6.0, 24.0};
-    const int orders = t > duration() ? 1 : 5;
-    for (int k = 0; k < orders; ++k)
+    State s;
+    for (int k = 0; k < 5; ++k)
       s.derivative(k) = kFactorial[k] * Eigen::Vector3d(r[k][0], r[k][1], r[k][2]);
     return s;
   }
@@ -156,13 +185,50 @@ class PiecewisePolynomial {
       const int last = segment_count() - 1;
       return {last, segment_duration(last)};
     }
-    const int i = segment_index(t);
+    const int i = bucketed_index(t);
     return {i, t - breakpoints_[i]};
+  }
+
+  /// The segment holding t ∈ (0, duration). Time is cut into equal buckets, each shorter than the
+  /// shortest segment when the table allows, so a bucket holds at most one breakpoint: one table
+  /// read and one branch-free step, then a test that is almost always true (rounding or a bucket
+  /// with several breakpoints falls back to binary search). Same answer as std::upper_bound.
+  [[nodiscard]] int bucketed_index(double t) const noexcept {
+    const std::size_t b =
+        std::min(static_cast<std::size_t>(t * bucket_rate_), bucket_first_.size() - 1);
+    const double* bp = breakpoints_.data();
+    int i = bucket_first_[b];
+    i += static_cast<int>(bp[i + 1] <= t);
+    if (bp[i] <= t && t < bp[i + 1]) [[likely]]  // bp[n] = duration > t: no end case
+      return i;
+    const auto it = std::upper_bound(breakpoints_.begin() + 1, breakpoints_.end() - 1, t);
+    return static_cast<int>(it - (breakpoints_.begin() + 1));
+  }
+
+  /// Fills bucket_first_: bucket b covers [b, b + 1) / bucket_rate_ and holds the index of the
+  /// segment its start falls in. Buckets: duration / shortest segment, between n and 4n.
+  void build_buckets() {
+    const int n = segment_count();
+    double shortest = segment_duration(0);
+    for (int i = 1; i < n; ++i) shortest = std::min(shortest, segment_duration(i));
+    const double wanted = std::ceil(duration() / shortest);
+    const std::size_t count = static_cast<std::size_t>(
+        std::clamp(std::isfinite(wanted) ? wanted : 4.0 * n, 1.0 * n, 4.0 * n));
+    bucket_rate_ = static_cast<double>(count) / duration();
+    bucket_first_.resize(count);
+    int i = 0;
+    for (std::size_t b = 0; b < count; ++b) {
+      const double start = static_cast<double>(b) / bucket_rate_;
+      while (i + 1 < n && breakpoints_[i + 1] <= start) ++i;
+      bucket_first_[b] = i;
+    }
   }
 
   std::vector<double> breakpoints_;  ///< t_0 = 0 < t_1 < … < t_n = duration [s]
   int coefficient_count_ = 0;
   std::vector<double> coefficients_;
+  std::vector<int> bucket_first_;  ///< segment holding each bucket's start (see bucketed_index)
+  double bucket_rate_ = 0.0;       ///< buckets per second
 };
 
 }  // namespace dyntraj

@@ -104,6 +104,83 @@ TEST(PiecewisePolynomial, SegmentLookupAtAndAroundBreakpoints) {
   EXPECT_EQ(p.segment_index(kInf), 2);
 }
 
+/// n segments with durations drawn by `kind`: 0 uniform in [0.5, 1.5], 1 log-uniform over six
+/// decades, 2 runs of segments a thousand times shorter than their neighbours (several breakpoints
+/// per lookup bucket), 3 durations around 1e6 s (round-off in the bucket arithmetic).
+PiecewisePolynomial random_segments(int n, int kind, std::mt19937& rng) {
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  std::vector<double> T(n);
+  for (int i = 0; i < n; ++i) {
+    const double u = unit(rng);
+    T[i] = kind == 0   ? 0.5 + u
+           : kind == 1 ? std::pow(10.0, 6.0 * u - 3.0)
+           : kind == 2 ? ((i / 4) % 2 ? 1e-3 * (0.5 + u) : 0.5 + u)
+                       : 1e6 * (0.5 + u);
+  }
+  std::vector<double> c(n * 3 * 8);
+  for (double& x : c) x = 2.0 * unit(rng) - 1.0;
+  return PiecewisePolynomial(T, 8, c);
+}
+
+/// std::upper_bound over the interior breakpoints: the definition segment_index must match.
+int reference_index(const PiecewisePolynomial& p, double t) {
+  std::vector<double> interior;
+  for (int i = 1; i < p.segment_count(); ++i) interior.push_back(p.segment_start(i));
+  return static_cast<int>(std::upper_bound(interior.begin(), interior.end(), t) - interior.begin());
+}
+
+TEST(PiecewisePolynomial, SegmentLookupMatchesBinarySearchAtAnyTime) {
+  std::mt19937 rng(11);
+  for (int kind = 0; kind < 4; ++kind)
+    for (int n : {1, 2, 7, 100, 1000}) {
+      const PiecewisePolynomial p = random_segments(n, kind, rng);
+      std::vector<double> times;
+      std::uniform_real_distribution<double> when(0.0, p.duration());
+      for (int k = 0; k < 2000; ++k) times.push_back(when(rng));
+      for (int i = 0; i <= n; ++i) {  // every breakpoint and its neighbours
+        const double b = i < n ? p.segment_start(i) : p.duration();
+        times.insert(times.end(), {b, std::nextafter(b, -kInf), std::nextafter(b, kInf)});
+      }
+      for (double t : times) {
+        if (!(t > 0.0) || t >= p.duration()) continue;
+        ASSERT_EQ(p.segment_index(t), reference_index(p, t))
+            << "kind " << kind << ", n " << n << ", t " << t;
+      }
+    }
+}
+
+TEST(PiecewisePolynomial, HintedEvaluationEqualsEvaluateAndTracksTheSegment) {
+  std::mt19937 rng(12);
+  for (int kind = 0; kind < 4; ++kind) {
+    const PiecewisePolynomial p = random_segments(50, kind, rng);
+    std::uniform_real_distribution<double> when(-0.1 * p.duration(), 1.1 * p.duration());
+    std::uniform_int_distribution<int> any_hint(-5, 60);
+    PiecewisePolynomial::SegmentHint carried;  // one hint over a monotone pass, then random times
+    std::vector<double> times;
+    for (int k = 0; k <= 3000; ++k) times.push_back(p.duration() * (k / 3000.0));
+    for (int k = 0; k < 3000; ++k) times.push_back(when(rng));
+    times.insert(times.end(), {kNaN, -kInf, kInf, 0.0, p.duration()});
+    for (double t : times) {
+      PiecewisePolynomial::SegmentHint fresh{any_hint(rng)};  // stale or out of range
+      for (PiecewisePolynomial::SegmentHint* hint : {&carried, &fresh}) {
+        expect_state_eq(p.evaluate(t, *hint), p.evaluate(t));
+        if (t > 0.0 && t < p.duration()) EXPECT_EQ(hint->segment, p.segment_index(t)) << t;
+      }
+    }
+  }
+}
+
+TEST(PiecewisePolynomial, KnownSegmentEvaluationIsEvaluateInsideTheSegment) {
+  std::mt19937 rng(13);
+  const PiecewisePolynomial p = random_segments(20, 1, rng);
+  std::uniform_real_distribution<double> when(0.0, p.duration());
+  for (int k = 0; k < 500; ++k) {
+    const double t = when(rng);
+    const int i = reference_index(p, t);
+    expect_state_eq(p.evaluate_segment(i, t - p.segment_start(i)), p.evaluate(t));
+  }
+}
+
 TEST(PiecewisePolynomial, EvaluatesHandComputedValuesOnEveryAxis) {
   const PiecewisePolynomial p = three_segments();
   for (const HandValue& h : kHandValues) {
