@@ -35,3 +35,8 @@ target_link_libraries(soak PRIVATE dyntraj::dyntraj)
 # Markdown table (docs/reliability.md).
 add_executable(robustness_sweep robustness_sweep.cpp)
 target_link_libraries(robustness_sweep PRIVATE dyntraj::dyntraj)
+
+# Not a Google Benchmark: allocate_times' duration against L/v_max + v_max/a_max on seeded
+# rest-to-rest random walks, with the exact maxima and a dense check (docs/benchmarks.md).
+add_executable(allocation_quality allocation_quality.cpp)
+target_link_libraries(allocation_quality PRIVATE dyntraj::dyntraj)
