@@ -99,6 +99,13 @@ def race_tables(build):
     }
 
 
+def after_table(text):
+    """From the first Markdown table line on (programs print a heading of their own first)."""
+    lines = text.splitlines()
+    first = next((i for i, line in enumerate(lines) if line.startswith("|")), 0)
+    return "\n".join(lines[first:]).strip()
+
+
 def benchmark_tables(build):
     def bench():
         programs = sorted((build / "benchmarks").glob("bench_*"))
@@ -108,6 +115,15 @@ def benchmark_tables(build):
     return {
         "google-benchmarks": ("scripts/bench_table.py --repetitions 3 build/release/benchmarks/bench_*",
                               bench),
+        "allocation-quality": ("build/release/benchmarks/allocation_quality 5",
+                               lambda: after_table(run([build / "benchmarks/allocation_quality",
+                                                        "5"]))),
+        "segment-lookup": ("scripts/segment_lookup_table.py build/release/benchmarks/"
+                           "bench_segment_lookup --repetitions 5",
+                           lambda: after_table(run([sys.executable,
+                                                    ROOT / "scripts/segment_lookup_table.py",
+                                                    build / "benchmarks/bench_segment_lookup",
+                                                    "--repetitions", "5"]))),
         "rho-curve": ("build/release/benchmarks/rho_curve 14",
                       lambda: run([build / "benchmarks/rho_curve", "14"]).strip()),
         "mav-comparison": ("build/release/benchmarks/mav_comparison",
