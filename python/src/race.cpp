@@ -38,7 +38,8 @@ RaceConfig race_config(const py::dict& options) {
       throw InvalidInput(std::string("scenario: ") + e.what());
     }
 #else
-    throw InvalidInput("scenario: this module was built without the dyntraj program's input library");
+    throw InvalidInput(
+        "scenario: this module was built without the dyntraj program's input library");
 #endif
   }
   for (const auto& [key, value] : options) {
