@@ -145,8 +145,8 @@ def test_race_errors():
     raises("speeds", dyntraj.sweep, speeds="fast")
     raises("strategies[1]", dyntraj.sweep, strategies=["full", 3])
     raises("speed_limit", dyntraj.sweep, speeds=[10.0, -1.0])
-    with pytest.raises(NotImplementedError, match="scenario"):
-        dyntraj.race(scenario="sim/scenarios/stadium.json")
+    with pytest.raises(ValueError, match="scenario: cannot read"):
+        dyntraj.race(scenario="no/such/scenario.json")
 
 
 def test_sample_out_errors():

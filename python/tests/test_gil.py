@@ -42,9 +42,11 @@ def test_two_threads_progress_during_sample():
 
 def test_two_threads_progress_during_allocation():
     rng = np.random.default_rng(1)
-    wps = [dyntraj.Waypoint(position=p) for p in np.cumsum(rng.uniform(-3, 3, (400, 3)), axis=0)]
+    points = np.cumsum(rng.uniform(-3, 3, (256 * 100, 3)), axis=0)
+    wps = [dyntraj.Waypoint(position=p) for p in points]
+    # The size grows the problem (the optimiser may converge before any evaluation budget).
     assert progress_during(lambda k: dyntraj.allocate_times(
-        wps, velocity=5, acceleration=5, max_evaluations=10 * k)) > 100
+        wps[:100 * k], velocity=5, acceleration=5, max_evaluations=400)) > 100
 
 
 def test_two_threads_progress_during_a_regeneration():
