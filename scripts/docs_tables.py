@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Regenerates the result tables of docs/*.md from the programs that measure them.
 
-usage: scripts/docs_tables.py [--build DIR] PAGE [PAGE ...]     PAGE: readme | race | benchmarks |
+usage: scripts/docs_tables.py [--build DIR] [--only TABLE ...] PAGE [PAGE ...]     PAGE: readme | race | benchmarks |
                                                                       accuracy | reliability | all
 
 Every generated table in docs/PAGE.md (README.md for `readme`) sits between two markers,
@@ -162,10 +162,12 @@ PAGES = {"readme": readme_tables, "race": race_tables, "benchmarks": benchmark_t
          "reliability": reliability_tables}
 
 
-def regenerate(page: str, build: pathlib.Path) -> None:
+def regenerate(page: str, build: pathlib.Path, only=()) -> None:
     path = ROOT / "README.md" if page == "readme" else ROOT / "docs" / f"{page}.md"
     text = path.read_text()
     for name, (command, make) in PAGES[page](build).items():
+        if only and name not in only:
+            continue
         begin = f"<!-- table {name}: scripts/docs_tables.py {page} -->"
         end = f"<!-- end table {name} -->"
         if begin not in text or end not in text:
@@ -183,11 +185,13 @@ def regenerate(page: str, build: pathlib.Path) -> None:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--build", type=pathlib.Path, default=ROOT / "build/release")
+    parser.add_argument("--only", nargs="*", default=[], metavar="TABLE",
+                        help="regenerate just these tables (their marker names)")
     parser.add_argument("pages", nargs="+", choices=[*PAGES, "all"])
     args = parser.parse_args()
     pages = list(PAGES) if "all" in args.pages else args.pages
     for page in pages:
-        regenerate(page, args.build.resolve())
+        regenerate(page, args.build.resolve(), args.only)
     return 0
 
 
