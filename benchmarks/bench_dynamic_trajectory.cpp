@@ -29,8 +29,8 @@ using Clock = std::chrono::steady_clock;
 
 DynamicTrajectoryOptions options(dyntraj::RegenerationMode mode) {
   DynamicTrajectoryOptions o;
-  o.allocation.limits.velocity = 5.0;
-  o.allocation.limits.acceleration = 5.0;
+  o.limits.velocity = 5.0;
+  o.limits.acceleration = 5.0;
   o.mode = mode;
   o.simulated_computation_time = 0.002;
   return o;

@@ -35,8 +35,8 @@ struct Setup {
     auto waypoints = dyntraj::bench::random_circuit(segments + 2);
     waypoints.erase(waypoints.begin());  // the start state is the vehicle's
     dyntraj::DynamicTrajectoryOptions o;
-    o.allocation.limits.velocity = 5.0;
-    o.allocation.limits.acceleration = 5.0;
+    o.limits.velocity = 5.0;
+    o.limits.acceleration = 5.0;
     o.mode = dyntraj::RegenerationMode::simulated_clock;
     o.generator = [this](std::span<const dyntraj::Waypoint> w,
                          const dyntraj::TimeAllocationOptions& options) {

@@ -107,8 +107,8 @@ int main(int argc, char** argv) {
   const double duration = 60.0 * minutes;
 
   dyntraj::DynamicTrajectoryOptions options;
-  options.allocation.limits.velocity = 5.0;
-  options.allocation.limits.acceleration = 5.0;
+  options.limits.velocity = 5.0;
+  options.limits.acceleration = 5.0;
   options.mode = dyntraj::RegenerationMode::simulated_clock;
   options.simulated_computation_time = 0.05;
   dyntraj::State start;

@@ -65,8 +65,8 @@ int main(int argc, char** argv) {
   std::filesystem::create_directories(folder);
 
   dyntraj::DynamicTrajectoryOptions options;
-  options.allocation.limits.velocity = 5.0;      // [m/s]
-  options.allocation.limits.acceleration = 5.0;  // [m/s²]
+  options.limits.velocity = 5.0;      // [m/s]
+  options.limits.acceleration = 5.0;  // [m/s²]
   options.mode = dyntraj::RegenerationMode::simulated_clock;
   // [s] charged per regeneration; T_security = 5 × that, scaled by the waypoints left (≈ 0.9-1.7
   // s).
@@ -156,7 +156,8 @@ int main(int argc, char** argv) {
   events_csv.precision(10);
   events_csv << "t,kind,outcome,waypoint,security_time,swap_time\n";
   for (const Event& e : events) {
-    const auto swap = e.result.request != 0 ? flown.swap_time(e.result.request) : std::nullopt;
+    const auto swap =
+        e.result.regeneration != 0 ? flown.swap_time(e.result.regeneration) : std::nullopt;
     events_csv << e.result.time << ",modify," << dyntraj::to_string(e.result.outcome) << ',' << e.id
                << ',' << e.result.security_time << ',';
     if (swap) events_csv << *swap;
@@ -188,7 +189,7 @@ int main(int argc, char** argv) {
         r.security_time, ahead < r.security_time ? "inside" : "outside",
         std::string(dyntraj::to_string(r.outcome)).c_str());
     if (r.outcome == ModificationOutcome::regenerate) {
-      const auto swap = flown.swap_time(r.request);
+      const auto swap = flown.swap_time(r.regeneration);
       if (swap)
         std::printf(", new trajectory live at t = %.3f s\n", *swap);
       else

@@ -176,19 +176,32 @@ void write_run(const RaceResult& r, const std::filesystem::path& dir, bool logs)
                << '\n';
   write_text(dir / "trajectory.csv", trajectory.str());
 
+  const auto csv_text = [](std::string text) {
+    std::replace(text.begin(), text.end(), ',', ';');
+    std::replace(text.begin(), text.end(), '\n', ' ');
+    return text;
+  };
+  std::ostringstream sends;
+  sends << "t,id,outcome,reason,security_time,waypoint_time,x,y,z,limit_action,residual_miss\n";
+  for (const Send& e : r.sends)
+    sends << format_number(e.time) << ',' << e.id << ',' << to_string(e.outcome) << ','
+          << csv_text(e.reason) << ',' << format_number(e.security_time) << ','
+          << (e.waypoint_time ? format_number(*e.waypoint_time) : std::string()) << ','
+          << vector_csv(e.position) << ','
+          << (e.limit_action ? std::string(to_string(*e.limit_action)) : std::string()) << ','
+          << format_number(e.residual_miss) << '\n';
+  write_text(dir / "sends.csv", sends.str());
+
   std::ostringstream events;
-  events << "t,id,outcome,reason,security_time,waypoint_time,x,y,z,limit_action,residual_miss\n";
-  for (const PlannerEvent& e : r.events) {
-    std::string reason = e.reason;
-    std::replace(reason.begin(), reason.end(), ',', ';');
-    std::replace(reason.begin(), reason.end(), '\n', ' ');
-    events << format_number(e.time) << ',' << e.id << ',' << to_string(e.outcome) << ',' << reason
-           << ',' << format_number(e.security_time) << ','
-           << (e.waypoint_time ? format_number(*e.waypoint_time) : std::string()) << ','
-           << vector_csv(e.position) << ','
+  events
+      << "t,kind,request,regeneration,waypoint,at,miss,attempt,by,modifier,limit_action,reason\n";
+  for (const DynamicEvent& e : r.events)
+    events << format_number(e.time) << ',' << to_string(e.kind) << ',' << e.request << ','
+           << e.regeneration << ',' << e.waypoint << ',' << format_number(e.at) << ','
+           << format_number(e.miss) << ',' << e.attempt << ',' << e.by << ','
+           << (e.modifier ? std::string(to_string(*e.modifier)) : std::string()) << ','
            << (e.limit_action ? std::string(to_string(*e.limit_action)) : std::string()) << ','
-           << format_number(e.residual_miss) << '\n';
-  }
+           << csv_text(e.reason) << '\n';
   write_text(dir / "events.csv", events.str());
 
   std::ostringstream swaps;

@@ -36,7 +36,7 @@ def plot_run(folder):
     log = read_csv(os.path.join(folder, "trajectory.csv"))
     motion = read_csv(os.path.join(folder, "gate_motion.csv"))
     gates = read_csv(os.path.join(folder, "gates.csv"))
-    events = read_csv(os.path.join(folder, "events.csv"))
+    sends = read_csv(os.path.join(folder, "sends.csv"))
     swaps = [float(r["t"]) for r in read_csv(os.path.join(folder, "swaps.csv"))]
     title = (f"{summary['strategy']}, speed limit {summary['speed_limit']} m/s, delay "
              f"{summary['delay']} s, seed {summary['seed']}: {summary['gates_passed']}/"
@@ -117,7 +117,7 @@ def plot_run(folder):
 
     # Per-axis references with modifier and swap moments.
     t = column(log, "t")
-    modifiers = [float(r["t"]) for r in events if r["outcome"] == "modifier"]
+    modifiers = [float(r["t"]) for r in sends if r["outcome"] == "modifier"]
     fig, axes = plt.subplots(3, 3, figsize=(13, 8), sharex=True)
     rows = (("position [m]", "ref_", "", ""), ("velocity [m/s]", "ref_v", "v", ""),
             ("acceleration [m/s²]", "ref_a", None, ""))

@@ -111,16 +111,17 @@ void check_config(const RaceConfig& c) {
 
 DynamicTrajectoryOptions planner_options(const RaceConfig& config) {
   DynamicTrajectoryOptions o;
-  o.allocation.limits.velocity = config.speed_limit;
-  o.allocation.limits.acceleration = config.acceleration_limit;
-  o.allocation.minimize = config.minimize;
+  o.limits.velocity = config.speed_limit;
+  o.limits.acceleration = config.acceleration_limit;
+  o.minimize = config.minimize;
   o.mode = RegenerationMode::simulated_clock;
   o.modifier_kind = config.modifier;
   o.policy = config.ideal ? ModificationPolicy::regenerate_only : config.policy;
+  o.tuning.regeneration_hold = config.hold_time;
   if (config.ideal) {
     o.added_delay = 0.0;
     o.simulated_computation_time = kInstantComputation;
-    o.initial_computation_time = kInstantComputation;
+    o.tuning.initial_computation_time = kInstantComputation;
     // No stitching window: swapping points 1e-6 s apart would make segments a million times
     // shorter than their neighbours (beyond the solver's accurate range, docs/accuracy.md).
     o.n_smooth = 0;
@@ -129,7 +130,7 @@ DynamicTrajectoryOptions planner_options(const RaceConfig& config) {
     if (!config.measured_computation)
       o.simulated_computation_time = config.nominal_computation_time;
     // What the security zone assumes before the first measurement: what a regeneration is charged.
-    o.initial_computation_time = config.nominal_computation_time + config.delay;
+    o.tuning.initial_computation_time = config.nominal_computation_time + config.delay;
   }
   return o;
 }
@@ -207,8 +208,8 @@ RaceResult run_race(const RaceConfig& config) {
   finish.position = track.finish;
   waypoints.push_back(finish);
   const auto record = [&](WaypointId id, const ModificationResult& r, const Eigen::Vector3d& p) {
-    result.events.push_back(PlannerEvent{r.time, id, r.outcome, r.reason, r.limit_action,
-                                         r.residual_miss, r.security_time, r.waypoint_time, p});
+    result.sends.push_back(Send{r.time, id, r.outcome, r.reason, r.limit_action, r.residual_miss,
+                                r.security_time, r.waypoint_time, p});
   };
   const ModificationResult first = trajectory.set_waypoints(waypoints);
   record(-1, first, track.start);
@@ -216,19 +217,14 @@ RaceResult run_race(const RaceConfig& config) {
     throw InvalidInput("race: no first trajectory (" + first.reason + ")");
   double finish_time = 0.0;
   std::vector<bool> active(static_cast<std::size_t>(instances) + 1, false);
-  std::vector<double> reached(static_cast<std::size_t>(instances) + 1, 0.0);  // waypoint times
-  std::vector<WaypointTime> upcoming;
   const auto refresh_active = [&] {
     std::fill(active.begin(), active.end(), false);
-    upcoming = trajectory.waypoint_times();
-    for (const WaypointTime& w : upcoming) {
+    for (const WaypointTime& w : trajectory.waypoint_times()) {
       if (w.id < 0 || w.id > finish_id) continue;
       active[static_cast<std::size_t>(w.id)] = true;
-      reached[static_cast<std::size_t>(w.id)] = w.time;
       if (w.id == finish_id) finish_time = w.time;
     }
   };
-  const DynamicTrajectoryOptions& planner = trajectory.options();
   refresh_active();
   result.initial_duration = finish_time;
 
@@ -291,27 +287,12 @@ RaceResult run_race(const RaceConfig& config) {
       if (tick != perception_tick) {
         perception_tick = tick;
         refresh_active();
-        // A regeneration started now restarts from the end of its stitching window
-        // (t + α·T_computation). If a waypoint lies just after that point, the time allocation
-        // gives the segment to it far too long and the reference overshoots (README): hold back
-        // moves that would regenerate until no waypoint is in [window end, + hold_time].
-        const double security = trajectory.security_time();
-        const double window_end = t + planner.alpha * security / planner.security_factor;
-        bool hold = false;
-        for (const WaypointTime& w : upcoming)
-          hold = hold || (w.time > window_end - 0.05 && w.time < window_end + config.hold_time);
-        const auto regenerates = [&](int k) {
-          if (planner.policy == ModificationPolicy::modifiers_only) return false;
-          if (planner.policy == ModificationPolicy::regenerate_only) return true;
-          return reached[static_cast<std::size_t>(k)] - t >= security;  // full: outside the zone
-        };
         for (std::size_t g = 0; g < track.gates.size(); ++g) {
           const Eigen::Vector3d seen = track.gates[g].centre(t - config.perception_latency) +
                                        noise(perception_rng, config.perception_noise);
           for (int k = static_cast<int>(g); k < instances;
                k += static_cast<int>(track.gates.size())) {
             if (!active[static_cast<std::size_t>(k)]) continue;
-            if (hold && regenerates(k)) continue;  // re-checked at the next tick
             Eigen::Vector3d& sent = last_sent[static_cast<std::size_t>(k)];
             if ((seen - sent).norm() <= config.perception_threshold) continue;
             const State before = trajectory.preview(t);
@@ -324,13 +305,14 @@ RaceResult run_race(const RaceConfig& config) {
                                                         (after.velocity - before.velocity).norm());
             }
             record(k, r, seen);
-            if (r.accepted()) target[static_cast<std::size_t>(k)] = seen;
-            // A bump scaled down to the limits left F short of `seen`: re-sent next tick, when
-            // the limit check may allow the rest (a later, wider window or a regeneration).
-            if (r.accepted() && r.residual_miss == 0.0) sent = seen;
+            if (r.accepted()) {
+              target[static_cast<std::size_t>(k)] = seen;
+              sent = seen;
+            }
           }
         }
       }
+      for (DynamicEvent& e : trajectory.drain_events()) result.events.push_back(std::move(e));
       reference = trajectory.evaluate(t);
       history.emplace_back(t, reference.position);
       result.max_reference_acceleration =
@@ -407,7 +389,8 @@ RaceResult run_race(const RaceConfig& config) {
       std::max(0.0, result.max_reference_acceleration / config.acceleration_limit - 1.0);
   result.success =
       static_cast<double>(result.gates_passed) / static_cast<double>(result.gates_total);
-  result.modify_calls = result.events.size() - 1;
+  for (DynamicEvent& e : trajectory.drain_events()) result.events.push_back(std::move(e));
+  result.modify_calls = result.sends.size() - 1;
   result.swap_times = trajectory.swap_times();
   result.stats = trajectory.stats();
   return result;

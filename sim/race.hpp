@@ -31,9 +31,9 @@ void set_strategy(RaceConfig& config, std::string_view name, std::string_view fi
                                           std::string_view field = "--modifier");
 
 struct RaceConfig {
-  double speed_limit = 10.0;         ///< options.allocation.limits.velocity [m/s]
-  double acceleration_limit = 20.0;  ///< options.allocation.limits.acceleration [m/s²]
-  /// options.allocation.minimize. Jerk, not snap: regenerations restart from a moving state, and
+  double speed_limit = 10.0;         ///< options.limits.velocity [m/s]
+  double acceleration_limit = 20.0;  ///< options.limits.acceleration [m/s²]
+  /// options.minimize. Jerk, not snap: regenerations restart from a moving state, and
   /// under minimum snap (jerk fixed there too) the allocation often gives the first free segment
   /// several times the natural duration, so the reference overshoots the next gate and comes back
   /// (docs/race.md).
@@ -60,10 +60,8 @@ struct RaceConfig {
   double perception_threshold = 0.15;  ///< a gate is re-sent when it moved more than this [m]
   double perception_noise = 0.0;       ///< σ of the Gaussian noise on observed centres [m]
   double perception_latency = 0.0;  ///< observations show the gates as they were this long ago [s]
-  /// [s] Moves that would regenerate are held back (re-tried at the next perception tick) while a
-  /// waypoint lies within hold_time after the end of the stitching window a regeneration started
-  /// now would use: restarting just before a waypoint, the time allocation gives the segment to it
-  /// several times its natural length and the reference overshoots (docs/race.md).
+  /// [s] The planner's DynamicTrajectoryTuning::regeneration_hold (the library defers a
+  /// regeneration that would restart just before a waypoint).
   double hold_time = 0.6;
   double state_noise_position = 0.0;  ///< σ of the controller's position estimate noise [m]
   double state_noise_velocity = 0.0;  ///< σ of the velocity estimate noise [m/s]
@@ -92,7 +90,8 @@ struct GateOutcome {
   double speed = 0.0;     ///< [m/s] at the crossing
 };
 
-struct PlannerEvent {
+/// One observation perception sent to the planner (a modify_waypoint call) and its result.
+struct Send {
   double time = 0.0;
   WaypointId id = 0;
   ModificationOutcome outcome = ModificationOutcome::rejected;
@@ -136,8 +135,7 @@ struct RaceResult {
   double switch_on_jump_position = 0.0;
   double switch_on_jump_velocity = 0.0;
   /// ‖F(t_pass) − target‖ of every gate waypoint the reference passed (target: the last accepted
-  /// position sent; a bump scaled down to the limits is re-sent at the next perception tick):
-  /// worst and mean [m], and how many.
+  /// position sent): worst and mean [m], and how many.
   double max_waypoint_miss = 0.0;
   double mean_waypoint_miss = 0.0;
   int waypoints_passed = 0;
@@ -149,7 +147,8 @@ struct RaceResult {
   /// [m] Largest in-plane distance of a crossing point from its gate's centre, passes and misses.
   double worst_gate_offset = 0.0;
   std::vector<GateOutcome> gates;
-  std::vector<PlannerEvent> events;
+  std::vector<Send> sends;           ///< every modify_waypoint call perception made
+  std::vector<DynamicEvent> events;  ///< what the planner reported (drain_events), in order
   std::vector<double> swap_times;
   std::vector<LogSample> log;
   DynamicTrajectoryStats stats;

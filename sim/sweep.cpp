@@ -94,6 +94,8 @@ std::vector<RaceResult> run_all(const std::vector<RaceConfig>& runs, unsigned th
         r.log.shrink_to_fit();
         r.events.clear();
         r.events.shrink_to_fit();
+        r.sends.clear();
+        r.sends.shrink_to_fit();
         results[i] = std::move(r);
       } catch (...) {
         const std::lock_guard lock(mutex);

@@ -5,6 +5,7 @@
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
+#include <deque>
 #include <functional>
 #include <memory>
 #include <mutex>
@@ -15,159 +16,16 @@
 #include <thread>
 #include <vector>
 
-#include "dyntraj/bump_limits.hpp"
 #include "dyntraj/computation_time_estimator.hpp"
+#include "dyntraj/detail/composition.hpp"
 #include "dyntraj/detail/snapshot_publisher.hpp"
-#include "dyntraj/modifier_kind.hpp"
-#include "dyntraj/modifier_set.hpp"
-#include "dyntraj/piecewise_polynomial.hpp"
+#include "dyntraj/dynamic_events.hpp"
+#include "dyntraj/dynamic_trajectory_options.hpp"
+#include "dyntraj/dynamic_trajectory_results.hpp"
 #include "dyntraj/state.hpp"
-#include "dyntraj/time_allocation.hpp"
 #include "dyntraj/waypoint.hpp"
 
 namespace dyntraj {
-
-/// Where regenerations run.
-enum class RegenerationMode {
-  worker_thread,    ///< on a thread the object owns; the swap happens on the trajectory's own time
-  simulated_clock,  ///< inline in the writer call; the result "takes" its charged computation
-                    ///< time on the trajectory's clock (tests, replay, simulation: deterministic)
-};
-
-/// How modifications are turned into changes of the reference.
-enum class ModificationPolicy {
-  full,             ///< the paper: regenerate outside the security zone, modifier inside it
-  regenerate_only,  ///< always regenerate, also inside the security zone (a plain replanner)
-  modifiers_only,   ///< after the first trajectory, modifications only ever add modifiers
-};
-[[nodiscard]] std::string_view to_string(RegenerationMode mode) noexcept;
-[[nodiscard]] std::string_view to_string(ModificationPolicy policy) noexcept;
-
-/// Computes a base trajectory through `waypoints` (the first ones fully fixed: the start or the
-/// swapping points) under `options`. The default is allocate_times; a slower, better planner can
-/// take its place, with the modifiers bridging its computation time (paper-notes: "the base
-/// planner could be a much slower, better one"). It may throw or fail: the dynamic trajectory
-/// then keeps flying the old reference and counts the failure.
-using BaseGenerator = std::function<TimeAllocationResult(std::span<const Waypoint> waypoints,
-                                                         const TimeAllocationOptions& options)>;
-
-struct DynamicTrajectoryOptions {
-  /// Limits, minimised derivative, ρ and budgets of every (re)generation. `fixed_segment_times`,
-  /// `initial_segment_times` and `rest_to_rest` are set by the dynamic trajectory itself (stitching
-  /// segments, warm start, rest at the last waypoint) and ignored here.
-  TimeAllocationOptions allocation;
-  double security_factor = 5.0;  ///< C_security: T_security = C_security · T_computation(n)
-  /// N_smooth, 0..3: swapping points at t_gen + i·t_offset, i = 1..N, t_offset = α·T_c(n)/N.
-  /// 0 disables stitching (the new trajectory starts from F(t_gen) and replaces the old one when
-  /// it is ready: the reference jumps; kept to show why stitching matters).
-  int n_smooth = 2;
-  double alpha = 1.5;  ///< α: the stitching window is α·T_computation(n) long
-  RegenerationMode mode = RegenerationMode::worker_thread;
-  ModificationPolicy policy = ModificationPolicy::full;
-  /// [s] Simulated mode: what each regeneration is charged on the trajectory's clock; empty =
-  /// the measured wall time of the computation (not deterministic).
-  std::optional<double> simulated_computation_time;
-  /// [s] Added to every regeneration's computation time (simulated: charged; worker: the worker
-  /// sleeps this long before publishing — a slower computer).
-  double added_delay = 0.0;
-  /// T_computation before the first measurement [s]; the first generation's time replaces it.
-  double initial_computation_time = 0.01;
-  /// Generations aim at (1 − limit_margin)·limits, so the reference keeps room below the limits
-  /// for modifiers and for regenerating from a state near them (a min-snap segment leaving a state
-  /// on the limit overshoots it however long it is). A regeneration that cannot meet the aimed
-  /// limits is retried against the full limits before it counts as failed.
-  double limit_margin = 0.05;
-  /// A modifier whose sampled peak ‖v‖ or ‖a‖ over its window exceeds this factor times the limit
-  /// (and the peak without it) is rejected. +∞ disables the check.
-  double modifier_limit_factor = 2.0;
-  /// Regenerations start the optimiser from the replaced reference's remaining segment times
-  /// (TimeAllocationOptions::initial_segment_times). Without it every regeneration re-derives the
-  /// timing from a moving state, and waypoint times jump by seconds between regenerations (README,
-  /// Race benchmark).
-  bool warm_start = true;
-  /// Largest fraction of a modifier's amplitude it may put on the other waypoints: σ is capped at
-  /// gap/√(−2 ln leak), gap = the time to the nearest other waypoint (passed ones included). The
-  /// paper's σ = |t_mod − µ|/3.5 alone leaks e.g. 78 % of A onto a waypoint 1 s away when σ = 1.4 s
-  /// (docs/race.md). In (0, 1]; 1 = the paper's σ.
-  double modifier_neighbour_leak = 0.01;
-  /// The shape of the modifiers added inside the security zone. `gaussian` is the paper's (with
-  /// the neighbour-leak σ cap and the limit-factor check above), kept to reproduce it; `bump` is
-  /// the compact smoothstep bump (bump_modifier.hpp): amplitudes solved jointly so every current
-  /// waypoint stays hit (bump_amplitudes.hpp), limits kept by `bump_limits` (bump_limits.hpp).
-  ModifierKind modifier_kind = ModifierKind::gaussian;
-  /// Bumps only: the limit policy (widen the window after µ, then scale the amplitude, else
-  /// reject). Its `limits` are ignored: the bumps aim at (1 − margin)·(1 + limit_margin)·
-  /// allocation.limits, i.e. with margin 0 the reference may exceed the limits by limit_margin at
-  /// most. Why above the limits: a regeneration retried against the full limits sits exactly on
-  /// them, and aiming at the limits themselves then rejects every move whose window covers that
-  /// peak (measured in the race: 323 of 551 moves, 2 gates missed at 20 m/s, 1 s delay).
-  BumpLimitOptions bump_limits{.limits = {}, .margin = 0.0};
-  /// Bumps under policy `full`: a move the limit policy had to scale down or reject inside the
-  /// security zone still requests a regeneration when the waypoint lies beyond the stitching
-  /// window (α·T_computation, well inside T_security = C_security·T_computation), so the rest of
-  /// the move arrives within the limits before the waypoint does. The scaled bump stays live until
-  /// the swap; a rejected move's target is kept for the regeneration (outcome regenerate).
-  bool bump_rescue = true;
-  /// Bumps only: the moved waypoint's bump starts at the `bump_start_back`-th waypoint before it
-  /// (1 = the previous one), or at t_mod if that one is passed (never earlier than t_mod). The
-  /// waypoints between its start and µ get compensating bumps, so all stay hit. Why 2: a window
-  /// before µ of one waypoint spacing runs out of acceleration at 15–20 m/s, where successive
-  /// re-sends of a sliding gate stack in the same window (race sweep, README: Modifier kinds;
-  /// 20 m/s, lgm-only: 95.8 % → 98.3 % of the gates). ≥ 1.
-  int bump_start_back = 2;
-  /// The base planner; empty = allocate_times. Its results are checked before use (status ok, one
-  /// finite segment per gap, passing every waypoint, leaving the fixed start state exactly).
-  BaseGenerator generator;
-};
-
-/// What a modification (or set / append / remove) did.
-enum class ModificationOutcome {
-  modifier,    ///< a modifier was added to the live trajectory
-  regenerate,  ///< a regeneration was requested (or coalesced into a pending one)
-  rejected,    ///< nothing changed; `reason` says why
-};
-[[nodiscard]] std::string_view to_string(ModificationOutcome outcome) noexcept;
-
-struct ModificationResult {
-  ModificationOutcome outcome = ModificationOutcome::rejected;
-  std::string reason;                   ///< why it was rejected (empty otherwise)
-  double time = 0.0;                    ///< [s] the trajectory's time at the call
-  double security_time = 0.0;           ///< [s] T_security at the call
-  std::optional<double> waypoint_time;  ///< [s] when the live reference reaches the waypoint
-  /// Regeneration request number (outcome regenerate), for swap_time(); 0 otherwise.
-  std::uint64_t request = 0;
-  /// Bump modifiers only (outcome modifier, or rejected by the limit policy): what the limit policy
-  /// did. Empty for Gaussians and regenerations.
-  std::optional<LimitOutcome> limit_action;
-  /// [m] How far F(t_w) stays from the requested position (limit_action scaled; 0 otherwise).
-  double residual_miss = 0.0;
-
-  [[nodiscard]] bool accepted() const noexcept { return outcome != ModificationOutcome::rejected; }
-};
-
-/// A waypoint and the time the reference reaches (or reached) it.
-struct WaypointTime {
-  WaypointId id = 0;
-  double time = 0.0;  ///< [s]
-};
-
-struct DynamicTrajectoryStats {
-  std::uint64_t modifiers_added = 0;
-  std::uint64_t regenerations = 0;      ///< computations finished (also the discarded ones)
-  std::uint64_t swaps = 0;              ///< regenerated trajectories that went live
-  std::uint64_t discarded = 0;          ///< results thrown away: overrun or made stale
-  std::uint64_t failed = 0;             ///< computations that threw or found no trajectory
-  std::uint64_t rejected = 0;           ///< modifications rejected
-  std::uint64_t modifiers_widened = 0;  ///< bump modifications whose window was widened
-  std::uint64_t modifiers_reshaped =
-      0;  ///< bump modifications reshaped (later peak, shorter after µ)
-  std::uint64_t modifiers_scaled = 0;  ///< bump modifications scaled down (waypoint missed)
-  std::uint64_t bump_rescues = 0;      ///< scaled or rejected bump moves handed to a regeneration
-  /// bump moves also applied to a regenerated plan that was pending or in flight, instead of
-  /// discarding it (DynamicTrajectory::modify_waypoint)
-  std::uint64_t carried_over = 0;
-  std::string last_failure;  ///< why the latest failed computation failed
-};
 
 /// The reference F(t) = P(t) + Σ modifiers(t) a controller samples, while waypoints keep moving.
 ///
@@ -181,6 +39,12 @@ struct DynamicTrajectoryStats {
 /// trajectory starts at N_smooth swapping points sampled from the current F (position, velocity,
 /// acceleration, and jerk when minimising snap) and goes live at the first swapping point at or
 /// after the computation finished, so the reference stays C² (C³ for snap) across the swap.
+///
+/// Every accepted writer call is a request (ModificationResult::request_id) that ends with exactly
+/// one terminal event: flown (the live reference reflects it), superseded (a later move of the same
+/// waypoint, or a new list, replaced it) or dropped (with a reason). A regeneration that fails or
+/// overruns is retried from a later state; a move it cannot deliver in time falls back to a
+/// modifier once its waypoint is inside the security zone or the stitching window.
 ///
 /// Invariants: active waypoints have unique ids and finite values, in flight order; the published
 /// snapshot always evaluates to finite values.
@@ -225,9 +89,9 @@ class DynamicTrajectory {
       const std::optional<Eigen::Vector3d>& acceleration = std::nullopt);
   /// Removes waypoint `id` (regeneration). Rejected for an unknown or passed id, or the last one.
   ModificationResult remove_waypoint(WaypointId id);
-  /// Advances the trajectory's time to t (if later) and, in simulated mode, processes what became
-  /// due: finished regenerations, retries of overrun ones, coalesced requests. Non-finite t:
-  /// ignored.
+  /// Advances the trajectory's time to t (if later) and processes what became due: passed
+  /// waypoints, swaps, deferred regenerations, fallbacks, and in simulated mode finished
+  /// regenerations and retries. Non-finite t: ignored.
   void set_time(double t);
   /// Worker mode: blocks until no regeneration is running or wanted (simulated mode: returns).
   void wait_idle();
@@ -248,9 +112,9 @@ class DynamicTrajectory {
   [[nodiscard]] bool in_security_zone();
   /// T_security for the current waypoint count [s].
   [[nodiscard]] double security_time();
-  /// When the regeneration answering `request` went (or goes) live; empty while pending, or if it
-  /// was superseded before going live.
-  [[nodiscard]] std::optional<double> swap_time(std::uint64_t request);
+  /// When regeneration `regeneration` (ModificationResult::regeneration) went (or goes) live;
+  /// empty while pending, or if it was superseded before going live.
+  [[nodiscard]] std::optional<double> swap_time(std::uint64_t regeneration);
   [[nodiscard]] DynamicTrajectoryStats stats();
   [[nodiscard]] bool has_trajectory();
   /// T_computation(n) as learned so far [s], and a way to set it (e.g. from a calibration).
@@ -265,62 +129,63 @@ class DynamicTrajectory {
   /// Bump modifiers currently live (modifier_kind bump), sorted by window start.
   [[nodiscard]] std::vector<BumpModifier> live_bumps();
 
-  /// Internal, public so the snapshot type can be named by the publisher.
-  struct Composition {
-    double switch_time = 0.0;  ///< [s] live from here (until the next composition's switch)
-    double base_start = 0.0;   ///< [s] the base's local time 0
-    double end_time = 0.0;     ///< [s] base_start + base duration; after it F holds end_position
-    std::shared_ptr<const PiecewisePolynomial> base;
-    /// Both kinds are summed; only the one of options.modifier_kind is ever filled, so the other
-    /// costs one emptiness test per evaluate (simpler than a variant, and no dispatch).
-    GaussianModifierSet modifiers;
-    BumpModifierSet bumps;
-    Eigen::Vector3d end_position = Eigen::Vector3d::Zero();
-    [[nodiscard]] State evaluate(double t) const noexcept;
-    void refresh_end_position();  ///< after its modifiers changed: base end + modifiers there
-  };
-  struct Snapshot {
-    State hold;                             ///< before any trajectory, and the finite fallback
-    std::vector<Composition> compositions;  ///< ascending switch_time
-    [[nodiscard]] State evaluate(double t) const noexcept;
-  };
+  /// Events since the last call, oldest first (the most recent 65 536 are kept; stats().events_lost
+  /// counts the others). Every accepted request ends with exactly one terminal event.
+  [[nodiscard]] std::vector<DynamicEvent> drain_events();
 
  private:
   struct Plan;
   struct Job;
+  struct Request;
   struct SwapRecord {
-    std::uint64_t covers = 0;  ///< requests up to this number
+    std::uint64_t covers = 0;  ///< regenerations up to this number
     double time = 0.0;
   };
 
   // All below: writer lock held.
+  // Timeline (dynamic_timeline.cpp).
   void process(double now);
   void prune(double now);
-  void request_regeneration(double now);
-  void start_job(double now);
-  void run_job(Job& job) const;
-  void finish_job(Job& job, double ready_time);
   void discard_pending(double now);
   void publish();
-  void wake_worker();
-  void worker_loop();
   [[nodiscard]] const Plan* live_plan(double now) const;
   [[nodiscard]] Plan* live_plan(double now);
   [[nodiscard]] std::optional<double> time_of(WaypointId id, double now) const;
-  [[nodiscard]] double security_time_locked(double now) const;
+  [[nodiscard]] double security_time_locked() const;
   [[nodiscard]] std::size_t regeneration_size() const;
   [[nodiscard]] State effective_state(double t) const;
-  void advance_time(double t) noexcept;
-  void check_new_waypoints(std::span<const Waypoint> waypoints, bool against_active) const;
-  ModificationResult make_result(ModificationOutcome outcome, double now) const;
-  ModificationResult reject(std::string reason, double now);
+  [[nodiscard]] bool continues(const Plan& later) const;
+  void pass_waypoint(const WaypointTime& passed, const detail::Snapshot& flown, double now);
+  // Regeneration jobs and the worker (dynamic_regeneration.cpp).
+  std::uint64_t request_regeneration(double now);
+  void maybe_start_job(double now);
+  [[nodiscard]] bool should_hold(double now) const;
+  void start_job(double now);
+  void run_job(Job& job) const;
+  void finish_job(Job& job, double ready_time);
+  /// Emits what became of `job` and retries or falls back after a failure or an overrun: at once in
+  /// worker mode, when the job is due in simulated mode.
+  void settle_job(const Job& job, double now);
+  void first_generation(std::span<const Waypoint> waypoints, double now);
+  void wake_worker();
+  void worker_loop();
+  // Modifiers (dynamic_modifiers.cpp, dynamic_bumps.cpp). The target is committed only when the
+  // result is accepted; `rescue` is set when a bump move wants a regeneration for its rest.
+  ModificationResult add_modifier(WaypointId id, const Eigen::Vector3d& position, double now,
+                                  const std::function<void()>& commit_target, bool rescuable,
+                                  bool& rescue);
+  ModificationResult add_gaussian(Plan& plan, WaypointId id, double t_w,
+                                  const Eigen::Vector3d& position, double now,
+                                  const std::function<void()>& commit_target);
+  ModificationResult add_bumps(Plan& plan, WaypointId id, double t_w,
+                               const Eigen::Vector3d& position, double now,
+                               const std::function<void()>& commit_target, bool rescuable,
+                               bool& rescue);
   ModificationResult modifier_added(Plan& plan, WaypointId id, double t_w,
                                     std::span<const BumpModifier> added, double now);
   void carry_over(WaypointId id, std::span<const BumpModifier> added, double now);
   std::optional<std::vector<BumpModifier>> move_later_plan(Plan& later, WaypointId id,
                                                            std::span<const BumpModifier> added);
-  /// Whether F is continuous where `later` switches in (position and the fixed derivatives).
-  [[nodiscard]] bool continues(const Plan& later) const;
   [[nodiscard]] DynamicLimits margin_limits() const;
   /// Bumps for some moves, in the plan's base time (origin), starting at `from`.
   struct BumpPlan {
@@ -331,16 +196,38 @@ class DynamicTrajectory {
   [[nodiscard]] BumpPlan plan_bumps(const Plan& plan,
                                     std::span<const std::pair<WaypointId, Eigen::Vector3d>> moves,
                                     double now, const DynamicLimits& limits) const;
-  std::vector<BumpModifier> install_bumps(
-      Plan& plan, const BumpPlan& bumps) const;  ///< returns them, trajectory time
-  ModificationResult add_bumps(Plan& plan, WaypointId id, double t_w,
-                               const Eigen::Vector3d& position, double now,
-                               const std::function<void()>& commit_target);
+  std::vector<BumpModifier> install_bumps(Plan& plan, const BumpPlan& bumps) const;
+  // The request ledger and events (dynamic_ledger.cpp).
+  enum class RequestKind { set, append, modify, remove };
+  enum class Await { nothing, regeneration, remainder };  ///< what an open request waits for
+  /// Numbers an accepted request, emits request_accepted, supersedes what it replaces, and keeps it
+  /// open unless it awaits nothing (then the caller closes it at once with fly_now).
+  std::uint64_t open_request(RequestKind kind, WaypointId waypoint, double now,
+                             std::string_view call, Await await,
+                             std::span<const Waypoint> appended = {});
+  void fly_now(std::uint64_t request, double now);
+  void emit_modifier(std::uint64_t request, WaypointId waypoint, const ModificationResult& r,
+                     double now);
+  void emit(DynamicEvent event);
+  void close_request(std::size_t index, EventKind kind, double now, std::string reason = {},
+                     double miss = 0.0, std::uint64_t by = 0);
+  void supersede(WaypointId waypoint, std::uint64_t by, double now);
+  void requests_flown(std::uint64_t seen, double now);
+  void requests_at_passing(WaypointId waypoint, double miss, double now);
+  /// Requests a regeneration cannot deliver in time fall back to a modifier: those whose waypoint
+  /// is inside the security zone or the stitching window, or all of them once `exhausted`; the
+  /// others are then dropped with `why`.
+  void fall_back(double now, bool exhausted, double window_end, const std::string& why);
+  void retry_remainders(double now);
+  ModificationResult make_result(ModificationOutcome outcome, double now) const;
+  ModificationResult reject(std::string reason, double now);
+  void check_new_waypoints(std::span<const Waypoint> waypoints, bool against_active) const;
+  void advance_time(double t) noexcept;
 
   DynamicTrajectoryOptions options_;
   State start_;
   std::atomic<double> now_{0.0};
-  detail::SnapshotPublisher<Snapshot> published_;
+  detail::SnapshotPublisher<detail::Snapshot> published_;
 
   mutable std::mutex mutex_;
   std::condition_variable changed_;
@@ -353,8 +240,13 @@ class DynamicTrajectory {
   std::unique_ptr<Job> job_;          ///< the regeneration in flight (at most one)
   bool job_queued_ = false;           ///< worker mode: job_ waits for the worker
   bool regeneration_wanted_ = false;  ///< a request not yet covered by a started job
-  std::uint64_t requests_ = 0;        ///< regeneration requests issued
+  std::uint64_t regenerations_ = 0;   ///< regeneration requests issued
   std::uint64_t epoch_ = 0;           ///< bumped by every change that makes running jobs stale
+  int attempts_ = 0;                  ///< attempts of the regeneration being tried
+  std::optional<double> hold_since_;  ///< [s] when the wanted regeneration was first deferred
+  std::vector<Request> open_;         ///< accepted requests not yet flown, superseded or dropped
+  std::uint64_t requests_ = 0;        ///< requests accepted (the last request_id)
+  std::deque<DynamicEvent> events_;
   bool stopping_ = false;
   std::thread worker_;
 };

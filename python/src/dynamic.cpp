@@ -66,7 +66,7 @@ DynamicTrajectoryOptions dynamic_options(const py::kwargs& kwargs) {
   for (const auto& [key, value] : kwargs) {
     const std::string name = py::str(key);
     if (name == "limits") {
-      o.allocation.limits = to_limits(value);
+      o.limits = to_limits(value);
       has_limits = true;
     } else if (name == "clock") {
       const std::string clock = to_text(value, "clock");
@@ -79,14 +79,14 @@ DynamicTrajectoryOptions dynamic_options(const py::kwargs& kwargs) {
     } else if (name == "computation_time") {
       if (!value.is_none()) o.simulated_computation_time = to_double(value, "computation_time");
     } else if (name == "minimize") {
-      o.allocation.minimize = to_minimize(value);
+      o.minimize = to_minimize(value);
     } else if (name == "time_weight") {
-      o.allocation.time_weight = to_double(value, "time_weight");
+      o.tuning.time_weight = to_double(value, "time_weight");
     } else if (name == "max_evaluations") {
-      o.allocation.max_evaluations =
+      o.tuning.max_evaluations =
           static_cast<int>(to_integer(value, "max_evaluations", 0, 1'000'000'000));
     } else if (name == "max_wall_time") {
-      o.allocation.max_wall_time = to_double(value, "max_wall_time");
+      o.tuning.max_wall_time = to_double(value, "max_wall_time");
     } else if (name == "policy") {
       o.policy = to_policy(value);
     } else if (name == "modifier") {
@@ -100,19 +100,25 @@ DynamicTrajectoryOptions dynamic_options(const py::kwargs& kwargs) {
     } else if (name == "added_delay") {
       o.added_delay = to_double(value, "added_delay");
     } else if (name == "initial_computation_time") {
-      o.initial_computation_time = to_double(value, "initial_computation_time");
+      o.tuning.initial_computation_time = to_double(value, "initial_computation_time");
     } else if (name == "limit_margin") {
-      o.limit_margin = to_double(value, "limit_margin");
+      o.tuning.limit_margin = to_double(value, "limit_margin");
     } else if (name == "modifier_limit_factor") {
-      o.modifier_limit_factor = to_double(value, "modifier_limit_factor");
+      o.tuning.modifier_limit_factor = to_double(value, "modifier_limit_factor");
     } else if (name == "modifier_neighbour_leak") {
-      o.modifier_neighbour_leak = to_double(value, "modifier_neighbour_leak");
+      o.tuning.modifier_neighbour_leak = to_double(value, "modifier_neighbour_leak");
     } else if (name == "warm_start") {
-      o.warm_start = to_bool(value, "warm_start");
+      o.tuning.warm_start = to_bool(value, "warm_start");
+    } else if (name == "max_regeneration_attempts") {
+      o.tuning.max_regeneration_attempts =
+          static_cast<int>(to_integer(value, "max_regeneration_attempts", -1000, 1000));
+    } else if (name == "regeneration_hold") {
+      o.tuning.regeneration_hold = to_double(value, "regeneration_hold");
     } else if (name == "bump_rescue") {
-      o.bump_rescue = to_bool(value, "bump_rescue");
+      o.tuning.bump.rescue = to_bool(value, "bump_rescue");
     } else if (name == "bump_start_back") {
-      o.bump_start_back = static_cast<int>(to_integer(value, "bump_start_back", -1000, 1000));
+      o.tuning.bump.start_back =
+          static_cast<int>(to_integer(value, "bump_start_back", -1000, 1000));
     } else {
       throw InvalidInput("DynamicTrajectory: unknown option \"" + name + "\" (docs/python.md)");
     }
@@ -134,7 +140,41 @@ py::dict stats_dict(const DynamicTrajectoryStats& s) {
   d["modifiers_scaled"] = s.modifiers_scaled;
   d["bump_rescues"] = s.bump_rescues;
   d["carried_over"] = s.carried_over;
+  d["retries"] = s.retries;
+  d["deferred"] = s.deferred;
+  d["fallbacks"] = s.fallbacks;
+  d["changes_dropped"] = s.changes_dropped;
+  d["events_lost"] = s.events_lost;
   d["last_failure"] = s.last_failure;
+  return d;
+}
+
+/// One event as a dict: the keys its kind uses (docs/python.md).
+py::dict event_dict(const DynamicEvent& e) {
+  py::dict d;
+  d["kind"] = std::string(to_string(e.kind));
+  d["time"] = e.time;
+  if (e.request != 0) d["request"] = e.request;
+  if (e.regeneration != 0) d["regeneration"] = e.regeneration;
+  if (e.waypoint >= 0) d["waypoint"] = e.waypoint;
+  switch (e.kind) {
+    case EventKind::modifier_added:
+    case EventKind::swap:
+    case EventKind::waypoint_passed:
+    case EventKind::regeneration_finished:
+      d["at"] = e.at;
+      break;
+    default:
+      break;
+  }
+  if (e.kind == EventKind::modifier_added || e.kind == EventKind::waypoint_passed ||
+      e.kind == EventKind::change_dropped)
+    d["miss"] = e.miss;
+  if (e.attempt != 0) d["attempt"] = e.attempt;
+  if (e.by != 0) d["by"] = e.by;
+  if (e.modifier) d["modifier"] = std::string(to_string(*e.modifier));
+  if (e.limit_action) d["limit_action"] = std::string(to_string(*e.limit_action));
+  if (!e.reason.empty()) d["reason"] = e.reason;
   return d;
 }
 
@@ -175,8 +215,10 @@ void bind_dynamic(py::module_& m) {
       .def_readonly("security_time", &ModificationResult::security_time, "[s] T_security")
       .def_readonly("waypoint_time", &ModificationResult::waypoint_time,
                     "[s] when the live reference reaches the waypoint, or None")
-      .def_readonly("request", &ModificationResult::request,
-                    "Regeneration request number (outcome 'regenerate'), else 0")
+      .def_readonly("request_id", &ModificationResult::request_id,
+                    "The request's number in events() (0 when rejected)")
+      .def_readonly("regeneration", &ModificationResult::regeneration,
+                    "The regeneration answering it (outcome 'regenerate'), else 0")
       .def_property_readonly(
           "limit_action",
           [](const ModificationResult& r) -> py::object {
@@ -275,6 +317,22 @@ void bind_dynamic(py::module_& m) {
       .def_property_readonly("now", &DynamicTrajectory::now, "The trajectory's time [s]")
       .def_property_readonly("has_trajectory", &DynamicTrajectory::has_trajectory)
       .def("stats", [](DynamicTrajectory& d) { return stats_dict(d.stats()); })
+      .def(
+          "events",
+          [](DynamicTrajectory& d) {
+            std::vector<DynamicEvent> events;
+            {
+              py::gil_scoped_release release;
+              events = d.drain_events();
+            }
+            py::list list;
+            for (const DynamicEvent& e : events) list.append(event_dict(e));
+            return list;
+          },
+          "The events since the last call, oldest first, as dicts (kind, time, and the keys the "
+          "kind uses: request, regeneration, waypoint, at, miss, attempt, by, modifier, "
+          "limit_action, reason). Every accepted request ends with one of request_flown, "
+          "request_superseded, change_dropped.")
       .def(
           "waypoints",
           [](DynamicTrajectory& d) {

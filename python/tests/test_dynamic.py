@@ -56,11 +56,30 @@ def test_a_far_move_regenerates_and_the_new_reference_passes_the_target():
     target = np.array([12, 1.5, 2])
     swaps = dt.stats()["swaps"]
     r = dt.modify_waypoint(2, target)
-    assert r.outcome == "regenerate" and r.accepted and r.request > 0
+    assert r.outcome == "regenerate" and r.accepted and r.regeneration > 0 and r.request_id > 0
     dt.set_time(0.5 + 0.2)  # past the charged computation: the new plan is live
     t_w = reach_time(dt, 2)
     np.testing.assert_allclose(dt.preview(t_w).position, target, atol=1e-6)
     assert dt.stats()["swaps"] > swaps
+
+
+def test_events_report_every_request_and_end_each_exactly_once():
+    dt = flying()
+    dt.set_time(0.5)
+    far = dt.modify_waypoint(2, [12, 1.5, 2])
+    dt.set_time(0.7)
+    events = dt.events()
+    kinds = [e["kind"] for e in events]
+    assert "request_accepted" in kinds and "regeneration_started" in kinds and "swap" in kinds
+    terminal = [e for e in events if e["kind"] in {"request_flown", "request_superseded", "change_dropped"}]
+    assert sorted(e["request"] for e in terminal) == sorted(
+        e["request"] for e in events if e["kind"] == "request_accepted")
+    assert any(e["kind"] == "request_flown" and e["request"] == far.request_id for e in terminal)
+    assert dt.events() == []  # drained
+    dt.set_time(30.0)
+    passed = [e for e in dt.events() if e["kind"] == "waypoint_passed"]
+    assert {e["waypoint"] for e in passed} == set(range(len(course())))
+    assert all(e["miss"] < 1e-6 for e in passed)
 
 
 def test_a_late_move_becomes_a_modifier_that_still_hits_the_target():

@@ -34,8 +34,8 @@ TEST(RaceRun, StrategiesMapOntoThePlannerOptions) {
   EXPECT_EQ(o.added_delay, 0.5);
   ASSERT_TRUE(o.simulated_computation_time.has_value());
   EXPECT_EQ(*o.simulated_computation_time, c.nominal_computation_time);
-  EXPECT_EQ(o.allocation.limits.velocity, 10.0);
-  EXPECT_EQ(o.allocation.limits.acceleration, c.acceleration_limit);
+  EXPECT_EQ(o.limits.velocity, 10.0);
+  EXPECT_EQ(o.limits.acceleration, c.acceleration_limit);
   set_strategy(c, "regen-only");
   EXPECT_EQ(planner_options(c).policy, ModificationPolicy::regenerate_only);
   set_strategy(c, "lgm-only");
@@ -125,8 +125,8 @@ TEST(RaceRun, BumpRunsAreByteDeterministicAndReportTheReferenceQuality) {
     std::filesystem::remove_all(dir);
     write_run(run_race(c), dir, true);
     std::string all;
-    for (const char* f :
-         {"summary.json", "details.json", "gates.csv", "events.csv", "trajectory.csv"}) {
+    for (const char* f : {"summary.json", "details.json", "gates.csv", "events.csv", "sends.csv",
+                          "trajectory.csv"}) {
       std::ifstream in(dir / f, std::ios::binary);
       all += std::string(std::istreambuf_iterator<char>(in), {});
     }

@@ -28,8 +28,8 @@ void reader_against_writers(dyntraj::ModifierKind kind, dyntraj::ModificationPol
   DynamicTrajectoryOptions o;
   o.modifier_kind = kind;
   o.policy = policy;
-  o.allocation.limits.velocity = 4.0;
-  o.allocation.limits.acceleration = 4.0;
+  o.limits.velocity = 4.0;
+  o.limits.acceleration = 4.0;
   o.security_factor = 2.0;
   State start;
   DynamicTrajectory traj(start, o);

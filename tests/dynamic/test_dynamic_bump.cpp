@@ -39,8 +39,8 @@ using namespace dyntraj::test;  // course, fly_to, time_of, target_of, fingerpri
 
 DynamicTrajectoryOptions bump_options() {
   DynamicTrajectoryOptions o;
-  o.allocation.limits.velocity = 5.0;
-  o.allocation.limits.acceleration = 8.0;
+  o.limits.velocity = 5.0;
+  o.limits.acceleration = 8.0;
   o.mode = RegenerationMode::simulated_clock;
   o.simulated_computation_time = 0.2;
   o.policy = ModificationPolicy::modifiers_only;  // every move a modifier: what is tested here
@@ -150,8 +150,8 @@ TEST(DynamicBump, IsExactlyZeroOutsideItsWindowAndOtherWaypointsAreUnchangedBitF
 TEST(DynamicBump, StartsBumpStartBackWaypointsEarlierAndKeepsTheOnesInBetweenHit) {
   for (const int back : {2, 1}) {
     DynamicTrajectoryOptions o = bump_options();
-    if (back != 2) o.bump_start_back = back;
-    ASSERT_EQ(o.bump_start_back, back);
+    if (back != 2) o.tuning.bump.start_back = back;
+    ASSERT_EQ(o.tuning.bump.start_back, back);
     DynamicTrajectory traj(start_state(), o);
     DynamicTrajectory twin(start_state(), o);
     traj.set_waypoints(course());
@@ -177,7 +177,7 @@ TEST(DynamicBump, StartsBumpStartBackWaypointsEarlierAndKeepsTheOnesInBetweenHit
                            twin.preview(0.5 * (expected_start + t_w))));
   }
   DynamicTrajectoryOptions bad = bump_options();
-  bad.bump_start_back = 0;
+  bad.tuning.bump.start_back = 0;
   EXPECT_THROW(DynamicTrajectory(start_state(), bad), dyntraj::InvalidInput);
 }
 
@@ -185,7 +185,7 @@ TEST(DynamicBump, OverlappingModificationsKeepEveryWaypointHitAndTheLimits) {
   DynamicTrajectory traj(start_state(), bump_options());
   traj.set_waypoints(course());
   const DynamicTrajectoryOptions& o = traj.options();
-  const dyntraj::DynamicLimits limits = o.allocation.limits;
+  const dyntraj::DynamicLimits limits = o.limits;
   // Early, wide moves of neighbouring waypoints: every window holds other waypoints.
   const struct {
     double t;
@@ -212,9 +212,9 @@ TEST(DynamicBump, OverlappingModificationsKeepEveryWaypointHitAndTheLimits) {
       }
     }
     const auto [v, a] = sampled_peaks(traj, m.t, m.t + 8.0);
-    EXPECT_LE(v, limits.velocity * (1.0 + o.limit_margin) * (1.0 + 1e-6))
+    EXPECT_LE(v, limits.velocity * (1.0 + o.tuning.limit_margin) * (1.0 + 1e-6))
         << "after moving " << m.id;
-    EXPECT_LE(a, limits.acceleration * (1.0 + o.limit_margin) * (1.0 + 1e-6))
+    EXPECT_LE(a, limits.acceleration * (1.0 + o.tuning.limit_margin) * (1.0 + 1e-6))
         << "after moving " << m.id;
   }
   EXPECT_GT(checked, 20);
@@ -237,11 +237,11 @@ TEST(DynamicBump, BeyondTheLimitsItWidensScalesOrRejectsAndSaysWhich) {
   EXPECT_EQ(target_of(scaled, 2), target);  // the target is what was asked; the next regeneration
   EXPECT_EQ(scaled.stats().modifiers_scaled, 1u);
   const auto [v, a] = sampled_peaks(scaled, t_w - 0.3, t_w + 5.0);
-  EXPECT_LE(v, o.allocation.limits.velocity * (1.0 + o.limit_margin) * (1.0 + 1e-6));
-  EXPECT_LE(a, o.allocation.limits.acceleration * (1.0 + o.limit_margin) * (1.0 + 1e-6));
+  EXPECT_LE(v, o.limits.velocity * (1.0 + o.tuning.limit_margin) * (1.0 + 1e-6));
+  EXPECT_LE(a, o.limits.acceleration * (1.0 + o.tuning.limit_margin) * (1.0 + 1e-6));
 
   // Scaling not allowed: rejected, the reason names the limit, nothing changed.
-  o.bump_limits.allow_scaling = false;
+  o.tuning.bump.allow_scaling = false;
   DynamicTrajectory rejected(start_state(), o);
   rejected.set_waypoints(course());
   fly_to(rejected, t_w - 0.3);
@@ -268,8 +268,8 @@ TEST(DynamicBump, BeyondTheLimitsItWidensScalesOrRejectsAndSaysWhich) {
   EXPECT_LE((widened.preview(t_3).position - target_of(widened, 3)).norm(), 1e-9);
   EXPECT_EQ(widened.stats().modifiers_widened, 1u);
   const auto [vw, aw] = sampled_peaks(widened, t_3 - 1.0, t_3 + 8.0);
-  EXPECT_LE(vw, o.allocation.limits.velocity * (1.0 + o.limit_margin) * (1.0 + 1e-6));
-  EXPECT_LE(aw, o.allocation.limits.acceleration * (1.0 + o.limit_margin) * (1.0 + 1e-6));
+  EXPECT_LE(vw, o.limits.velocity * (1.0 + o.tuning.limit_margin) * (1.0 + 1e-6));
+  EXPECT_LE(aw, o.limits.acceleration * (1.0 + o.tuning.limit_margin) * (1.0 + 1e-6));
 }
 
 // Policy full: a late move the bump must scale (or may not make at all) inside the security zone
@@ -281,8 +281,8 @@ TEST(DynamicBump, AMoveTheLimitsCutIsCompletedByARegenerationWhenThereIsTime) {
     for (const bool rescue : {true, false}) {
       DynamicTrajectoryOptions o = bump_options();
       o.policy = ModificationPolicy::full;
-      o.bump_limits.allow_scaling = allow_scaling;
-      o.bump_rescue = rescue;
+      o.tuning.bump.allow_scaling = allow_scaling;
+      o.tuning.bump.rescue = rescue;
       DynamicTrajectory traj(start_state(), o);
       traj.set_waypoints(course());
       const double t_w = time_of(traj, 2);
@@ -295,14 +295,14 @@ TEST(DynamicBump, AMoveTheLimitsCutIsCompletedByARegenerationWhenThereIsTime) {
       ASSERT_EQ(r.limit_action, allow_scaling ? LimitOutcome::scaled : LimitOutcome::rejected)
           << r.reason;
       if (!rescue) {
-        EXPECT_EQ(r.request, 0u);
+        EXPECT_EQ(r.regeneration, 0u);
         EXPECT_EQ(traj.stats().bump_rescues, 0u);
         if (allow_scaling) EXPECT_GT((traj.preview(t_w).position - target).norm(), 0.1);
         continue;
       }
       EXPECT_EQ(r.outcome,
                 allow_scaling ? ModificationOutcome::modifier : ModificationOutcome::regenerate);
-      EXPECT_GT(r.request, 0u);
+      EXPECT_GT(r.regeneration, 0u);
       EXPECT_EQ(traj.stats().bump_rescues, 1u);
       fly_to(traj, traj.now() + 0.5);  // past the stitching window: the regeneration is live
       EXPECT_GE(traj.stats().swaps, 1u)
@@ -312,8 +312,8 @@ TEST(DynamicBump, AMoveTheLimitsCutIsCompletedByARegenerationWhenThereIsTime) {
       EXPECT_LE((traj.preview(t_new).position - target).norm(), 1e-9);
       // Within what the bump may use (a swapping state can carry a bump's 1 + limit_margin).
       const auto [v, a] = sampled_peaks(traj, traj.now(), t_new + 3.0);
-      EXPECT_LE(v, o.allocation.limits.velocity * (1.0 + o.limit_margin) * (1.0 + 1e-6));
-      EXPECT_LE(a, o.allocation.limits.acceleration * (1.0 + o.limit_margin) * (1.0 + 1e-6));
+      EXPECT_LE(v, o.limits.velocity * (1.0 + o.tuning.limit_margin) * (1.0 + 1e-6));
+      EXPECT_LE(a, o.limits.acceleration * (1.0 + o.tuning.limit_margin) * (1.0 + 1e-6));
     }
   }
 }
@@ -337,7 +337,7 @@ TEST(DynamicBump, AMoveMadeWhileARegenerationIsPendingIsCarriedOverInsteadOfDisc
       fly_to(traj, 1.0);
       const ModificationResult appended = traj.append_waypoint({7, Vector3d(35, 0, 1)});
       ASSERT_EQ(appended.outcome, ModificationOutcome::regenerate);
-      const std::optional<double> swap = traj.swap_time(appended.request);
+      const std::optional<double> swap = traj.swap_time(appended.regeneration);
       ASSERT_TRUE(swap.has_value());
       ASSERT_GT(*swap, traj.now());
       const Vector3d target = target_of(traj, moved) + Vector3d(0, 0.3, 0.1);
@@ -345,16 +345,16 @@ TEST(DynamicBump, AMoveMadeWhileARegenerationIsPendingIsCarriedOverInsteadOfDisc
       ASSERT_EQ(r.outcome, ModificationOutcome::modifier) << r.reason;
       EXPECT_EQ(traj.stats().carried_over, bump ? 1u : 0u);
       EXPECT_EQ(traj.stats().discarded, bump ? 0u : 1u);
-      if (bump) EXPECT_EQ(traj.swap_time(appended.request), swap);
+      if (bump) EXPECT_EQ(traj.swap_time(appended.regeneration), swap);
       const std::uint64_t swaps = traj.stats().swaps;
       // Continuity across the swap, sampled as the controller sees it: no step larger than the
       // limits allow (a stale swap state would jump by the bump's value there).
       const double step = 1e-4;
       const auto [worst_position, worst_velocity] = largest_steps(traj, *swap + 0.2, step);
       // Gaussians may exceed the limits (modifier_limit_factor), bumps not.
-      const double over = bump ? 1.0 + o.limit_margin : o.modifier_limit_factor;
-      EXPECT_LE(worst_position, o.allocation.limits.velocity * over * step * (1.0 + 1e-3));
-      EXPECT_LE(worst_velocity, o.allocation.limits.acceleration * over * step * (1.0 + 1e-3));
+      const double over = bump ? 1.0 + o.tuning.limit_margin : o.tuning.modifier_limit_factor;
+      EXPECT_LE(worst_position, o.limits.velocity * over * step * (1.0 + 1e-3));
+      EXPECT_LE(worst_velocity, o.limits.acceleration * over * step * (1.0 + 1e-3));
       if (!bump) continue;  // the Gaussian's regeneration is redone and swaps in later
       EXPECT_EQ(traj.stats().swaps, swaps + 1u);
       EXPECT_LE((traj.preview(time_of(traj, moved)).position - target).norm(), 1e-9);
@@ -365,8 +365,8 @@ TEST(DynamicBump, AMoveMadeWhileARegenerationIsPendingIsCarriedOverInsteadOfDisc
                     1e-9)
               << other;
       const auto [v, a] = sampled_peaks(traj, traj.now(), time_of(traj, 7));
-      EXPECT_LE(v, o.allocation.limits.velocity * (1.0 + o.limit_margin) * (1.0 + 1e-6));
-      EXPECT_LE(a, o.allocation.limits.acceleration * (1.0 + o.limit_margin) * (1.0 + 1e-6));
+      EXPECT_LE(v, o.limits.velocity * (1.0 + o.tuning.limit_margin) * (1.0 + 1e-6));
+      EXPECT_LE(a, o.limits.acceleration * (1.0 + o.tuning.limit_margin) * (1.0 + 1e-6));
     }
   }
 }
@@ -411,14 +411,14 @@ TEST(DynamicBump, AMoveMadeWhileARegenerationRunsOnTheWorkerIsCarriedOverToItsRe
     traj.wait_idle();
     EXPECT_EQ(traj.stats().carried_over, 1u);
     EXPECT_EQ(traj.stats().discarded, 0u);
-    const std::optional<double> swap = traj.swap_time(appended.request);
+    const std::optional<double> swap = traj.swap_time(appended.regeneration);
     ASSERT_TRUE(swap.has_value());
     const double step = 1e-4;
     const auto [worst_position, worst_velocity] = largest_steps(traj, *swap + 0.2, step);
     EXPECT_LE(worst_position,
-              o.allocation.limits.velocity * (1.0 + o.limit_margin) * step * (1.0 + 1e-3));
+              o.limits.velocity * (1.0 + o.tuning.limit_margin) * step * (1.0 + 1e-3));
     EXPECT_LE(worst_velocity,
-              o.allocation.limits.acceleration * (1.0 + o.limit_margin) * step * (1.0 + 1e-3));
+              o.limits.acceleration * (1.0 + o.tuning.limit_margin) * step * (1.0 + 1e-3));
     EXPECT_GE(traj.stats().swaps, 1u);
     EXPECT_LE((traj.preview(time_of(traj, moved)).position - target).norm(), 1e-9);
     EXPECT_LE((traj.preview(time_of(traj, 7)).position - Vector3d(35, 0, 1)).norm(), 1e-9);

@@ -38,8 +38,8 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 DynamicTrajectoryOptions simulated(double computation_time = 0.2) {
   DynamicTrajectoryOptions o;
-  o.allocation.limits.velocity = 5.0;
-  o.allocation.limits.acceleration = 5.0;
+  o.limits.velocity = 5.0;
+  o.limits.acceleration = 5.0;
   o.mode = RegenerationMode::simulated_clock;
   o.simulated_computation_time = computation_time;
   return o;
@@ -162,7 +162,8 @@ TEST_P(SecurityZoneDecision, FollowsTheRuleAtRandomTimes) {
   for (int trial = 0; trial < 40; ++trial) {
     DynamicTrajectoryOptions o = simulated(0.15);
     o.policy = GetParam().policy;
-    o.modifier_limit_factor = std::numeric_limits<double>::infinity();  // the rule alone, here
+    o.tuning.modifier_limit_factor =
+        std::numeric_limits<double>::infinity();  // the rule alone, here
     DynamicTrajectory traj(start_state(), o);
     traj.set_waypoints(course());
     const double duration = traj.waypoint_times().back().time;
@@ -212,7 +213,7 @@ TEST(DynamicTrajectory, ModifiersPutTheMovedWaypointExactlyOnTheReference) {
   std::normal_distribution<double> move(0.0, 0.3);
   DynamicTrajectoryOptions o = simulated();
   o.policy = ModificationPolicy::modifiers_only;
-  o.modifier_limit_factor = std::numeric_limits<double>::infinity();  // late, sharp ones too
+  o.tuning.modifier_limit_factor = std::numeric_limits<double>::infinity();  // late, sharp ones too
   DynamicTrajectory traj(start_state(), o);
   traj.set_waypoints(course());
   const double t_w = time_of(traj, 4);
@@ -240,7 +241,7 @@ TEST(DynamicTrajectory, ModifierWidthIsCappedSoNeighboursStayWhereTheyWere) {
   for (const double leak : {0.01, 1.0}) {
     DynamicTrajectoryOptions o = simulated();
     o.policy = ModificationPolicy::modifiers_only;
-    o.modifier_neighbour_leak = leak;
+    o.tuning.modifier_neighbour_leak = leak;
     DynamicTrajectory traj(start_state(), o);
     traj.set_waypoints(course());
     fly_to(traj, 0.2);
@@ -292,7 +293,7 @@ TEST_P(Stitching, SwapIsContinuousAndTheNewTrajectoryHitsTheMovedWaypoint) {
   for (int trial = 0; trial < 8; ++trial) {
     DynamicTrajectoryOptions o = simulated(std::uniform_real_distribution<double>(0.02, 0.3)(rng));
     o.n_smooth = GetParam().n_smooth;
-    o.allocation.minimize = GetParam().minimize;
+    o.minimize = GetParam().minimize;
     DynamicTrajectory modified(start_state(), o), twin(start_state(), o);
     modified.set_waypoints(course());
     twin.set_waypoints(course());
@@ -304,7 +305,7 @@ TEST_P(Stitching, SwapIsContinuousAndTheNewTrajectoryHitsTheMovedWaypoint) {
     ASSERT_EQ(r.outcome, ModificationOutcome::regenerate);
     fly_to(modified, t0 + 2.0);
     fly_to(twin, t0 + 2.0);
-    const auto swap = modified.swap_time(r.request);
+    const auto swap = modified.swap_time(r.regeneration);
     const auto stats = modified.stats();
     ASSERT_TRUE(swap.has_value()) << "trial " << trial << " at t0 = " << t0 << ": "
                                   << stats.regenerations << " regenerations, " << stats.failed
@@ -336,15 +337,18 @@ INSTANTIATE_TEST_SUITE_P(Orders, Stitching,
 // Measured: 30 of 32 flown so with g++ Release, 28 with clang RelWithDebInfo + sanitizers (the
 // optimiser's path depends on round-off); the test asks for 24. The others would need more than
 // the limits allow from that state: their regeneration fails and the old reference, within the
-// limits, stays live (the target is kept for the next one). Before the allocator started from the
-// warm start repaired to the limits, regenerations like these failed or flew the old timing at up
-// to 2× the limits (which the peak checks below catch).
+// limits, stays live (the target is kept for the next attempt). A plain replanner without a hold,
+// so that every move is regenerated at once and no fallback modifier takes over. Before the
+// allocator started from the warm start repaired to the limits, regenerations like these failed or
+// flew the old timing at up to 2× the limits (which the peak checks below catch).
 TEST(DynamicTrajectory, LateMovesBeyondTheSecurityZoneAreRegeneratedWithinTheLimits) {
   std::mt19937 rng(11);
   std::uniform_real_distribution<double> lead(0.6, 1.2), side(-1.0, 1.0), computation(0.03, 0.1);
   int flown = 0;
   for (int trial = 0; trial < 32; ++trial) {
     DynamicTrajectoryOptions o = simulated(computation(rng));
+    o.policy = dyntraj::ModificationPolicy::regenerate_only;
+    o.tuning.regeneration_hold = 0.0;
     DynamicTrajectory traj(start_state(), o);
     traj.set_waypoints(course());
     const dyntraj::WaypointId id = 2 + trial % 4;
@@ -359,12 +363,12 @@ TEST(DynamicTrajectory, LateMovesBeyondTheSecurityZoneAreRegeneratedWithinTheLim
     ASSERT_EQ(r.outcome, ModificationOutcome::regenerate) << r.reason;
     const double now = traj.now();
     fly_to(traj, now + 0.5);
-    const bool swapped = traj.swap_time(r.request).has_value();
+    const bool swapped = traj.swap_time(r.regeneration).has_value();
     if (swapped) {
       expect_near(traj.preview(time_of(traj, id)).position, target, 1e-9, "moved waypoint");
       ++flown;
     } else {
-      EXPECT_EQ(traj.stats().failed, 1u);
+      EXPECT_GE(traj.stats().failed, 1u);
       EXPECT_EQ(target_of(traj, id), target) << "the target is kept for the next regeneration";
     }
     double v = 0.0, a = 0.0;
@@ -373,10 +377,8 @@ TEST(DynamicTrajectory, LateMovesBeyondTheSecurityZoneAreRegeneratedWithinTheLim
       v = std::max(v, s.velocity.norm());
       a = std::max(a, s.acceleration.norm());
     }
-    EXPECT_LE(v, o.allocation.limits.velocity * (1.0 + 1e-6))
-        << (swapped ? "flown" : "old reference");
-    EXPECT_LE(a, o.allocation.limits.acceleration * (1.0 + 1e-6))
-        << (swapped ? "flown" : "old reference");
+    EXPECT_LE(v, o.limits.velocity * (1.0 + 1e-6)) << (swapped ? "flown" : "old reference");
+    EXPECT_LE(a, o.limits.acceleration * (1.0 + 1e-6)) << (swapped ? "flown" : "old reference");
   }
   EXPECT_GE(flown, 24);
 }
@@ -392,6 +394,8 @@ TEST(DynamicTrajectory, TheOldTimingFallbackIsBoundedByWhatModifiersMayHaveDone)
   for (const bool with_modifier : {true, false}) {
     SCOPED_TRACE(with_modifier ? "with a live Gaussian modifier" : "without modifiers");
     DynamicTrajectoryOptions o = simulated(0.3);
+    // Without a modifier: a plain replanner, so that no fallback modifier follows the failures.
+    if (!with_modifier) o.policy = dyntraj::ModificationPolicy::regenerate_only;
     bool armed = false;
     o.generator = [&armed](std::span<const Waypoint> w, const dyntraj::TimeAllocationOptions& a) {
       const bool old_timing =
@@ -417,26 +421,26 @@ TEST(DynamicTrajectory, TheOldTimingFallbackIsBoundedByWhatModifiersMayHaveDone)
     const double now = traj.now();
     const auto r = traj.modify_waypoint(5, target_of(traj, 5) + Vector3d(0, 4.0, 0));
     ASSERT_EQ(r.outcome, ModificationOutcome::regenerate) << r.reason;
-    fly_to(traj, now + 1.0);
+    fly_to(traj, now + (with_modifier ? 1.0 : 4.0));  // without: every attempt has failed by then
     double v = 0.0, a = 0.0;
     for (double t = now; t <= now + 12.0; t += 1e-3) {
       const State s = traj.preview(t);
       v = std::max(v, s.velocity.norm());
       a = std::max(a, s.acceleration.norm());
     }
-    const double ratio =
-        std::max(v / o.allocation.limits.velocity, a / o.allocation.limits.acceleration);
+    const double ratio = std::max(v / o.limits.velocity, a / o.limits.acceleration);
     if (with_modifier) {
-      ASSERT_TRUE(traj.swap_time(r.request).has_value()) << traj.stats().last_failure;
+      ASSERT_TRUE(traj.swap_time(r.regeneration).has_value()) << traj.stats().last_failure;
       flown_peak_ratio = ratio;
-      EXPECT_LE(ratio, o.modifier_limit_factor * (1.0 + 1e-6));
+      EXPECT_LE(ratio, o.tuning.modifier_limit_factor * (1.0 + 1e-6));
     } else {
-      EXPECT_FALSE(traj.swap_time(r.request).has_value());
-      EXPECT_EQ(traj.stats().failed, 1u);
+      EXPECT_FALSE(traj.swap_time(r.regeneration).has_value());
+      EXPECT_EQ(traj.stats().failed,
+                static_cast<std::uint64_t>(o.tuning.max_regeneration_attempts));
       EXPECT_LE(ratio, 1.0 + 1e-6);  // the old reference, within the limits, stays live
     }
   }
-  EXPECT_GT(flown_peak_ratio, 1.0 + DynamicTrajectoryOptions{}.limit_margin)
+  EXPECT_GT(flown_peak_ratio, 1.0 + DynamicTrajectoryOptions{}.tuning.limit_margin)
       << "the case does not test the bound";
 }
 
@@ -452,8 +456,8 @@ TEST(DynamicTrajectory, SwapHappensAtTheFirstSwappingPointAfterTheComputation) {
   const double offset = 1.5 * estimate / 3;
   // Swapping points at t + i·offset; the computation is ready at t + 0.2.
   const double expected = 0.5 + std::ceil(0.2 / offset - 1e-12) * offset;
-  ASSERT_TRUE(traj.swap_time(r.request).has_value());
-  EXPECT_NEAR(*traj.swap_time(r.request), expected, 1e-12);
+  ASSERT_TRUE(traj.swap_time(r.regeneration).has_value());
+  EXPECT_NEAR(*traj.swap_time(r.regeneration), expected, 1e-12);
 }
 
 TEST(DynamicTrajectory, OverrunIsDiscardedLearnedAndRetried) {
@@ -473,7 +477,7 @@ TEST(DynamicTrajectory, OverrunIsDiscardedLearnedAndRetried) {
   EXPECT_GE(stats.discarded, 1u);
   EXPECT_EQ(stats.swaps, 1u);
   EXPECT_GT(modified.computation_time(8), 0.05);  // it learned the longer time
-  const auto swap = modified.swap_time(r.request);
+  const auto swap = modified.swap_time(r.regeneration);
   ASSERT_TRUE(swap.has_value());
   EXPECT_GT(*swap, 0.3 + 0.5);  // not before the first retry could finish
   expect_continuous_at(modified, twin, *swap, 4);
@@ -494,10 +498,11 @@ TEST(DynamicTrajectory, ModificationsDuringARegenerationAreCoalescedNotLost) {
   const auto r3 = traj.modify_waypoint(6, t6b);
   for (const auto& r : {r1, r2, r3}) ASSERT_EQ(r.outcome, ModificationOutcome::regenerate);
   fly_to(traj, 3.0);
-  ASSERT_TRUE(traj.swap_time(r1.request) && traj.swap_time(r3.request));
-  EXPECT_LT(*traj.swap_time(r1.request), *traj.swap_time(r3.request));
-  EXPECT_EQ(*traj.swap_time(r2.request), *traj.swap_time(r3.request));  // one regeneration for both
-  EXPECT_EQ(traj.stats().regenerations, 3u);                            // first + two
+  ASSERT_TRUE(traj.swap_time(r1.regeneration) && traj.swap_time(r3.regeneration));
+  EXPECT_LT(*traj.swap_time(r1.regeneration), *traj.swap_time(r3.regeneration));
+  EXPECT_EQ(*traj.swap_time(r2.regeneration),
+            *traj.swap_time(r3.regeneration));  // one regeneration for both
+  EXPECT_EQ(traj.stats().regenerations, 3u);    // first + two
   EXPECT_EQ(traj.stats().swaps, 2u);
   expect_near(traj.preview(time_of(traj, 5)).position, t5, 1e-9, "waypoint 5");
   expect_near(traj.preview(time_of(traj, 6)).position, t6b, 1e-9, "waypoint 6");
@@ -505,6 +510,7 @@ TEST(DynamicTrajectory, ModificationsDuringARegenerationAreCoalescedNotLost) {
 
 TEST(DynamicTrajectory, ModifierDuringAPendingRegenerationRedoesItFromTheModifiedReference) {
   DynamicTrajectoryOptions o = simulated(0.3);
+  o.tuning.regeneration_hold = 0.0;  // the regeneration starts at once (waypoint 2 is near)
   DynamicTrajectory traj(start_state(), o), twin(start_state(), o);
   for (DynamicTrajectory* t : {&traj, &twin}) {
     t->set_waypoints(course());
@@ -522,7 +528,7 @@ TEST(DynamicTrajectory, ModifierDuringAPendingRegenerationRedoesItFromTheModifie
   fly_to(twin, t_near + 0.3);
   const auto stats = traj.stats();
   EXPECT_GE(stats.discarded, 1u);
-  const auto swap = traj.swap_time(regen.request);
+  const auto swap = traj.swap_time(regen.regeneration);
   ASSERT_TRUE(swap.has_value()) << stats.regenerations << " regenerations, " << stats.failed
                                 << " failed, " << stats.discarded << " discarded, " << stats.swaps
                                 << " swaps; " << stats.last_failure;
@@ -644,7 +650,7 @@ TEST(DynamicTrajectory, BadOptionsThrowNamingTheField) {
   o.alpha = 0;
   throws_naming(o, "alpha");
   o = simulated();
-  o.allocation.limits.velocity = -1;
+  o.limits.velocity = -1;
   throws_naming(o, "velocity");
   o = simulated();
   o.simulated_computation_time = kNaN;
@@ -687,7 +693,7 @@ TEST(DynamicTrajectoryWorker, RegeneratesOnItsThreadAndSwapsContinuously) {
   const auto r = traj.modify_waypoint(5, target);
   ASSERT_EQ(r.outcome, ModificationOutcome::regenerate);
   traj.wait_idle();
-  const auto swap = traj.swap_time(r.request);
+  const auto swap = traj.swap_time(r.regeneration);
   ASSERT_TRUE(swap.has_value());
   EXPECT_GE(*swap, 0.5);
   traj.set_time(*swap);  // the vehicle reaches the swap: the new plan is live

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstring>
 #include <functional>
 #include <new>
@@ -52,20 +53,51 @@ struct Fault {
 
 class FaultInjection : public testing::TestWithParam<Fault> {};
 
-TEST_P(FaultInjection, OldReferenceStaysLiveAndTheFailureIsCounted) {
-  bool armed = false;  // the first generation is healthy; every later one is faulty
+/// Simulated clock, 0.1 s per regeneration; the first generation is healthy, every later one runs
+/// `fault` while `armed`.
+DynamicTrajectoryOptions faulty_options(const Fault& fault, const bool& armed,
+                                        dyntraj::ModificationPolicy policy) {
   DynamicTrajectoryOptions o;
-  o.allocation.limits.velocity = 5.0;
-  o.allocation.limits.acceleration = 5.0;
+  o.limits.velocity = 5.0;
+  o.limits.acceleration = 5.0;
   o.mode = dyntraj::RegenerationMode::simulated_clock;
+  o.policy = policy;
   o.simulated_computation_time = 0.1;
-  o.generator = [&](std::span<const Waypoint> w, const TimeAllocationOptions& a) {
-    return armed ? GetParam().generate(w, a) : dyntraj::allocate_times(w, a);
+  o.generator = [&fault, &armed](std::span<const Waypoint> w, const TimeAllocationOptions& a) {
+    return armed ? fault.generate(w, a) : dyntraj::allocate_times(w, a);
   };
+  return o;
+}
+
+/// The terminal event of `request` among `events` (nullptr if none), and how many it has.
+const dyntraj::DynamicEvent* terminal_of(const std::vector<dyntraj::DynamicEvent>& events,
+                                         std::uint64_t request, int& count) {
+  const dyntraj::DynamicEvent* found = nullptr;
+  count = 0;
+  for (const auto& e : events)
+    if (dyntraj::is_terminal(e.kind) && e.request == request) {
+      found = &e;
+      ++count;
+    }
+  return found;
+}
+
+int count_kind(const std::vector<dyntraj::DynamicEvent>& events, dyntraj::EventKind kind) {
+  return static_cast<int>(
+      std::count_if(events.begin(), events.end(), [&](const auto& e) { return e.kind == kind; }));
+}
+
+// A regenerate-only planner has no fallback: the old reference stays live through every attempt,
+// and the change ends as dropped, naming the fault.
+TEST_P(FaultInjection, RetriedThenDroppedWithTheReasonAndTheOldReferenceStaysLive) {
+  bool armed = false;
+  const DynamicTrajectoryOptions o =
+      faulty_options(GetParam(), armed, dyntraj::ModificationPolicy::regenerate_only);
   DynamicTrajectory traj(State{}, o);
   traj.set_waypoints(course());
   armed = true;
   traj.set_time(0.5);
+  (void)traj.drain_events();
   const auto before = samples(traj);
   const auto r = traj.modify_waypoint(6, Vector3d(30, 4, 1));
   ASSERT_EQ(r.outcome, ModificationOutcome::regenerate);
@@ -79,18 +111,57 @@ TEST_P(FaultInjection, OldReferenceStaysLiveAndTheFailureIsCounted) {
   EXPECT_EQ(std::memcmp(before.data(), after.data(), before.size() * sizeof(double)), 0)
       << "the live reference changed";
   const auto stats = traj.stats();
-  EXPECT_GE(stats.failed, 1u);
+  const int attempts = o.tuning.max_regeneration_attempts;
+  EXPECT_EQ(stats.failed, static_cast<std::uint64_t>(attempts));
+  EXPECT_EQ(stats.retries, static_cast<std::uint64_t>(attempts - 1));
   EXPECT_EQ(stats.swaps, 0u);
-  EXPECT_FALSE(traj.swap_time(r.request).has_value());
+  EXPECT_FALSE(traj.swap_time(r.regeneration).has_value());
   EXPECT_NE(stats.last_failure.find(GetParam().reason), std::string::npos) << stats.last_failure;
-  // The target is kept: once the generator heals, the next regeneration honours it.
+  const auto events = traj.drain_events();
+  EXPECT_EQ(count_kind(events, dyntraj::EventKind::regeneration_failed), attempts);
+  EXPECT_EQ(count_kind(events, dyntraj::EventKind::regeneration_retried), attempts - 1);
+  int terminals = 0;
+  const auto* end = terminal_of(events, r.request_id, terminals);
+  ASSERT_NE(end, nullptr);
+  EXPECT_EQ(terminals, 1);
+  EXPECT_EQ(end->kind, dyntraj::EventKind::change_dropped);
+  EXPECT_NE(end->reason.find(GetParam().reason), std::string::npos) << end->reason;
+  // Once the generator heals, the next regeneration honours a new change.
   armed = false;
-  const auto again = traj.modify_waypoint(5, traj.waypoints()[4].position);
+  const auto again = traj.modify_waypoint(6, Vector3d(30, 3, 1));
   ASSERT_EQ(again.outcome, ModificationOutcome::regenerate);
   for (double t = 3.0; t < 4.0; t += 0.01) traj.set_time(t);
-  ASSERT_TRUE(traj.swap_time(again.request).has_value());
+  ASSERT_TRUE(traj.swap_time(again.regeneration).has_value());
   for (const auto& w : traj.waypoint_times())
-    if (w.id == 6) EXPECT_LE((traj.preview(w.time).position - Vector3d(30, 4, 1)).norm(), 1e-9);
+    if (w.id == 6) EXPECT_LE((traj.preview(w.time).position - Vector3d(30, 3, 1)).norm(), 1e-9);
+  const auto healed = traj.drain_events();
+  EXPECT_EQ(terminal_of(healed, again.request_id, terminals)->kind,
+            dyntraj::EventKind::request_flown);
+}
+
+// Under the paper's policy a change the regenerations cannot deliver falls back to a modifier:
+// flown after all, the waypoint hit.
+TEST_P(FaultInjection, ExhaustedRetriesFallBackToAModifierThatHitsTheTarget) {
+  bool armed = false;
+  DynamicTrajectory traj(State{},
+                         faulty_options(GetParam(), armed, dyntraj::ModificationPolicy::full));
+  traj.set_waypoints(course());
+  armed = true;
+  traj.set_time(0.5);
+  const Vector3d target(30, 4, 1);
+  const auto r = traj.modify_waypoint(6, target);
+  ASSERT_EQ(r.outcome, ModificationOutcome::regenerate);
+  for (double t = 0.5; t < 3.0; t += 0.01) traj.set_time(t);
+  const auto events = traj.drain_events();
+  int terminals = 0;
+  const auto* end = terminal_of(events, r.request_id, terminals);
+  ASSERT_NE(end, nullptr);
+  EXPECT_EQ(terminals, 1);
+  EXPECT_EQ(end->kind, dyntraj::EventKind::request_flown);
+  EXPECT_EQ(traj.stats().fallbacks, 1u);
+  EXPECT_EQ(count_kind(events, dyntraj::EventKind::modifier_added), 1);
+  for (const auto& w : traj.waypoint_times())
+    if (w.id == 6) EXPECT_LE((traj.preview(w.time).position - target).norm(), 1e-9);
 }
 
 TimeAllocationResult healthy(std::span<const Waypoint> w, const TimeAllocationOptions& a) {

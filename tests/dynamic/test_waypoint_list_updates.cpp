@@ -20,8 +20,8 @@ using Eigen::Vector3d;
 
 DynamicTrajectoryOptions simulated() {
   DynamicTrajectoryOptions o;
-  o.allocation.limits.velocity = 5.0;
-  o.allocation.limits.acceleration = 5.0;
+  o.limits.velocity = 5.0;
+  o.limits.acceleration = 5.0;
   o.mode = dyntraj::RegenerationMode::simulated_clock;
   o.simulated_computation_time = 0.4;
   return o;
@@ -52,7 +52,7 @@ TEST(WaypointListUpdates, ReorderedSetWaypointsKeepsTimesInFlightOrder) {
   ASSERT_EQ(r.outcome, ModificationOutcome::regenerate);
   expect_increasing_and_ahead(traj, "before the swap");
   for (double t = 0.5; t < 3.0; t += 0.01) traj.set_time(t);
-  ASSERT_TRUE(traj.swap_time(r.request).has_value());
+  ASSERT_TRUE(traj.swap_time(r.regeneration).has_value());
   expect_increasing_and_ahead(traj, "after the swap");
   for (const auto& w : traj.waypoint_times())
     for (const Waypoint& target : traj.waypoints())
@@ -73,7 +73,7 @@ TEST(WaypointListUpdates, ReappendedPassedIdIsFlownTo) {
   ASSERT_EQ(r.outcome, ModificationOutcome::regenerate);
   EXPECT_EQ(traj.passed_waypoints().size(), 1u) << "the appended waypoint 1 counts as passed";
   for (const double end = t + 3.0; t < end; t += 0.01) traj.set_time(t);
-  ASSERT_TRUE(traj.swap_time(r.request).has_value());
+  ASSERT_TRUE(traj.swap_time(r.regeneration).has_value());
   const auto times = traj.waypoint_times();
   const auto it = std::find_if(times.begin(), times.end(), [](const auto& w) { return w.id == 1; });
   ASSERT_NE(it, times.end()) << "the appended waypoint 1 is not in the live plan";

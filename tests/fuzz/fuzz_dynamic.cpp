@@ -162,9 +162,9 @@ void trace_list(const char* call, const std::vector<Waypoint>& list) {
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   Bytes in(data, size);
   dyntraj::DynamicTrajectoryOptions options;
-  options.allocation.limits.velocity = 2.0 + in.byte() % 12;
-  options.allocation.limits.acceleration = 2.0 + in.byte() % 12;
-  options.allocation.max_evaluations = 20;  // keep one input cheap
+  options.limits.velocity = 2.0 + in.byte() % 12;
+  options.limits.acceleration = 2.0 + in.byte() % 12;
+  options.tuning.max_evaluations = 20;  // keep one input cheap
   options.mode = dyntraj::RegenerationMode::simulated_clock;
   options.simulated_computation_time = 0.01 + 0.01 * (in.byte() % 50);
   options.n_smooth = in.byte() % 4;
@@ -178,13 +178,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   // Bit 3 of the same byte picks the kind, so the committed seeds keep their other options.
   options.modifier_kind = (order_and_kind >> 3) % 2 == 0 ? dyntraj::ModifierKind::gaussian
                                                          : dyntraj::ModifierKind::bump;
-  options.allocation.minimize = order == 0   ? dyntraj::Minimize::acceleration
-                                : order == 1 ? dyntraj::Minimize::jerk
-                                             : dyntraj::Minimize::snap;
+  options.minimize = order == 0   ? dyntraj::Minimize::acceleration
+                     : order == 1 ? dyntraj::Minimize::jerk
+                                  : dyntraj::Minimize::snap;
   trace("options: v %.17g a %.17g charged %.17g n_smooth %d policy %d minimize %d kind %s\n",
-        options.allocation.limits.velocity, options.allocation.limits.acceleration,
-        *options.simulated_computation_time, options.n_smooth, policy,
-        static_cast<int>(options.allocation.minimize),
+        options.limits.velocity, options.limits.acceleration, *options.simulated_computation_time,
+        options.n_smooth, policy, static_cast<int>(options.minimize),
         std::string(to_string(options.modifier_kind)).c_str());
   DynamicTrajectory traj(State{}, options);
 
@@ -204,9 +203,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         const auto r = op == 0 ? traj.set_waypoints(list) : traj.append_waypoints(list);
         if (r.outcome == ModificationOutcome::rejected)
           fail("a setup call rejected instead of throwing", step);
-        latest_request = r.request;
+        latest_request = r.regeneration;
         bump_since_request = false;
-        trace(" -> request %llu\n", static_cast<unsigned long long>(r.request));
+        trace(" -> request %llu\n", static_cast<unsigned long long>(r.regeneration));
         // Only a waypoint where the vehicle is now may pass at once, never one at an older time.
         const auto passed = traj.passed_waypoints();
         for (std::size_t k = passed_before; k < passed.size(); ++k)
@@ -256,7 +255,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         last_modifier = r.time;
         bump_since_request = bump_since_request || r.limit_action.has_value();
       } else if (r.outcome == ModificationOutcome::regenerate) {
-        latest_request = r.request;
+        latest_request = r.regeneration;
         bump_since_request = false;
       }
     } else if (op == 3) {
@@ -268,7 +267,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         if (r.reason.empty()) fail("a rejection without a reason", step);
         must_be_unchanged = true;
       } else {
-        latest_request = r.request;
+        latest_request = r.regeneration;
         bump_since_request = false;
       }
     } else if (op == 4) {

@@ -100,14 +100,13 @@ void parse_parameters(const JsonField& field, DynamicTrajectoryOptions& o) {
     const auto parsed = minimize_from_string(m->string());
     if (!parsed)
       m->fail("must be \"acceleration\", \"jerk\" or \"snap\", got " + describe(m->value()));
-    o.allocation.minimize = *parsed;
+    o.minimize = *parsed;
   }
   const JsonField limits = field.at("limits");
   limits.expect_object({"velocity", "acceleration", "jerk"});
-  o.allocation.limits.velocity = number_within(limits.at("velocity"), 1e-3, kMaxMagnitude);
-  o.allocation.limits.acceleration = number_within(limits.at("acceleration"), 1e-3, kMaxMagnitude);
-  if (auto j = limits.find("jerk"))
-    o.allocation.limits.jerk = number_within(*j, 1e-3, kMaxMagnitude);
+  o.limits.velocity = number_within(limits.at("velocity"), 1e-3, kMaxMagnitude);
+  o.limits.acceleration = number_within(limits.at("acceleration"), 1e-3, kMaxMagnitude);
+  if (auto j = limits.find("jerk")) o.limits.jerk = number_within(*j, 1e-3, kMaxMagnitude);
   if (auto c = field.find("security_factor")) o.security_factor = number_within(*c, 0.0, 1e3);
   if (auto n = field.find("n_smooth")) {
     const std::int64_t value = n->integer();
@@ -127,10 +126,10 @@ void parse_parameters(const JsonField& field, DynamicTrajectoryOptions& o) {
       p->fail("must be \"full\", \"regenerate_only\" or \"modifiers_only\", got " +
               describe(p->value()));
   }
-  if (auto w = field.find("time_weight")) o.allocation.time_weight = number_within(*w, 0.0, 1e6);
+  if (auto w = field.find("time_weight")) o.tuning.time_weight = number_within(*w, 0.0, 1e6);
   if (auto d = field.find("added_delay")) o.added_delay = number_within(*d, 0.0, 1e3);
   if (auto f = field.find("modifier_limit_factor"))
-    o.modifier_limit_factor = number_within(*f, 1e-3, 1e6);
+    o.tuning.modifier_limit_factor = number_within(*f, 1e-3, 1e6);
 }
 
 Event parse_event(const JsonField& field, double previous_t) {
@@ -230,6 +229,26 @@ ModificationResult apply(DynamicTrajectory& traj, const Event& event, std::strin
   return traj.remove_waypoint(std::get<RemoveEvent>(event.action).id);
 }
 
+/// A library event as the "log" array reports it: kind, t, and the keys the kind uses.
+OrderedJson event_json(const DynamicEvent& e) {
+  OrderedJson j = {{"t", e.time}, {"kind", std::string(to_string(e.kind))}};
+  if (e.request != 0) j["request"] = e.request;
+  if (e.regeneration != 0) j["regeneration"] = e.regeneration;
+  if (e.waypoint >= 0) j["waypoint"] = e.waypoint;
+  if (e.kind == EventKind::modifier_added || e.kind == EventKind::swap ||
+      e.kind == EventKind::waypoint_passed || e.kind == EventKind::regeneration_finished)
+    j["at"] = e.at;
+  if (e.kind == EventKind::modifier_added || e.kind == EventKind::waypoint_passed ||
+      e.kind == EventKind::change_dropped)
+    j["miss"] = e.miss;
+  if (e.attempt != 0) j["attempt"] = e.attempt;
+  if (e.by != 0) j["by"] = e.by;
+  if (e.modifier) j["modifier"] = std::string(to_string(*e.modifier));
+  if (e.limit_action) j["limit_action"] = std::string(to_string(*e.limit_action));
+  if (!e.reason.empty()) j["reason"] = e.reason;
+  return j;
+}
+
 }  // namespace
 
 int replay_document(const Json& document, std::ostream& out) {
@@ -239,8 +258,10 @@ int replay_document(const Json& document, std::ostream& out) {
   std::string samples;  // streamed: one replay may hold 1e5 samples
   std::vector<EventRecord> records;
   std::map<WaypointId, double> last_known;  // every id ever set or appended, with its latest time
+  OrderedJson log = OrderedJson::array();   // the library's events, in order
   const auto remember_times = [&] {
     for (const WaypointTime& w : traj.waypoint_times()) last_known[w.id] = w.time;
+    for (const DynamicEvent& e : traj.drain_events()) log.push_back(event_json(e));
   };
   std::size_t next_event = 0;
   const auto run_event = [&] {
@@ -275,6 +296,7 @@ int replay_document(const Json& document, std::ostream& out) {
     remember_times();
   }
   while (next_event < request.events.size()) run_event();
+  remember_times();
 
   OrderedJson events = OrderedJson::array();
   for (const EventRecord& r : records) {
@@ -283,7 +305,7 @@ int replay_document(const Json& document, std::ostream& out) {
     if (!r.result.reason.empty()) e["reason"] = r.result.reason;
     e["security_time"] = r.result.security_time;
     if (r.result.outcome == ModificationOutcome::regenerate)
-      if (const auto swap = traj.swap_time(r.result.request)) e["swap_time"] = *swap;
+      if (const auto swap = traj.swap_time(r.result.regeneration)) e["swap_time"] = *swap;
     events.push_back(std::move(e));
   }
   for (const WaypointTime& w : traj.passed_waypoints()) last_known[w.id] = w.time;
@@ -292,7 +314,7 @@ int replay_document(const Json& document, std::ostream& out) {
     waypoint_times[std::to_string(id)] = std::isfinite(t) ? OrderedJson(t) : OrderedJson(nullptr);
 
   out << "{\"status\":\"ok\",\"samples\":[" << samples << "],\"events\":" << events.dump()
-      << ",\"waypoint_times\":" << waypoint_times.dump() << "}\n";
+      << ",\"waypoint_times\":" << waypoint_times.dump() << ",\"log\":" << log.dump() << "}\n";
   return 0;
 }
 

@@ -1,0 +1,35 @@
+#pragma once
+/// What DynamicTrajectory::evaluate reads: immutable compositions of a base and its modifiers.
+
+#include <Eigen/Core>
+#include <memory>
+#include <vector>
+
+#include "dyntraj/modifier_set.hpp"
+#include "dyntraj/piecewise_polynomial.hpp"
+#include "dyntraj/state.hpp"
+
+namespace dyntraj::detail {
+
+/// F(t) = P(t − base_start) + Σ modifiers(t), live from `switch_time`.
+struct Composition {
+  double switch_time = 0.0;  ///< [s] live from here (until the next composition's switch)
+  double base_start = 0.0;   ///< [s] the base's local time 0
+  double end_time = 0.0;     ///< [s] base_start + base duration; after it F holds end_position
+  std::shared_ptr<const PiecewisePolynomial> base;
+  /// Only the kind of options.modifier_kind is ever filled; the other costs one emptiness test.
+  GaussianModifierSet modifiers;
+  BumpModifierSet bumps;
+  Eigen::Vector3d end_position = Eigen::Vector3d::Zero();
+  [[nodiscard]] State evaluate(double t) const noexcept;
+  void refresh_end_position();  ///< after its modifiers changed: base end + modifiers there
+};
+
+/// The compositions in switch order, and a finite state to fall back on.
+struct Snapshot {
+  State hold;                             ///< before any trajectory, and the finite fallback
+  std::vector<Composition> compositions;  ///< ascending switch_time
+  [[nodiscard]] State evaluate(double t) const noexcept;
+};
+
+}  // namespace dyntraj::detail

@@ -1,0 +1,203 @@
+// Modifiers: the paper's Gaussian, and carrying a move over to the plans stitched after it.
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "dynamic_trajectory_internal.hpp"
+
+namespace dyntraj {
+
+ModificationResult DynamicTrajectory::add_modifier(WaypointId id, const Eigen::Vector3d& position,
+                                                   double now,
+                                                   const std::function<void()>& commit_target,
+                                                   bool rescuable, bool& rescue) {
+  rescue = false;
+  const std::optional<double> waypoint_time = time_of(id, now);
+  Plan* plan = live_plan(now);
+  if (!waypoint_time || plan == nullptr || !(*waypoint_time > now)) {
+    ModificationResult r = make_result(ModificationOutcome::rejected, now);
+    r.reason = "waypoint " + std::to_string(id) + " is not ahead on the live reference";
+    return r;
+  }
+  if (options_.modifier_kind == ModifierKind::bump)
+    return add_bumps(*plan, id, *waypoint_time, position, now, commit_target, rescuable, rescue);
+  return add_gaussian(*plan, id, *waypoint_time, position, now, commit_target);
+}
+
+ModificationResult DynamicTrajectory::add_gaussian(Plan& plan, WaypointId id, double t_w,
+                                                   const Eigen::Vector3d& position, double now,
+                                                   const std::function<void()>& commit_target) {
+  const auto rejected = [&](std::string reason, double at) {
+    ModificationResult r = make_result(ModificationOutcome::rejected, at);
+    r.reason = std::move(reason);
+    r.waypoint_time = t_w;
+    return r;
+  };
+  // Inside the security zone: the paper's modifier, A = w̃ − F(t_w), µ = t_w, σ = (t_w − t)/3.5.
+  const Eigen::Vector3d current = plan.composition.evaluate(t_w).position;
+  GaussianModifier m;
+  try {
+    m = GaussianModifier::from_modification(current, position, t_w, now);
+    if (options_.tuning.modifier_neighbour_leak < 1.0) {
+      // Narrower than the paper's σ where another waypoint is near in time, so that the Gaussian
+      // puts at most `leak`·A on it: g(gap) = exp(−gap²/2σ²) ≤ leak.
+      double gap = std::numeric_limits<double>::infinity();
+      for (const WaypointTime& w : plan.times)
+        if (w.id != id) gap = std::min(gap, std::abs(w.time - t_w));
+      for (const WaypointTime& w : passed_) gap = std::min(gap, std::abs(w.time - t_w));
+      const double sigmas = std::sqrt(-2.0 * std::log(options_.tuning.modifier_neighbour_leak));
+      if (gap / sigmas < m.sigma) {
+        m.sigma = gap / sigmas;
+        detail::check_modifier(m, "modifier");
+      }
+    }
+  } catch (const std::exception& e) {
+    return rejected(e.what(), now);
+  }
+  if (m.amplitude.isZero(0.0)) {  // already there: nothing to add
+    commit_target();
+    ModificationResult r = make_result(ModificationOutcome::modifier, now);
+    r.waypoint_time = t_w;
+    return r;
+  }
+  if (std::isfinite(options_.tuning.modifier_limit_factor)) {
+    // Sampled peaks of ‖v‖, ‖a‖ over the part of the window still ahead, with and without it.
+    const double from = std::max(now, m.window_start());
+    const double to = std::min(m.window_end(), plan.composition.end_time);
+    double v_with = 0.0, v_without = 0.0, a_with = 0.0, a_without = 0.0;
+    constexpr int kSamples = 64;
+    for (int k = 0; k <= kSamples; ++k) {
+      const double t = k == kSamples ? t_w : from + (to - from) * k / (kSamples - 1);
+      const State base = plan.composition.evaluate(t);
+      const State added = m.evaluate(t);
+      v_without = std::max(v_without, base.velocity.norm());
+      a_without = std::max(a_without, base.acceleration.norm());
+      v_with = std::max(v_with, (base.velocity + added.velocity).norm());
+      a_with = std::max(a_with, (base.acceleration + added.acceleration).norm());
+    }
+    const double f = options_.tuning.modifier_limit_factor;
+    const DynamicLimits& limits = options_.limits;
+    if (v_with > f * limits.velocity && v_with > v_without)
+      return rejected("modifier would raise the peak speed to " + detail::format_number(v_with) +
+                          " m/s (limit " + detail::format_number(limits.velocity) +
+                          " m/s x factor " + detail::format_number(f) + ")",
+                      now);
+    if (a_with > f * limits.acceleration && a_with > a_without)
+      return rejected("modifier would raise the peak acceleration to " +
+                          detail::format_number(a_with) + " m/s^2 (limit " +
+                          detail::format_number(limits.acceleration) + " m/s^2 x factor " +
+                          detail::format_number(f) + ")",
+                      now);
+  }
+  GaussianModifierSet modifiers =
+      plan.composition.modifiers;  // copy first: add may throw, state intact
+  modifiers.add(m);
+  plan.composition.modifiers = std::move(modifiers);
+  commit_target();
+  // A Gaussian is not exactly zero anywhere in its window, which starts before now: no bumps to
+  // carry over, every later plan is stale.
+  return modifier_added(plan, id, t_w, {}, now);
+}
+
+ModificationResult DynamicTrajectory::modifier_added(Plan& plan, WaypointId id, double t_w,
+                                                     std::span<const BumpModifier> added,
+                                                     double now) {
+  plan.composition.refresh_end_position();
+  ++stats_.modifiers_added;
+  carry_over(id, added, now);
+  publish();
+  ModificationResult r = make_result(ModificationOutcome::modifier, now);
+  r.waypoint_time = t_w;
+  return r;
+}
+
+std::optional<std::vector<BumpModifier>> DynamicTrajectory::move_later_plan(
+    Plan& later, WaypointId id, std::span<const BumpModifier> added) {
+  const double at = later.composition.switch_time;
+  detail::Composition& c = later.composition;
+  const auto target =
+      std::find_if(active_.begin(), active_.end(), [&](const Waypoint& w) { return w.id == id; });
+  const auto wt = std::find_if(later.times.begin(), later.times.end(),
+                               [&](const WaypointTime& w) { return w.id == id; });
+  if (target == active_.end() || wt == later.times.end() || !(wt->time > at)) return std::nullopt;
+  try {
+    // Bumps already acting at `at` are copied as they are: F at the switch then matches the
+    // earlier plan's again, in every derivative. They were solved on the earlier plan's waypoint
+    // times, so the moves below re-aim this plan's waypoints from `at` on (bumps zero there).
+    Plan copy = later;  // changed first: add may throw, `later` intact
+    std::vector<BumpModifier> result;
+    for (const BumpModifier& b : added)
+      if (b.start < at && b.end > at) {
+        copy.composition.bumps.add(b);
+        result.push_back(b);
+      }
+    // Corrections: the moved waypoint to its target; others inside a copied window back to where
+    // this plan put them.
+    std::vector<std::pair<WaypointId, Eigen::Vector3d>> moves;
+    for (const WaypointTime& w : later.times) {
+      if (!(w.time > at)) continue;
+      Eigen::Vector3d d = Eigen::Vector3d::Zero();
+      if (w.id == id) {
+        d = target->position - copy.composition.evaluate(w.time).position;
+      } else {
+        for (const BumpModifier& b : result)
+          if (w.time > b.start && w.time < b.end) d -= b.evaluate(w.time).position;
+      }
+      if (!d.isZero(0.0)) moves.emplace_back(w.id, d);
+    }
+    if (!moves.empty()) {
+      const BumpPlan moved = plan_bumps(copy, moves, at, margin_limits());
+      if (moved.limited.outcome == LimitOutcome::rejected) return std::nullopt;
+      const std::vector<BumpModifier> installed = install_bumps(copy, moved);
+      result.insert(result.end(), installed.begin(), installed.end());
+    }
+    c.bumps = std::move(copy.composition.bumps);
+    c.refresh_end_position();
+    return result;
+  } catch (const std::exception&) {
+    return std::nullopt;
+  }
+}
+
+DynamicLimits DynamicTrajectory::margin_limits() const {
+  DynamicLimits limits = options_.limits;
+  limits.velocity *= 1.0 + options_.tuning.limit_margin;
+  limits.acceleration *= 1.0 + options_.tuning.limit_margin;
+  if (limits.jerk) *limits.jerk *= 1.0 + options_.tuning.limit_margin;
+  return limits;
+}
+
+void DynamicTrajectory::carry_over(WaypointId id, std::span<const BumpModifier> added, double now) {
+  // Later plans, and the job in flight, were stitched to F as it was before this move. Each gets
+  // the same move (move_later_plan: the bumps acting at its switch copied, its waypoints re-aimed
+  // from there), so it still switches in without a jump. One that cannot take it (the waypoint
+  // is not ahead of its switch, or its limits reject the move) is discarded and redone, as every
+  // one was before: that starved regenerations while a gate kept sending moves (race 20 m/s,
+  // 1 s computation: 0 swaps in 22 regenerations). Gaussians (added empty) are never zero, so
+  // they always discard.
+  auto pending = std::find_if(plans_.begin(), plans_.end(), [&](const Plan& p) {
+    return p.composition.switch_time > now && !p.live;
+  });
+  if (pending == plans_.begin()) pending = plans_.end();  // plans_[0] is (or was) live
+  bool stale = added.empty();
+  std::vector<BumpModifier> acting(added.begin(), added.end());
+  std::uint64_t moved_plans = 0;
+  for (; !stale && pending != plans_.end(); ++pending, ++moved_plans) {
+    std::optional<std::vector<BumpModifier>> moved = move_later_plan(*pending, id, acting);
+    if (!moved || !continues(*pending))
+      stale = true;
+    else
+      acting = std::move(*moved);  // what the next plan, stitched to this one, must follow
+  }
+  if (stale) {
+    ++epoch_;  // the job in flight was stitched to the discarded plans, or to F before the move
+    discard_pending(now);
+    return;
+  }
+  stats_.carried_over += moved_plans;
+  if (job_ && !job_->finished)
+    job_->late_moves.push_back({id, std::move(acting)});  // applied in finish_job
+}
+
+}  // namespace dyntraj
