@@ -40,6 +40,7 @@ std::uint64_t DynamicTrajectory::open_request(RequestKind kind, WaypointId waypo
     r.waypoint = waypoint;
     r.await = await;
     r.last_try = now;
+    r.opened = now;
     for (const Waypoint& w : appended) r.appended.push_back(w.id);
     open_.push_back(std::move(r));
   }
@@ -114,12 +115,14 @@ void DynamicTrajectory::requests_flown(std::uint64_t seen, double now) {
 }
 
 void DynamicTrajectory::requests_at_passing(WaypointId waypoint, double miss, double now) {
+  bool reported = false;
   for (std::size_t i = 0; i < open_.size();) {
     if (open_[i].kind != RequestKind::modify || open_[i].waypoint != waypoint) {
       ++i;
     } else if (miss <= detail::kFlownTolerance) {
       close_request(i, EventKind::request_flown, now, {}, miss);
     } else {
+      reported = true;
       close_request(i, EventKind::change_dropped, now,
                     open_[i].await == Await::remainder
                         ? "the waypoint was passed before the limits allowed the rest of the move"
@@ -127,34 +130,52 @@ void DynamicTrajectory::requests_at_passing(WaypointId waypoint, double miss, do
                     miss);
     }
   }
+  if (reported || miss <= detail::kFlownTolerance) return;
+  // Off its target with a new list still waiting: that list cannot be flown as given (later
+  // regenerations still aim at its other targets).
+  for (std::size_t i = 0; i < open_.size(); ++i)
+    if (open_[i].kind == RequestKind::set) {
+      close_request(
+          i, EventKind::change_dropped, now,
+          "waypoint " + std::to_string(waypoint) + " was passed before the new list could be flown",
+          miss);
+      return;
+    }
+}
+
+/// Whether waypoint `id`, reached at t_w on the live reference, must get its target from a
+/// modifier now rather than from the regeneration.
+bool DynamicTrajectory::fallback_due(double t_w, double now, bool exhausted, double window_end,
+                                     bool has_modifier) const {
+  const bool in_window = t_w <= window_end;
+  // A rescue already has its modifier: only the window or exhaustion hands its rest back.
+  const bool in_zone = !has_modifier && options_.policy == ModificationPolicy::full &&
+                       t_w - now < security_time_locked();
+  return exhausted || in_window || in_zone;
 }
 
 void DynamicTrajectory::fall_back(double now, bool exhausted, double window_end,
                                   const std::string& why) {
-  const double security = security_time_locked();
   const bool modifiers_allowed = options_.policy != ModificationPolicy::regenerate_only;
+  const auto target_of = [&](WaypointId id) {
+    return std::find_if(active_.begin(), active_.end(),
+                        [&](const Waypoint& w) { return w.id == id; });
+  };
   for (std::size_t i = 0; i < open_.size();) {
     Request& r = open_[i];
-    if (r.await != Await::regeneration) {
+    if (r.await != Await::regeneration || r.kind != RequestKind::modify) {
       ++i;
       continue;
     }
-    const std::optional<double> t_w =
-        r.kind == RequestKind::modify ? time_of(r.waypoint, now) : std::nullopt;
-    const bool in_window = t_w && *t_w <= window_end;
-    // A rescue already has its modifier: only the window or exhaustion hands its rest back.
-    const bool in_zone = t_w && !r.has_modifier && options_.policy == ModificationPolicy::full &&
-                         *t_w - now < security;
-    if (!(exhausted || in_window || in_zone)) {
+    const std::optional<double> t_w = time_of(r.waypoint, now);
+    if (!t_w || !fallback_due(*t_w, now, exhausted, window_end, r.has_modifier)) {
       ++i;
       continue;
     }
-    if (t_w && *t_w > now && modifiers_allowed) {
-      const auto target = std::find_if(active_.begin(), active_.end(),
-                                       [&](const Waypoint& w) { return w.id == r.waypoint; });
+    if (*t_w > now && modifiers_allowed) {
       bool rescue = false;
       const ModificationResult m = add_modifier(
-          r.waypoint, target->position, now, [] {}, false, rescue);
+          r.waypoint, target_of(r.waypoint)->position, now, [] {}, false, rescue);
       if (m.accepted()) {
         ++stats_.fallbacks;
         emit_modifier(r.id, r.waypoint, m, now);
@@ -175,6 +196,43 @@ void DynamicTrajectory::fall_back(double now, bool exhausted, double window_end,
       continue;
     }
     if (exhausted)
+      close_request(i, EventKind::change_dropped, now, why);
+    else
+      ++i;
+  }
+  // A new list still waiting: its waypoints that are due get their targets from modifiers too.
+  const auto list = std::find_if(open_.begin(), open_.end(), [](const Request& r) {
+    return r.kind == RequestKind::set && r.await == Await::regeneration;
+  });
+  if (list != open_.end() && modifiers_allowed &&
+      (exhausted || now - list->last_try >= options_.tuning.remainder_retry_interval ||
+       list->last_try == list->opened)) {
+    list->last_try = now + (list->last_try == list->opened ? 1e-12 : 0.0);
+    const std::uint64_t id = list->id;
+    const Plan* plan = live_plan(now);
+    const std::vector<WaypointTime> times =
+        plan != nullptr ? plan->times : std::vector<WaypointTime>{};
+    for (const WaypointTime& w : times) {
+      const auto target = target_of(w.id);
+      const bool moved_on_its_own = std::any_of(open_.begin(), open_.end(), [&](const Request& r) {
+        return r.kind == RequestKind::modify && r.waypoint == w.id;
+      });
+      if (target == active_.end() || moved_on_its_own || !(w.time > now) ||
+          !fallback_due(w.time, now, exhausted, window_end, false))
+        continue;
+      if ((effective_state(w.time).position - target->position).norm() <= detail::kFlownTolerance)
+        continue;
+      bool rescue = false;
+      const ModificationResult m = add_modifier(
+          w.id, target->position, now, [] {}, false, rescue);
+      if (!m.accepted()) continue;  // its passing reports the miss
+      ++stats_.fallbacks;
+      emit_modifier(id, w.id, m, now);
+    }
+  }
+  if (!exhausted) return;
+  for (std::size_t i = 0; i < open_.size();) {
+    if (open_[i].await == Await::regeneration)
       close_request(i, EventKind::change_dropped, now, why);
     else
       ++i;

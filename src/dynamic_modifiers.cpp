@@ -152,6 +152,24 @@ std::optional<std::vector<BumpModifier>> DynamicTrajectory::move_later_plan(
       const std::vector<BumpModifier> installed = install_bumps(copy, moved);
       result.insert(result.end(), installed.begin(), installed.end());
     }
+    // The copied bumps now act on another base: this plan must still keep the bumps' limits.
+    double until = at;
+    std::vector<BumpModifier> local = copy.composition.bumps.modifiers();
+    for (BumpModifier& b : local) {
+      until = std::max(until, b.end);
+      b.mu -= c.base_start;
+      b.start -= c.base_start;
+      b.end -= c.base_start;
+    }
+    if (until > at) {
+      const double to = std::min(until, c.end_time) - c.base_start;
+      const BumpPeaks peaks = peak_norms(*c.base, local, {}, at - c.base_start, to);
+      const DynamicLimits limits = margin_limits();
+      constexpr double kAbove = 1.0 + 1e-9;
+      if (peaks.speed.value > limits.velocity * kAbove ||
+          peaks.acceleration.value > limits.acceleration * kAbove)
+        return std::nullopt;
+    }
     c.bumps = std::move(copy.composition.bumps);
     c.refresh_end_position();
     return result;

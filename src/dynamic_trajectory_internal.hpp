@@ -62,7 +62,8 @@ struct DynamicTrajectory::Request {
   /// regeneration: a regeneration that started after it; remainder: a bump move the limits allowed
   /// only in part, whose rest is retried (retry_remainders) until it fits or its waypoint passes.
   Await await = Await::regeneration;
-  double last_try = 0.0;      ///< [s] remainder: the latest attempt
+  double opened = 0.0;        ///< [s] when it was accepted
+  double last_try = 0.0;      ///< [s] remainder, list: the latest modifier attempt
   bool has_modifier = false;  ///< a bump already took part of the move (a rescue)
 };
 

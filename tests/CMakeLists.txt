@@ -17,6 +17,8 @@ foreach(group core modifiers dynamic)
     set(label ${group})
     if(name STREQUAL "test_concurrency")
       set(label concurrency)
+    elseif(name STREQUAL "test_request_ledger")
+      set(label ledger)  # also run under TSan
     endif()
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${label})
   endforeach()

@@ -218,6 +218,8 @@ class DynamicTrajectory {
   /// is inside the security zone or the stitching window, or all of them once `exhausted`; the
   /// others are then dropped with `why`.
   void fall_back(double now, bool exhausted, double window_end, const std::string& why);
+  [[nodiscard]] bool fallback_due(double t_w, double now, bool exhausted, double window_end,
+                                  bool has_modifier) const;
   void retry_remainders(double now);
   ModificationResult make_result(ModificationOutcome outcome, double now) const;
   ModificationResult reject(std::string reason, double now);
