@@ -42,7 +42,7 @@ struct RaceConfig {
   ModificationPolicy policy = ModificationPolicy::full;  ///< options.policy (see strategy_name)
   bool ideal = false;  ///< the `ideal` strategy: policy regenerate_only, no delay, instant planning
   /// options.modifier_kind: the paper's Gaussian or the compact, limit-aware bump.
-  ModifierKind modifier = ModifierKind::gaussian;
+  ModifierKind modifier = ModifierKind::bump;
   std::uint64_t seed = 1;  ///< gate phases and noise
   /// The track; empty = the built-in stadium (make_stadium_track), whose moving gates slide at
   /// `gate_speed`. A given track keeps its gates' own speeds (set_gate_speed changes them).

@@ -47,7 +47,7 @@ std::string run_name(const RaceConfig& c) {
   std::ostringstream name;
   name << 'v' << format_number(c.speed_limit) << "_d" << format_number(c.delay) << '_'
        << strategy_name(c) << "_s" << c.seed;
-  if (c.modifier != ModifierKind::gaussian) name << '_' << to_string(c.modifier);
+  if (c.modifier != ModifierKind::bump) name << '_' << to_string(c.modifier);
   if (c.gate_speed != 0.1) name << "_g" << format_number(c.gate_speed);
   if (c.perception_noise != 0.0) name << "_n" << format_number(c.perception_noise);
   return name.str();

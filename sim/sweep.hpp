@@ -16,7 +16,7 @@ struct SweepConfig {
   /// Strategy names (see strategy_name).
   std::vector<std::string> strategies{"full", "regen-only", "lgm-only", "ideal"};
   /// Modifier kinds: every run above once per kind.
-  std::vector<ModifierKind> modifiers{ModifierKind::gaussian};
+  std::vector<ModifierKind> modifiers{ModifierKind::bump};
   /// Difficulty: speeds of the moving gates [m/s] and σ of the perception noise [m]; empty = the
   /// base configuration's. Every run above once per value.
   std::vector<double> gate_speeds;

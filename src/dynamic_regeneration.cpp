@@ -35,6 +35,11 @@ bool DynamicTrajectory::should_hold(double now) const {
   return false;
 }
 
+double DynamicTrajectory::hold_horizon(double now) const {
+  return now + options_.alpha * estimator_.estimate(regeneration_size()) +
+         options_.tuning.regeneration_hold;
+}
+
 void DynamicTrajectory::maybe_start_job(double now) {
   if (job_ || !regeneration_wanted_) return;
   if (should_hold(now)) {
@@ -43,8 +48,9 @@ void DynamicTrajectory::maybe_start_job(double now) {
       ++stats_.deferred;
     }
     if (now - *hold_since_ < options_.tuning.regeneration_hold) {
-      // Meanwhile moves whose waypoint entered the security zone become modifiers.
-      fall_back(now, false, -std::numeric_limits<double>::infinity(), "");
+      // Meanwhile moves of the waypoints that hold it (and any inside the security zone) become
+      // modifiers: waiting would leave them too late.
+      fall_back(now, false, hold_horizon(now), "");
       return;
     }
   }
@@ -237,6 +243,12 @@ void DynamicTrajectory::run_job(Job& job) const {
     if (w.jerk && full.limits.jerk)
       full.limits.jerk = std::max(*full.limits.jerk, w.jerk->norm() * kAbove);
   }
+  if (options_.modifier_kind == ModifierKind::bump) {  // bumps promise (1 + margin)·limits
+    const double most = 1.0 + options_.tuning.limit_margin;
+    full.limits.velocity = std::min(full.limits.velocity, most * job.allocation.limits.velocity);
+    full.limits.acceleration =
+        std::min(full.limits.acceleration, most * job.allocation.limits.acceleration);
+  }
   TimeAllocationOptions aimed = job.allocation;
   const double keep = 1.0 - options_.tuning.limit_margin;
   aimed.limits.velocity *= keep;
@@ -257,6 +269,18 @@ void DynamicTrajectory::run_job(Job& job) const {
         job.error = detour;
         job.result.reset();
         return false;
+      }
+      if (options_.modifier_kind == ModifierKind::bump) {  // bumps promise (1 + margin)·limits
+        const double most = (1.0 + options_.tuning.limit_margin) * (1.0 + 1e-6);
+        const double v = max_norm(job.result->trajectory, 1).value;
+        const double a = max_norm(job.result->trajectory, 2).value;
+        if (v > most * job.allocation.limits.velocity ||
+            a > most * job.allocation.limits.acceleration) {
+          job.error = "the result reaches " + format_number(v) + " m/s, " + format_number(a) +
+                      " m/s^2 (its fixed stitching segments)";
+          job.result.reset();
+          return false;
+        }
       }
       return true;
     } catch (const std::exception& e) {  // e.g. a swapping state above these limits
@@ -472,7 +496,8 @@ void DynamicTrajectory::settle_job(const Job& job, double now) {
     e.reason.clear();
     emit(std::move(e));
     regeneration_wanted_ = true;
-    fall_back(now, false, -std::numeric_limits<double>::infinity(), "");
+    // A restart just before a waypoint is what fails: moves that close become modifiers.
+    fall_back(now, false, hold_horizon(now), "");
     return;
   }
   attempts_ = 0;

@@ -160,6 +160,8 @@ class DynamicTrajectory {
   std::uint64_t request_regeneration(double now);
   void maybe_start_job(double now);
   [[nodiscard]] bool should_hold(double now) const;
+  /// [s] The end of the stitching window of a regeneration started now, plus the hold.
+  [[nodiscard]] double hold_horizon(double now) const;
   void start_job(double now);
   void run_job(Job& job) const;
   void finish_job(Job& job, double ready_time);

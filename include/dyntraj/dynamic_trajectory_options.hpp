@@ -41,9 +41,9 @@ struct DynamicTrajectoryOptions {
   DynamicLimits limits;                ///< v_max, a_max (required, > 0), optional j_max
   Minimize minimize = Minimize::snap;  ///< the derivative every (re)generation minimises
   ModificationPolicy policy = ModificationPolicy::full;
-  /// The shape of the modifiers added inside the security zone: `bump` keeps the limits; the
-  /// paper's `gaussian` is kept to reproduce it.
-  ModifierKind modifier_kind = ModifierKind::gaussian;
+  /// The shape of the modifiers added inside the security zone: `bump` keeps the reference within
+  /// (1 + tuning.limit_margin)·limits; the paper's `gaussian` is kept to reproduce it.
+  ModifierKind modifier_kind = ModifierKind::bump;
   double security_factor = 5.0;  ///< C_security: T_security = C_security · T_computation(n), ≥ 0
   /// N_smooth, 0..3: swapping points at t_gen + i·t_offset, i = 1..N, t_offset = α·T_c(n)/N.
   /// 0 disables stitching (the reference jumps at a swap; kept to show why stitching matters).

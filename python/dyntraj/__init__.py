@@ -88,7 +88,7 @@ def _run_one(config):
 
 
 def sweep(speeds=SWEEP_SPEEDS, delays=SWEEP_DELAYS, strategies=SWEEP_STRATEGIES,
-          modifiers=("gaussian",), seeds=5, first_seed=1, executor=None, threads=0,
+          modifiers=("bump",), seeds=5, first_seed=1, executor=None, threads=0,
           scenario=None, **options):
     """Runs the race for every speed [m/s] × delay [s] × strategy × seed (× modifier), in the
     order of ``dyntraj race --sweep``: modifier, speed, delay, strategy, seed (``ideal`` once per

@@ -91,7 +91,10 @@ def test_a_late_move_becomes_a_modifier_that_still_hits_the_target():
     assert r.outcome == "modifier" and r.limit_action in {"within_limits", "widened", "reshaped", "scaled"}
     miss = np.linalg.norm(dt.preview(reach_time(dt, 0)).position - target)
     assert miss <= r.residual_miss + 1e-6
-    assert dt.stats()["modifiers_added"] == 1
+    # a move scaled to the limits has its rest retried: more modifiers, never fewer
+    assert dt.stats()["modifiers_added"] >= 1
+    if r.limit_action != "scaled":
+        assert dt.stats()["modifiers_added"] == 1
 
 
 def test_append_and_remove():

@@ -156,8 +156,8 @@ TEST(RaceRun, SweepHasAModifierDimensionAndATablePerKind) {
   sweep.base = short_race();
   const std::vector<RaceConfig> runs = sweep_runs(sweep);
   ASSERT_EQ(runs.size(), 2u);
-  EXPECT_EQ(run_name(runs[0]), "v10_d0.5_full_s1");
-  EXPECT_EQ(run_name(runs[1]), "v10_d0.5_full_s1_bump");
+  EXPECT_EQ(run_name(runs[0]), "v10_d0.5_full_s1_gaussian");
+  EXPECT_EQ(run_name(runs[1]), "v10_d0.5_full_s1");
   const std::string md = results_markdown(run_all(runs, 1, nullptr, false));
   EXPECT_NE(md.find("## Modifier: gaussian"), std::string::npos);
   EXPECT_NE(md.find("## Modifier: bump"), std::string::npos);

@@ -213,6 +213,7 @@ TEST(DynamicTrajectory, ModifiersPutTheMovedWaypointExactlyOnTheReference) {
   std::normal_distribution<double> move(0.0, 0.3);
   DynamicTrajectoryOptions o = simulated();
   o.policy = ModificationPolicy::modifiers_only;
+  o.modifier_kind = dyntraj::ModifierKind::gaussian;                         // the paper's kind
   o.tuning.modifier_limit_factor = std::numeric_limits<double>::infinity();  // late, sharp ones too
   DynamicTrajectory traj(start_state(), o);
   traj.set_waypoints(course());
@@ -241,6 +242,7 @@ TEST(DynamicTrajectory, ModifierWidthIsCappedSoNeighboursStayWhereTheyWere) {
   for (const double leak : {0.01, 1.0}) {
     DynamicTrajectoryOptions o = simulated();
     o.policy = ModificationPolicy::modifiers_only;
+    o.modifier_kind = dyntraj::ModifierKind::gaussian;
     o.tuning.modifier_neighbour_leak = leak;
     DynamicTrajectory traj(start_state(), o);
     traj.set_waypoints(course());
@@ -265,7 +267,9 @@ TEST(DynamicTrajectory, ModifierWidthIsCappedSoNeighboursStayWhereTheyWere) {
 }
 
 TEST(DynamicTrajectory, ModifierFarBeyondTheLimitsIsRejectedAndChangesNothing) {
-  DynamicTrajectory traj(start_state(), simulated());
+  DynamicTrajectoryOptions o = simulated();
+  o.modifier_kind = dyntraj::ModifierKind::gaussian;  // the paper's kind: rejected by its peak
+  DynamicTrajectory traj(start_state(), o);
   traj.set_waypoints(course());
   const double t_w = time_of(traj, 2);
   fly_to(traj, t_w - 0.1);
@@ -292,6 +296,7 @@ TEST_P(Stitching, SwapIsContinuousAndTheNewTrajectoryHitsTheMovedWaypoint) {
       static_cast<unsigned>(GetParam().n_smooth * 10 + dyntraj::order_of(GetParam().minimize)));
   for (int trial = 0; trial < 8; ++trial) {
     DynamicTrajectoryOptions o = simulated(std::uniform_real_distribution<double>(0.02, 0.3)(rng));
+    o.modifier_kind = dyntraj::ModifierKind::gaussian;  // the paper's kind
     o.n_smooth = GetParam().n_smooth;
     o.minimize = GetParam().minimize;
     DynamicTrajectory modified(start_state(), o), twin(start_state(), o);
@@ -394,6 +399,7 @@ TEST(DynamicTrajectory, TheOldTimingFallbackIsBoundedByWhatModifiersMayHaveDone)
   for (const bool with_modifier : {true, false}) {
     SCOPED_TRACE(with_modifier ? "with a live Gaussian modifier" : "without modifiers");
     DynamicTrajectoryOptions o = simulated(0.3);
+    o.modifier_kind = dyntraj::ModifierKind::gaussian;  // the bound under test is the Gaussian's
     // Without a modifier: a plain replanner, so that no fallback modifier follows the failures.
     if (!with_modifier) o.policy = dyntraj::ModificationPolicy::regenerate_only;
     bool armed = false;
@@ -510,6 +516,7 @@ TEST(DynamicTrajectory, ModificationsDuringARegenerationAreCoalescedNotLost) {
 
 TEST(DynamicTrajectory, ModifierDuringAPendingRegenerationRedoesItFromTheModifiedReference) {
   DynamicTrajectoryOptions o = simulated(0.3);
+  o.modifier_kind = dyntraj::ModifierKind::gaussian;  // the paper's kind
   o.tuning.regeneration_hold = 0.0;  // the regeneration starts at once (waypoint 2 is near)
   DynamicTrajectory traj(start_state(), o), twin(start_state(), o);
   for (DynamicTrajectory* t : {&traj, &twin}) {

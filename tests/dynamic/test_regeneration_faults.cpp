@@ -143,8 +143,9 @@ TEST_P(FaultInjection, RetriedThenDroppedWithTheReasonAndTheOldReferenceStaysLiv
 // flown after all, the waypoint hit.
 TEST_P(FaultInjection, ExhaustedRetriesFallBackToAModifierThatHitsTheTarget) {
   bool armed = false;
-  DynamicTrajectory traj(State{},
-                         faulty_options(GetParam(), armed, dyntraj::ModificationPolicy::full));
+  DynamicTrajectoryOptions o = faulty_options(GetParam(), armed, dyntraj::ModificationPolicy::full);
+  o.modifier_kind = dyntraj::ModifierKind::gaussian;  // hits any target: the fallback flies it
+  DynamicTrajectory traj(State{}, o);
   traj.set_waypoints(course());
   armed = true;
   traj.set_time(0.5);

@@ -95,7 +95,7 @@ struct ReplayRequest {
 
 void parse_parameters(const JsonField& field, DynamicTrajectoryOptions& o) {
   field.expect_object({"minimize", "limits", "security_factor", "n_smooth", "alpha", "policy",
-                       "time_weight", "added_delay", "modifier_limit_factor"});
+                       "modifier", "time_weight", "added_delay", "modifier_limit_factor"});
   if (auto m = field.find("minimize")) {
     const auto parsed = minimize_from_string(m->string());
     if (!parsed)
@@ -125,6 +125,15 @@ void parse_parameters(const JsonField& field, DynamicTrajectoryOptions& o) {
     else
       p->fail("must be \"full\", \"regenerate_only\" or \"modifiers_only\", got " +
               describe(p->value()));
+  }
+  if (auto k = field.find("modifier")) {
+    const std::string name = k->string();
+    if (name == "bump")
+      o.modifier_kind = ModifierKind::bump;
+    else if (name == "gaussian")
+      o.modifier_kind = ModifierKind::gaussian;
+    else
+      k->fail("must be \"bump\" or \"gaussian\", got " + describe(k->value()));
   }
   if (auto w = field.find("time_weight")) o.tuning.time_weight = number_within(*w, 0.0, 1e6);
   if (auto d = field.find("added_delay")) o.added_delay = number_within(*d, 0.0, 1e3);
