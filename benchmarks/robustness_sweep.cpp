@@ -6,8 +6,8 @@
 // - finite coefficients (evaluated at every joint);
 // - waypoint error ‖p(t_i) − w_i‖ / max(1, max‖w‖) ≤ 1e-9;
 // - continuity of derivatives 1..2s−2 at interior joints, the jump relative to the largest value of
-//   that derivative on the trajectory (sampled at five points per segment), ≤ 1e-8 (README,
-//   Accuracy);
+//   that derivative on the trajectory (sampled at five points per segment), ≤ 1e-8
+//   (docs/accuracy.md);
 // - after allocation: the exact maxima (feasibility.hpp max_norm) of ‖v‖ and ‖a‖ within the limits
 //   (1e-9 relative).
 // An InvalidInput is a clear error; `infeasible` from allocate_times is a clear answer; anything

@@ -145,6 +145,19 @@ int main(int argc, char** argv) {
   std::size_t round_robin = 0;
   std::uint64_t failed_seen = 0;
   std::map<std::string, std::size_t> failure_reasons;
+  // The request ledger: when each request was accepted, and how many terminal events it got.
+  std::map<std::uint64_t, std::pair<double, int>> requests;
+  std::map<dyntraj::EventKind, std::size_t> endings;
+  std::map<std::string, std::size_t> drop_reasons;
+  const auto drain = [&] {
+    for (const dyntraj::DynamicEvent& e : traj.drain_events()) {
+      if (e.kind == dyntraj::EventKind::request_accepted) requests[e.request] = {e.time, 0};
+      if (!dyntraj::is_terminal(e.kind)) continue;
+      ++requests[e.request].second;
+      ++endings[e.kind];
+      if (e.kind == dyntraj::EventKind::change_dropped) ++drop_reasons[failure_class(e.reason)];
+    }
+  };
   const long ticks = std::lround(duration * 1000.0);
   const long block_ticks = std::lround(kBlock * 1000.0);
   for (long tick = 1; tick <= ticks; ++tick) {
@@ -181,7 +194,9 @@ int main(int argc, char** argv) {
         failed_seen = now_stats.failed;
         ++failure_reasons[failure_class(now_stats.last_failure)];
       }
-      block.modifiers = std::max(block.modifiers, traj.live_modifiers().size());
+      block.modifiers =
+          std::max(block.modifiers, traj.live_modifiers().size() + traj.live_bumps().size());
+      drain();
       block.waypoints = std::max(block.waypoints, traj.waypoints().size());
     }
 
@@ -230,10 +245,34 @@ int main(int argc, char** argv) {
 
   for (const auto& [reason, count] : failure_reasons)
     std::printf("  failed (polled) %zu× %s\n", count, reason.c_str());
+  drain();
+  // Silent: accepted more than 10 s before the end and never ended; twice: more than one end.
+  std::size_t silent = 0, twice = 0, open = 0;
+  for (const auto& [id, entry] : requests) {
+    if (entry.second > 1) ++twice;
+    if (entry.second == 0) (entry.first < duration - 10.0 ? silent : open) += 1;
+  }
+  std::printf(
+      "requests: %zu accepted, %zu flown, %zu superseded, %zu dropped, %zu still open (accepted in "
+      "the last 10 s), %zu silent, %zu ended twice; regeneration failures %.2f %% (%llu of %llu), "
+      "%llu retried\n",
+      requests.size(), endings[dyntraj::EventKind::request_flown],
+      endings[dyntraj::EventKind::request_superseded], endings[dyntraj::EventKind::change_dropped],
+      open, silent, twice,
+      stats.regenerations > 0
+          ? 100.0 * static_cast<double>(stats.failed) / static_cast<double>(stats.regenerations)
+          : 0.0,
+      static_cast<unsigned long long>(stats.failed),
+      static_cast<unsigned long long>(stats.regenerations),
+      static_cast<unsigned long long>(stats.retries));
+  for (const auto& [reason, count] : drop_reasons)
+    std::printf("  dropped %zu× %s\n", count, reason.c_str());
 
   // Growth: compare the last block with the second (the first includes start-up and first laps).
-  bool ok = finite;
+  bool ok = finite && silent == 0 && twice == 0;
   if (!finite) std::printf("FAIL: evaluate returned a non-finite state\n");
+  if (silent > 0 || twice > 0)
+    std::printf("FAIL: %zu requests never ended, %zu ended twice\n", silent, twice);
   const double expected_gates = duration / 30.0;  // a lap of ~75 m takes well under 30 s at 5 m/s
   if (static_cast<double>(passed_total) < expected_gates) {
     std::printf("FAIL: only %zu gates passed (expected more than %.0f): the vehicle got stuck\n",

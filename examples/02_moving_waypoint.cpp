@@ -68,6 +68,8 @@ int main(int argc, char** argv) {
   options.limits.velocity = 5.0;      // [m/s]
   options.limits.acceleration = 5.0;  // [m/s²]
   options.mode = dyntraj::RegenerationMode::simulated_clock;
+  // The paper's Gaussian, to show it (the default, bump, keeps the limits: 03_wall_clock.cpp).
+  options.modifier_kind = dyntraj::ModifierKind::gaussian;
   // [s] charged per regeneration; T_security = 5 × that, scaled by the waypoints left (≈ 0.9-1.7
   // s).
   options.simulated_computation_time = 0.3;

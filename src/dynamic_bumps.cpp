@@ -30,7 +30,7 @@ DynamicTrajectory::BumpPlan DynamicTrajectory::plan_bumps(
   // pieces, not the whole remaining flight (lgm-only race at 5 m/s: ~9 s per run otherwise); the
   // ones between its start and µ get compensating bumps (bump_amplitudes.hpp). Starting one
   // waypoint further back widens the window before µ, where a late move's acceleration is
-  // (∝ 1/w², README: Modifier kinds).
+  // (∝ 1/w², docs/dynamic-trajectory.md, "Modifier kinds").
   result.from = now;
   {
     std::vector<double> earlier;

@@ -32,6 +32,10 @@ bool DynamicTrajectory::should_hold(double now) const {
   constexpr double kBefore = 0.05;  // [s] a waypoint this close before the window end also holds
   for (const WaypointTime& w : plan->times)
     if (w.time > window_end - kBefore && w.time < window_end + hold) return true;
+  // A swapping state on the decaying side of a bump (after its waypoint) carries the bump's jerk,
+  // which under minimum snap leaves the new trajectory no room within the limits: wait for it.
+  for (const BumpModifier& b : plan->composition.bumps.modifiers())
+    if (b.mu < now && b.end > window_end) return true;
   return false;
 }
 

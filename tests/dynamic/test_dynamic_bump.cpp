@@ -323,8 +323,8 @@ TEST(DynamicBump, AMoveTheLimitsCutIsCompletedByARegenerationWhenThereIsTime) {
 // reference stays continuous across the swap and every waypoint is hit on the new plan. Waypoint 5
 // is seconds ahead (its bumps start after the swap); waypoint 1 is close (they act across it). A
 // Gaussian is never zero, so with the Gaussian kind the pending plan is still discarded and redone.
-// (Discarding every pending plan starved regenerations while a gate kept sending moves: README,
-// Modifier kinds.)
+// (Discarding every pending plan starved regenerations while a gate kept sending moves:
+// docs/dynamic-trajectory.md, Modifier kinds.)
 TEST(DynamicBump, AMoveMadeWhileARegenerationIsPendingIsCarriedOverInsteadOfDiscardingIt) {
   for (const ModifierKind kind : {ModifierKind::bump, ModifierKind::gaussian}) {
     for (const dyntraj::WaypointId moved : {5, 1}) {

@@ -174,7 +174,7 @@ Flight fly_sequence(std::uint64_t seed) {
     }
     for (DynamicEvent& e : traj.drain_events()) f.events.push_back(std::move(e));
     if (t > changes_until + 1.0 && traj.waypoints().empty()) break;
-    if (t > 30.0 && f.failure.empty()) f.failure = "still flying at 30 s";
+    if (t > 75.0 && f.failure.empty()) f.failure = "still flying at 75 s";
   }
   for (DynamicEvent& e : traj.drain_events()) f.events.push_back(std::move(e));
   if (f.failure.empty() && !traj.waypoints().empty())

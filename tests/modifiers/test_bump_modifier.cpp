@@ -184,7 +184,7 @@ TEST(BumpModifier, DerivativesMatchCentralFiniteDifferences) {
 // The peaks per metre of A the class doc quotes (and the argument for the shape): speed 2.145/w,
 // acceleration 6.096/w², jerk 65.37/w³, snap 1174/w⁴, against the Gaussian with σ = w/3.5. The
 // acceleration is the one the limits cut: it must stay well below the degree-9 smoothstep's
-// 9.372/w² that this shape replaced (race sweep, README: Modifier kinds).
+// 9.372/w² that this shape replaced (race sweep, docs/dynamic-trajectory.md: Modifier kinds).
 TEST(BumpModifier, PeakDerivativesPerMetreAsDocumented) {
   BumpModifier m{Vector3d(1.0, 0.0, 0.0), 0.0, -1.0, 1.0};
   double peak[5] = {};
