@@ -9,6 +9,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <map>
 #include <random>
 #include <thread>
 #include <vector>
@@ -80,11 +81,32 @@ void reader_against_writers(dyntraj::ModifierKind kind, dyntraj::ModificationPol
       std::this_thread::sleep_for(std::chrono::milliseconds(40));
     }
   });
+  // A monitoring thread drains the events while the others write: each request ends once.
+  std::map<std::uint64_t, int> accepted, ended;
+  const auto drain = [&] {
+    for (const dyntraj::DynamicEvent& e : traj.drain_events()) {
+      if (e.kind == dyntraj::EventKind::request_accepted) ++accepted[e.request];
+      if (dyntraj::is_terminal(e.kind)) ++ended[e.request];
+    }
+  };
+  std::thread monitor([&] {
+    while (seconds() < kRun) {
+      drain();
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+  });
   modifier.join();
   appender.join();
+  monitor.join();
   stop = true;
   reader.join();
   traj.wait_idle();
+  drain();
+  for (const auto& [request, count] : ended) {
+    EXPECT_EQ(count, 1) << "request " << request << " ended " << count << " times";
+    EXPECT_EQ(accepted[request], 1) << "request " << request << " ended but was not accepted";
+  }
+  EXPECT_GT(ended.size(), 10u);
 
   EXPECT_EQ(bad.load(), 0);
   EXPECT_GT(evaluations.load(), 1000);
