@@ -142,23 +142,16 @@ Flight fly_sequence(std::uint64_t seed) {
   const double changes_until = 2.0 + 4.0 * unit(rng);
   State previous = traj.evaluate(0.0);
   f.history.emplace_back(0.0, previous.position);
-  for (int k = 1; k < 8000; ++k) {
-    const double t = k * dt;
-    traj.set_time(t);
-    if (t < changes_until && unit(rng) < 0.04) {
-      const int burst = unit(rng) < 0.25 ? 3 : 1;  // a burst: 3 changes inside one computation
-      for (int b = 0; b < burst; ++b) {
-        traj.set_time(t + b * computation / 4);
-        one_change();
-      }
-    }
+  // Samples the reference at the current time: finite, continuous, within what limits it keeps.
+  const auto sample = [&] {
     const State s = traj.evaluate(traj.now());
     if (!(s.position.allFinite() && s.velocity.allFinite() && s.acceleration.allFinite()) &&
         f.failure.empty())
-      f.failure = "non-finite reference at t = " + std::to_string(t);
+      f.failure = "non-finite reference at t = " + std::to_string(traj.now());
     // Continuity to acceleration: over one step the change is bounded by the next derivative.
     const double h = traj.now() - f.history.back().first;
-    if (h > 0.0 && f.failure.empty()) {
+    if (!(h > 0.0)) return;
+    if (f.failure.empty()) {
       const double dv = (s.velocity - previous.velocity).norm();
       const double dp = (s.position - previous.position).norm();
       if (dp > 2.0 * 5.0 * h + 1e-3 || dv > 2.0 * 5.0 * h + 0.05)
@@ -172,6 +165,23 @@ Flight fly_sequence(std::uint64_t seed) {
       f.max_acceleration = s.acceleration.norm();
       f.max_acceleration_time = traj.now();
     }
+  };
+  for (int k = 1; k < 8000; ++k) {
+    const double t = k * dt;
+    traj.set_time(t);
+    if (t < changes_until && unit(rng) < 0.04) {
+      const int burst = unit(rng) < 0.25 ? 3 : 1;  // a burst: 3 changes inside one computation
+      for (int b = 0; b < burst; ++b) {
+        // Sampled densely through the burst too, so that passing times fall between close samples.
+        for (double u = traj.now() + dt; u < t + b * computation / 4; u += dt) {
+          traj.set_time(u);
+          sample();
+        }
+        traj.set_time(t + b * computation / 4);
+        one_change();
+      }
+    }
+    sample();
     for (DynamicEvent& e : traj.drain_events()) f.events.push_back(std::move(e));
     if (t > changes_until + 1.0 && traj.waypoints().empty()) break;
     if (t > 75.0 && f.failure.empty()) f.failure = "still flying at 75 s";
