@@ -148,7 +148,10 @@ std::optional<std::vector<BumpModifier>> DynamicTrajectory::move_later_plan(
     }
     if (!moves.empty()) {
       const BumpPlan moved = plan_bumps(copy, moves, at, margin_limits());
-      if (moved.limited.outcome == LimitOutcome::rejected) return std::nullopt;
+      // Scaled: the later plan would miss a target the live one hits; it is redone instead.
+      if (moved.limited.outcome == LimitOutcome::rejected ||
+          moved.limited.residual_miss > detail::kFlownTolerance)
+        return std::nullopt;
       const std::vector<BumpModifier> installed = install_bumps(copy, moved);
       result.insert(result.end(), installed.begin(), installed.end());
     }
