@@ -3,6 +3,7 @@
 
 #include <cstdint>
 #include <optional>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -82,6 +83,11 @@ bool all_finite(const State& s) noexcept;
 Waypoint fixed_state_waypoint(WaypointId id, const State& s, Minimize minimize);
 /// Throws InvalidInput naming the first bad field of `options`.
 void validate(const DynamicTrajectoryOptions& options);
+/// Why a generated result cannot be flown ("" if it can): segments, waypoints, swapping states.
+std::string check_generated(const TimeAllocationResult& r, std::span<const Waypoint> input,
+                            std::size_t fixed_states, const TimeAllocationOptions& options);
+/// A free segment far longer than the replaced reference took for it ("" if none).
+std::string find_detour(const TimeAllocationResult& r, const TimeAllocationOptions& o);
 /// The options of every (re)generation.
 TimeAllocationOptions allocation_options(const DynamicTrajectoryOptions& options);
 
