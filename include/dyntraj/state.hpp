@@ -11,6 +11,9 @@ struct State {
   Eigen::Vector3d acceleration = Eigen::Vector3d::Zero();  ///< [m/s²]
   Eigen::Vector3d jerk = Eigen::Vector3d::Zero();          ///< [m/s³]
   Eigen::Vector3d snap = Eigen::Vector3d::Zero();          ///< [m/s⁴]
+  double yaw = 0.0;       ///< heading ψ about world z [rad], unwrapped (may leave [−π, π])
+  double yaw_rate = 0.0;  ///< ψ̇ [rad/s]
+  double yaw_acceleration = 0.0;  ///< ψ̈ [rad/s²]
 
   /// Derivative of the given order, 0 (position) to 4 (snap).
   [[nodiscard]] const Eigen::Vector3d& derivative(int order) const noexcept {
