@@ -64,7 +64,7 @@ ModificationResult DynamicTrajectory::add_gaussian(Plan& plan, WaypointId id, do
   if (std::isfinite(options_.tuning.modifier_limit_factor)) {
     // Sampled peaks of ‖v‖, ‖a‖ over the part of the window still ahead, with and without it.
     const double from = std::max(now, m.window_start());
-    const double to = std::min(m.window_end(), plan.composition.end_time);
+    const double to = m.window_end();  // F moves until its modifiers are over (refresh_end)
     double v_with = 0.0, v_without = 0.0, a_with = 0.0, a_without = 0.0;
     constexpr int kSamples = 64;
     for (int k = 0; k <= kSamples; ++k) {
@@ -103,7 +103,7 @@ ModificationResult DynamicTrajectory::add_gaussian(Plan& plan, WaypointId id, do
 ModificationResult DynamicTrajectory::modifier_added(Plan& plan, WaypointId id, double t_w,
                                                      std::span<const BumpModifier> added,
                                                      double now) {
-  plan.composition.refresh_end_position();
+  plan.composition.refresh_end();
   ++stats_.modifiers_added;
   carry_over(id, added, now);
   publish();
@@ -165,7 +165,7 @@ std::optional<std::vector<BumpModifier>> DynamicTrajectory::move_later_plan(
       b.end -= c.base_start;
     }
     if (until > at) {
-      const double to = std::min(until, c.end_time) - c.base_start;
+      const double to = until - c.base_start;
       const BumpPeaks peaks = peak_norms(*c.base, local, {}, at - c.base_start, to);
       const DynamicLimits limits = margin_limits();
       constexpr double kAbove = 1.0 + 1e-9;
@@ -174,7 +174,7 @@ std::optional<std::vector<BumpModifier>> DynamicTrajectory::move_later_plan(
         return std::nullopt;
     }
     c.bumps = std::move(copy.composition.bumps);
-    c.refresh_end_position();
+    c.refresh_end();
     return result;
   } catch (const std::exception&) {
     return std::nullopt;

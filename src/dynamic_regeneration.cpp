@@ -21,23 +21,38 @@ std::uint64_t DynamicTrajectory::request_regeneration(double now) {
   return regenerations_;
 }
 
-bool DynamicTrajectory::should_hold(double now) const {
+double DynamicTrajectory::clear_time(double now) const {
   const double hold = options_.tuning.regeneration_hold;
   const Plan* plan = live_plan(now);
-  if (!(hold > 0.0) || plan == nullptr) return false;
-  // A regeneration started now restarts from the end of its stitching window; a waypoint just
-  // after that point leaves the allocation a short segment from a moving state, which it answers
-  // with a long, overshooting one (docs/dynamic-trajectory.md, "Deferred regenerations").
-  const double window_end = now + options_.alpha * estimator_.estimate(regeneration_size());
-  constexpr double kBefore = 0.05;  // [s] a waypoint this close before the window end also holds
-  for (const WaypointTime& w : plan->times)
-    if (w.time > window_end - kBefore && w.time < window_end + hold) return true;
-  // A swapping state on the decaying side of a bump (after its waypoint) carries the bump's jerk,
-  // which under minimum snap leaves the new trajectory no room within the limits: wait for it.
-  for (const BumpModifier& b : plan->composition.bumps.modifiers())
-    if (b.mu < now && b.end > window_end) return true;
-  return false;
+  if (!(hold > 0.0) || plan == nullptr) return now;
+  // A regeneration started at t restarts from the end of its stitching window, t + window. Two
+  // ends make it fail or fly badly (docs/dynamic-trajectory.md, "Deferred regenerations"): a
+  // waypoint just after it leaves the allocation a short segment from a moving state, which it
+  // answers with a long, overshooting one; and a bump decaying across it puts the bump's jerk
+  // into the swapping state, which under minimum snap leaves no room within the limits. Each
+  // pushes t past itself; repeat until neither applies (or the deferral grows too long).
+  const double window = options_.alpha * estimator_.estimate(regeneration_size());
+  constexpr double kAfter = 0.05;  // [s] a waypoint counts as passed this long before the end
+  const double give_up = now + max_deferral();
+  double t = now;
+  for (bool moved = true; moved && t <= give_up;) {
+    moved = false;
+    const double end = t + window;
+    double later = t;
+    for (const WaypointTime& w : plan->times)
+      if (w.time > end - kAfter && w.time < end + hold) later = std::max(later, w.time + kAfter);
+    for (const BumpModifier& b : plan->composition.bumps.modifiers())
+      if (b.mu < end && b.end > end) later = std::max(later, b.end);
+    // Strictly later (a rounding step may leave t + window a hair short of a waypoint).
+    if (const double next = std::nextafter(later - window, later); later > t + window && next > t) {
+      t = next;
+      moved = true;
+    }
+  }
+  return t;
 }
+
+double DynamicTrajectory::max_deferral() const { return 3.0 * options_.tuning.regeneration_hold; }
 
 double DynamicTrajectory::hold_horizon(double now) const {
   return now + options_.alpha * estimator_.estimate(regeneration_size()) +
@@ -46,17 +61,18 @@ double DynamicTrajectory::hold_horizon(double now) const {
 
 void DynamicTrajectory::maybe_start_job(double now) {
   if (job_ || !regeneration_wanted_) return;
-  if (should_hold(now)) {
+  // Wait for a clear start only if it comes in time: waiting and then starting at a bad moment
+  // anyway would be worse than starting now.
+  if (const double clear = clear_time(now);
+      clear > now && clear <= hold_since_.value_or(now) + max_deferral()) {
     if (!hold_since_) {
       hold_since_ = now;
       ++stats_.deferred;
     }
-    if (now - *hold_since_ < options_.tuning.regeneration_hold) {
-      // Meanwhile moves of the waypoints that hold it (and any inside the security zone) become
-      // modifiers: waiting would leave them too late.
-      fall_back(now, false, hold_horizon(now), "");
-      return;
-    }
+    // Meanwhile moves of the waypoints that hold it (and any inside the security zone) become
+    // modifiers: waiting would leave them too late.
+    fall_back(now, false, hold_horizon(now), "");
+    return;
   }
   hold_since_.reset();
   start_job(now);
@@ -334,8 +350,7 @@ void DynamicTrajectory::finish_job(Job& job, double ready_time) {
   plan.composition.switch_time = switch_time;
   plan.composition.base_start = job.base_start;
   plan.composition.base = std::make_shared<const PiecewisePolynomial>(r.trajectory);
-  plan.composition.end_time = job.base_start + r.trajectory.duration();
-  plan.composition.end_position = r.trajectory.evaluate(r.trajectory.duration()).position;
+  plan.composition.refresh_end();
   double t = job.base_start;
   for (std::size_t i = 0; i + 1 < job.input.size(); ++i) {
     t += r.segment_times[i];

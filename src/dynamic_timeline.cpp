@@ -9,7 +9,7 @@ namespace dyntraj {
 using detail::all_finite;
 
 State detail::Composition::evaluate(double t) const noexcept {
-  if (t >= end_time) {  // after the last waypoint: hold F(end) (including its modifiers), at rest
+  if (t >= end_time) {  // after the last waypoint and its modifiers: hold F(end), at rest
     State s;
     s.position = end_position;
     return s;
@@ -20,7 +20,13 @@ State detail::Composition::evaluate(double t) const noexcept {
   return s;
 }
 
-void detail::Composition::refresh_end_position() {
+void detail::Composition::refresh_end() {
+  // A modifier planned on the last waypoint may still move F after the base ends (the limit
+  // policy composes it with the base at rest there): F holds only once the last one is over.
+  end_time = base_start + base->duration();
+  for (const BumpModifier& b : bumps.modifiers()) end_time = std::max(end_time, b.end);
+  for (const GaussianModifier& m : modifiers.modifiers())
+    end_time = std::max(end_time, m.window_end());
   end_position = base->evaluate(base->duration()).position + modifiers.evaluate(end_time).position +
                  bumps.evaluate(end_time).position;
 }

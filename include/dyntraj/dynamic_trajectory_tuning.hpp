@@ -44,10 +44,9 @@ struct DynamicTrajectoryTuning {
   /// Attempts of a regeneration (the first included) that fails or overruns its stitching window
   /// before its requests fall back to modifiers or are dropped (each with an event). ≥ 1.
   int max_regeneration_attempts = 5;
-  /// [s] A regeneration whose stitching window would end just before a waypoint (within this
-  /// time after it) is deferred until that waypoint is inside the window, for at most this long:
-  /// restarting from a state just before a waypoint gives its segment far too long a time.
-  /// 0 = never defer.
+  /// [s] A regeneration whose stitching window would end within this time before a waypoint, or
+  /// inside a decaying bump, is deferred until it would end clear of both, if that comes within
+  /// 3× this time (docs/dynamic-trajectory.md). 0 = never defer.
   double regeneration_hold = 0.6;
   /// [s] A bump move the limits allowed only in part is retried this often (every writer call or
   /// set_time at least this much later), until the rest fits, its waypoint is passed, or a later

@@ -470,3 +470,25 @@ TEST(DynamicBump, EvaluateDoesNotAllocateAndRunsAreBitForBitRepeatable) {
 }
 
 }  // namespace
+
+// Regression (request-ledger property test): a bump on the second-to-last waypoint whose window
+// reaches past the last one still moves F after the base ends; F must not stop dead there.
+TEST(DynamicBump, ReferenceStaysContinuousWhereABumpOutlastsTheLastWaypoint) {
+  DynamicTrajectory traj(start_state(), bump_options());
+  traj.set_waypoints(course());
+  const double t5 = time_of(traj, 5), t6 = time_of(traj, 6);
+  fly_to(traj, t5 - 2.5);
+  const ModificationResult r = traj.modify_waypoint(5, target_of(traj, 5) + Vector3d(0, 0.4, 0));
+  ASSERT_EQ(r.outcome, ModificationOutcome::modifier) << r.reason;
+  double last_end = t6;
+  for (const BumpModifier& b : traj.live_bumps()) last_end = std::max(last_end, b.end);
+  ASSERT_GT(last_end, t6 + 0.1);  // the case under test: a window past the end of the base
+  for (double t = t6 - 0.2; t < last_end + 0.2; t += 1e-3) {
+    const State a = traj.preview(t), b = traj.preview(t + 1e-3);
+    EXPECT_LT((b.position - a.position).norm(), 5.5e-3) << "t " << t;
+    EXPECT_LT((b.velocity - a.velocity).norm(), 8.5e-3) << "t " << t;
+  }
+  const State rest = traj.preview(last_end + 0.5);
+  EXPECT_EQ(rest.velocity.norm(), 0.0);
+  EXPECT_LT((rest.position - target_of(traj, 6)).norm(), 1e-9);
+}

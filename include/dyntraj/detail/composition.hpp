@@ -15,14 +15,16 @@ namespace dyntraj::detail {
 struct Composition {
   double switch_time = 0.0;  ///< [s] live from here (until the next composition's switch)
   double base_start = 0.0;   ///< [s] the base's local time 0
-  double end_time = 0.0;     ///< [s] base_start + base duration; after it F holds end_position
+  /// [s] The base's end or, if later, the end of the last modifier's window; after it F holds
+  /// end_position at rest (before it the base, at rest past its own end, plus the modifiers).
+  double end_time = 0.0;
   std::shared_ptr<const PiecewisePolynomial> base;
   /// Only the kind of options.modifier_kind is ever filled; the other costs one emptiness test.
   GaussianModifierSet modifiers;
   BumpModifierSet bumps;
   Eigen::Vector3d end_position = Eigen::Vector3d::Zero();
   [[nodiscard]] State evaluate(double t) const noexcept;
-  void refresh_end_position();  ///< after its modifiers changed: base end + modifiers there
+  void refresh_end();  ///< after the base or its modifiers changed: end_time, end_position
 };
 
 /// The compositions in switch order, and a finite state to fall back on.
