@@ -20,6 +20,11 @@ foreach(group core modifiers dynamic)
     elseif(name STREQUAL "test_request_ledger")
       set(label ledger)  # also run under TSan
     endif()
+    # test_flat_outputs also flies the race's rigid body (sim/) when the simulator is built.
+    if(name STREQUAL "test_flat_outputs" AND TARGET dyntraj_sim)
+      target_link_libraries(${name} PRIVATE dyntraj_sim)
+      target_compile_definitions(${name} PRIVATE DYNTRAJ_TEST_WITH_SIM=1)
+    endif()
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${label})
   endforeach()
 endforeach()

@@ -12,6 +12,7 @@
 #include "dyntraj/dynamic_trajectory_tuning.hpp"
 #include "dyntraj/error.hpp"
 #include "dyntraj/feasibility.hpp"
+#include "dyntraj/flat_outputs.hpp"
 #include "dyntraj/gaussian_modifier.hpp"
 #include "dyntraj/minimum_derivative.hpp"
 #include "dyntraj/modifier_kind.hpp"
