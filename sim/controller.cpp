@@ -20,6 +20,10 @@ GeometricController::GeometricController(QuadrotorParams params, ControllerGains
   k_v_ = 2.0 * gains_.position_damping * params_.mass * wp;
   k_R_ = params_.inertia * (wr * wr);
   k_Omega_ = params_.inertia * (2.0 * gains_.attitude_damping * wr);
+  max_angular_acceleration_ = params_.max_moment.cwiseQuotient(params_.inertia);
+  model_.gravity = params_.gravity;
+  // The vehicle's drag −drag·v is rotor drag with d_x = d_y = d_z = drag.
+  if (gains_.drag_compensation) model_.rotor_drag.setConstant(params_.drag);
 }
 
 ControlOutput GeometricController::compute(const VehicleState& state,
@@ -44,22 +48,17 @@ ControlOutput GeometricController::compute(const VehicleState& state,
   force.z() = vertical;
   if (horizontal > max_horizontal) force.head<2>() *= max_horizontal / horizontal;
 
-  const double force_norm = force.norm();
-  const Eigen::Vector3d b3d = force / force_norm;
-  const Eigen::Vector3d b1c(std::cos(ref.yaw), std::sin(ref.yaw), 0.0);
-  Eigen::Vector3d b2d = b3d.cross(b1c);
-  const double b2_norm = b2d.norm();
-  b2d = b2_norm > 1e-6 ? Eigen::Vector3d(b2d / b2_norm) : Eigen::Vector3d(R.col(1));
-  const Eigen::Vector3d b1d = b2d.cross(b3d);
-  Eigen::Matrix3d Rd;
-  Rd.col(0) = b1d;
-  Rd.col(1) = b2d;
-  Rd.col(2) = b3d;
+  const Eigen::Matrix3d Rd = heading_attitude(force, ref.yaw);
   out.desired_attitude = Rd;
 
-  // Ω_d from the jerk (differential flatness), expressed in the desired body frame.
-  const Eigen::Vector3d h = m / force_norm * (ref.jerk - b3d.dot(ref.jerk) * b3d);
-  const Eigen::Vector3d omega_d(-h.dot(b2d), h.dot(b1d), 0.0);
+  // Ω_d, Ω̇_d: the reference's own body rates and angular accelerations (differential flatness),
+  // each axis within what the vehicle can do (max_body_rate, max_moment/J).
+  const FlatOutputs feed_forward = flat_outputs(ref, model_);
+  const Eigen::Vector3d omega_d =
+      feed_forward.body_rate.cwiseMax(-params_.max_body_rate).cwiseMin(params_.max_body_rate);
+  const Eigen::Vector3d omega_dot_d =
+      feed_forward.body_angular_acceleration.cwiseMax(-max_angular_acceleration_)
+          .cwiseMin(max_angular_acceleration_);
 
   const Eigen::Matrix3d RtRd = R.transpose() * Rd;
   const Eigen::Vector3d e_R = 0.5 * vee(Rd.transpose() * R - RtRd);
@@ -71,7 +70,7 @@ ControlOutput GeometricController::compute(const VehicleState& state,
   const Eigen::Vector3d J = params_.inertia;
   const Eigen::Vector3d moment = -k_R_.cwiseProduct(e_R) - k_Omega_.cwiseProduct(e_Omega) +
                                  omega.cross(J.cwiseProduct(omega)) -
-                                 J.cwiseProduct(hat(omega) * omega_d_body);  // Ω̇_d = 0
+                                 J.cwiseProduct(hat(omega) * omega_d_body - RtRd * omega_dot_d);
   out.command.thrust = force.dot(R * e3);
   out.command.moment = moment;
   return out;

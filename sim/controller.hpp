@@ -5,18 +5,16 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "dyntraj/flat_outputs.hpp"
+#include "dyntraj/state.hpp"
 #include "vehicle.hpp"
 
 namespace dyntraj::race {
 
-/// What the controller tracks at one instant (from DynamicTrajectory::evaluate).
-struct ControlReference {
-  Eigen::Vector3d position = Eigen::Vector3d::Zero();      ///< x_d [m]
-  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();      ///< ẋ_d [m/s]
-  Eigen::Vector3d acceleration = Eigen::Vector3d::Zero();  ///< ẍ_d [m/s²]
-  Eigen::Vector3d jerk = Eigen::Vector3d::Zero();          ///< x⃛_d [m/s³], feed-forward of Ω_d
-  double yaw = 0.0;                                        ///< ψ_d: heading of b1d [rad]
-};
+/// What the controller tracks at one instant: a sample of DynamicTrajectory::evaluate. Position,
+/// velocity and acceleration feed the feedback law; jerk, snap and yaw ψ_d, ψ̇_d, ψ̈_d the flat
+/// feed-forward (R_d heading, Ω_d, Ω̇_d).
+using ControlReference = State;
 
 /// Gains as natural frequencies and damping, so they scale with mass and inertia:
 /// k_x = m ω_p², k_v = 2 ζ_p m ω_p, k_R = J ω_R², k_Ω = 2 ζ_R J ω_R (per axis).
@@ -42,10 +40,13 @@ struct ControlOutput {
 /// The paper's controller:
 ///   f = (−k_x e_x − k_v e_v + m g e3 + m ẍ_d) · R e3,
 ///   M = −k_R e_R − k_Ω e_Ω + Ω × JΩ − J (Ω̂ Rᵀ R_d Ω_d − Rᵀ R_d Ω̇_d),
-/// with b3d along the desired force, b2d = b3d × b1c / ‖·‖, b1d = b2d × b3d,
-/// e_R = ½ (R_dᵀ R − Rᵀ R_d)^∨, e_Ω = Ω − Rᵀ R_d Ω_d. Ω_d comes from the jerk feed-forward by
-/// differential flatness (h = m/f (x⃛_d − (b3d·x⃛_d) b3d), Ω_d = (−h·b2d, h·b1d, 0)); Ω̇_d = 0.
-/// Stateless and const: the same inputs give the same command.
+/// with b3d along the desired force and R_d = heading_attitude(b3d, ψ_d) (ZYX heading),
+/// e_R = ½ (R_dᵀ R − Rᵀ R_d)^∨, e_Ω = Ω − Rᵀ R_d Ω_d. Ω_d and Ω̇_d are the reference's flat
+/// outputs (flat_outputs: from acceleration, jerk, snap and ψ_d, ψ̇_d, ψ̈_d; with the model's drag
+/// when drag_compensation is on), taken in the desired body frame and clamped per axis to
+/// max_body_rate and max_moment/J: beyond those the reference cannot be flown, and an unclamped
+/// feed-forward would take the moment limits' room from the feedback. Throws InvalidInput for a
+/// non-finite reference. Stateless and const: the same inputs give the same command.
 class GeometricController {
  public:
   GeometricController(QuadrotorParams params, ControllerGains gains = {});
@@ -56,6 +57,8 @@ class GeometricController {
  private:
   QuadrotorParams params_;
   ControllerGains gains_;
+  VehicleModel model_;  ///< the flat map's view of params_ (gravity, drag when compensated)
+  Eigen::Vector3d max_angular_acceleration_;  ///< max_moment/J per axis [rad/s²]
   double k_x_, k_v_;
   Eigen::Vector3d k_R_, k_Omega_;
 };

@@ -329,9 +329,7 @@ RaceResult run_race(const RaceConfig& config) {
       VehicleState estimate = state;
       estimate.position += noise(estimate_rng, config.state_noise_position);
       estimate.velocity += noise(estimate_rng, config.state_noise_velocity);
-      ControlReference ref{reference.position, reference.velocity, reference.acceleration,
-                           reference.jerk, 0.0};
-      command = controller.compute(estimate, ref).command;
+      command = controller.compute(estimate, reference).command;
       if (config.observer) config.observer(t, trajectory);
 
       const double speed = state.velocity.norm(), reference_speed = reference.velocity.norm();

@@ -55,6 +55,7 @@ TEST(RaceController, TracksACircle) {
     r.velocity = {-radius * rate * s, radius * rate * c, 0.0};
     r.acceleration = {-radius * rate * rate * c, -radius * rate * rate * s, 0.0};
     r.jerk = {radius * rate * rate * rate * s, -radius * rate * rate * rate * c, 0.0};
+    r.snap = {radius * std::pow(rate, 4) * c, radius * std::pow(rate, 4) * s, 0.0};
     return r;
   };
   const Quadrotor quad;
@@ -71,7 +72,36 @@ TEST(RaceController, TracksACircle) {
       worst_late_error =
           std::max(worst_late_error, (s.position - reference(t + kDt).position).norm());
   }
-  EXPECT_LT(worst_late_error, 0.05);
+  EXPECT_LT(worst_late_error, 2e-4);  // with the Ω̇_d feed-forward (without: ~1e-3)
+}
+
+TEST(RaceController, FliesTheReferenceHeading) {
+  // Hover while the heading swings ψ(t) = 1.5 sin(1.5 t): ψ̇ up to 2.25 rad/s, ψ̈ up to 3.4 rad/s².
+  const auto reference = [](double t) {
+    ControlReference r;
+    r.position = {0.0, 0.0, 1.0};
+    r.yaw = 1.5 * std::sin(1.5 * t);
+    r.yaw_rate = 2.25 * std::cos(1.5 * t);
+    r.yaw_acceleration = -3.375 * std::sin(1.5 * t);
+    return r;
+  };
+  const Quadrotor quad;
+  const GeometricController controller(quad.params());
+  VehicleState s = quad.hover_state(reference(0.0).position);
+  s.body_rate.z() = reference(0.0).yaw_rate;
+  VehicleCommand command;
+  double worst_heading = 0.0;
+  for (int i = 0; i < 4000; ++i) {
+    const double t = i * kDt;
+    if (i % kControlEvery == 0) command = controller.compute(s, reference(t)).command;
+    s = quad.step(s, command, kDt);
+    const Eigen::Vector3d body_x = s.attitude * Eigen::Vector3d::UnitX();
+    const double heading = std::atan2(body_x.y(), body_x.x());
+    worst_heading = std::max(worst_heading,
+                             std::abs(std::remainder(heading - reference(t + kDt).yaw, 2 * M_PI)));
+  }
+  EXPECT_LT(worst_heading, 1e-3);  // with ψ̇, ψ̈ in Ω_d, Ω̇_d (without: 0.12 rad)
+  EXPECT_LT((s.position - reference(4.0).position).norm(), 1e-3);
 }
 
 TEST(RaceController, HatAndVeeAreInverse) {
