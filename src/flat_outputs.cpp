@@ -28,9 +28,11 @@ struct Frame {
   FlatRegime regime = FlatRegime::thrust_degenerate;
 };
 
-Eigen::Matrix3d yaw_rotation(double yaw) {
-  return Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-}
+/// The heading's unit vectors x_c = (cos ψ, sin ψ, 0), y_c = (−sin ψ, cos ψ, 0).
+struct Heading {
+  explicit Heading(double yaw) : x(std::cos(yaw), std::sin(yaw), 0.0), y(-x.y(), x.x(), 0.0) {}
+  Eigen::Vector3d x, y;
+};
 
 /// out = (a × b)/‖a × b‖, when ‖a × b‖ ≥ kMinSine·scale (scale: the norms of the factors).
 bool unit_cross(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double scale,
@@ -44,9 +46,9 @@ bool unit_cross(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double scale
 
 /// The attitude with x_b ⊥ α, y_b ⊥ β and the heading constraint (x_b ⊥ y_c, else y_b ⊥ x_c);
 /// Rz(ψ) when ‖α‖ or ‖β‖ is below min_norm or neither construction is well conditioned.
-Frame build_frame(const Eigen::Vector3d& alpha, const Eigen::Vector3d& beta, double yaw,
+Frame build_frame(const Eigen::Vector3d& alpha, const Eigen::Vector3d& beta, const Heading& c,
                   double min_norm) {
-  const Eigen::Vector3d xc(std::cos(yaw), std::sin(yaw), 0.0), yc(-xc.y(), xc.x(), 0.0);
+  const Eigen::Vector3d &xc = c.x, &yc = c.y;
   const double na = alpha.norm(), nb = beta.norm();
   Frame f;
   Eigen::Vector3d xb, yb;
@@ -58,9 +60,9 @@ Frame build_frame(const Eigen::Vector3d& alpha, const Eigen::Vector3d& beta, dou
     else if (unit_cross(beta, xc, nb, yb) && unit_cross(yb, alpha, na, xb))
       f.regime = FlatRegime::heading_fallback;
   }
-  if (f.regime == FlatRegime::thrust_degenerate) {
-    f.R = yaw_rotation(yaw);
-    return f;
+  if (f.regime == FlatRegime::thrust_degenerate) {  // Rz(ψ)
+    xb = xc;
+    yb = yc;
   }
   f.R.col(0) = xb;
   f.R.col(1) = yb;
@@ -106,7 +108,8 @@ FlatOutputs flat_outputs(const State& s, const VehicleModel& model) {
   // c = z_bᵀ γ, with α, β, γ = a + g e3 + d_{x,y,z} v.
   const Eigen::Vector3d alpha = lift + d.x() * s.velocity, beta = lift + d.y() * s.velocity,
                         gamma = lift + d.z() * s.velocity;
-  const Frame frame = build_frame(alpha, beta, s.yaw, kDegenerateThrust * model.gravity);
+  const Heading heading(s.yaw);
+  const Frame frame = build_frame(alpha, beta, heading, kDegenerateThrust * model.gravity);
   const Eigen::Matrix3d& R = frame.R;
   const Eigen::Matrix3d Rt = R.transpose();
 
@@ -122,40 +125,40 @@ FlatOutputs flat_outputs(const State& s, const VehicleModel& model) {
     return out;
   }
 
-  const double c = std::cos(s.yaw), sn = std::sin(s.yaw);
-  const Eigen::Vector3d xc(c, sn, 0.0), yc(-sn, c, 0.0);
+  const Eigen::Vector3d &xc = heading.x, &yc = heading.y;
   const double r = s.yaw_rate, r_dot = s.yaw_acceleration;
-  const Constraint heading = frame.regime == FlatRegime::regular
-                                 ? Constraint{0, yc, -r * xc, -r_dot * xc - r * r * yc}
-                                 // x_b ⊥ y_c
-                                 : Constraint{1, xc, r * yc, r_dot * yc - r * r * xc};  // y_b ⊥ x_c
+  const Constraint heading_constraint =
+      frame.regime == FlatRegime::regular
+          ? Constraint{0, yc, -r * xc, -r_dot * xc - r * r * yc}  // x_b ⊥ y_c
+          : Constraint{1, xc, r * yc, r_dot * yc - r * r * xc};   // y_b ⊥ x_c
   const Constraint constraints[3] = {
       {0, alpha, s.jerk + d.x() * s.acceleration, s.snap + d.x() * s.jerk},
       {1, beta, s.jerk + d.y() * s.acceleration, s.snap + d.y() * s.jerk},
-      heading};
+      heading_constraint};
 
   // f = e_kᵀ Rᵀ w = 0. With Ṙ = R Ω̂:  ḟ = (Ω × e_k)ᵀ w_b + e_kᵀ ẇ_b = Ω ᵀ(e_k × w_b) + e_kᵀ ẇ_b,
   // f̈ = Ω̇ ᵀ(e_k × w_b) + (Ω × (Ω × e_k))ᵀ w_b + 2 (Ω × e_k)ᵀ ẇ_b + e_kᵀ ẅ_b  (body-frame b).
   Eigen::Matrix3d A;
   Eigen::Vector3d rate_rhs;
-  Eigen::Vector3d w_b[3], w_dot_b[3], w_ddot_b[3];
+  Eigen::Vector3d w_b[3], w_dot_b[3];
+  double w_ddot_axis[3];  // e_kᵀ ẅ_b = (R e_k)ᵀ ẅ
   for (int i = 0; i < 3; ++i) {
     const Constraint& k = constraints[i];
     w_b[i] = Rt * k.w;
     w_dot_b[i] = Rt * k.w_dot;
-    w_ddot_b[i] = Rt * k.w_ddot;
+    w_ddot_axis[i] = R.col(k.axis).dot(k.w_ddot);
     A.row(i) = Eigen::Vector3d::Unit(k.axis).cross(w_b[i]).transpose();
     rate_rhs[i] = -w_dot_b[i][k.axis];
   }
-  // |det A| is the product of the two normalised cross products of build_frame: ≥ 1e-15 g².
+  // |det A| is the product of the norms of build_frame's two cross products: ≥ (1e-9 g)².
   const Eigen::Matrix3d A_inv = A.inverse();
   const Eigen::Vector3d omega = A_inv * rate_rhs;
   Eigen::Vector3d acceleration_rhs;
   for (int i = 0; i < 3; ++i) {
     const Eigen::Vector3d e = Eigen::Vector3d::Unit(constraints[i].axis);
     const Eigen::Vector3d omega_e = omega.cross(e);
-    acceleration_rhs[i] = -(omega.cross(omega_e).dot(w_b[i]) + 2.0 * omega_e.dot(w_dot_b[i]) +
-                            w_ddot_b[i][constraints[i].axis]);
+    acceleration_rhs[i] =
+        -(omega.cross(omega_e).dot(w_b[i]) + 2.0 * omega_e.dot(w_dot_b[i]) + w_ddot_axis[i]);
   }
   out.body_rate = omega;
   out.body_angular_acceleration = A_inv * acceleration_rhs;
@@ -167,10 +170,11 @@ FlatOutputs flat_outputs(const State& s, const VehicleModel& model) {
 
 Eigen::Matrix3d heading_attitude(const Eigen::Vector3d& thrust_axis, double yaw) noexcept {
   const double n = thrust_axis.norm();
-  if (!std::isfinite(yaw)) yaw = 0.0;
-  if (!(n > 0.0 && std::isfinite(n))) return yaw_rotation(yaw);
+  const Heading heading(std::isfinite(yaw) ? yaw : 0.0);
+  if (!(n > 0.0 && std::isfinite(n)))
+    return build_frame(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), heading, 0.5).R;
   const Eigen::Vector3d axis = thrust_axis / n;
-  return build_frame(axis, axis, yaw, 0.5).R;
+  return build_frame(axis, axis, heading, 0.5).R;
 }
 
 }  // namespace dyntraj
