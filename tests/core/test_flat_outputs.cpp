@@ -304,8 +304,8 @@ TEST(FlatOutputs, SingularAndVerticalThrustAxesAreFinite) {
       if (f.regime == FlatRegime::heading_fallback) {
         ++fallbacks;
         EXPECT_LT(std::abs(R.col(1).dot(xc)), 1e-12);
-        // near roll ±π/2 without drag, body x stays close to the heading direction
-        if (m.rotor_drag.isZero()) EXPECT_GT(R.col(0).dot(xc), 0.99);
+        // near roll ±π/2 without drag, body x stays within ~1e-3 rad of the heading direction
+        if (m.rotor_drag.isZero()) EXPECT_GT(R.col(0).dot(xc), std::cos(2e-3));
       } else {
         EXPECT_LT(std::abs(R.col(0).dot(yc)), 1e-12);
       }
