@@ -22,8 +22,8 @@ struct VehicleModel {
 /// Which construction of the attitude produced a FlatOutputs (docs/flat-outputs.md).
 enum class FlatRegime {
   regular,  ///< R = Rz(ψ)·Ry(θ)·Rx(φ), |φ| < π/2: body x ⊥ y_c = (−sin ψ, cos ψ, 0)
-  heading_fallback,  ///< thrust axis within ~1e-3 rad of ±y_c (roll ±π/2): body y ⊥ (cos ψ, sin ψ,
-                     ///< 0)
+  /// Thrust axis within ~1e-3 rad of ±y_c (roll ±π/2): body y ⊥ x_c = (cos ψ, sin ψ, 0) instead.
+  heading_fallback,
   /// ‖a + g e3 + d_{x,y} v‖ < 1e-6 g (free fall), or no well-conditioned construction (unequal
   /// drag only): R = Rz(ψ), Ω = (0, 0, ψ̇), Ω̇ = (0, 0, ψ̈), c and ċ still by their formulas.
   thrust_degenerate
@@ -32,7 +32,8 @@ enum class FlatRegime {
 /// The inputs that fly a State, every vector finite for finite input.
 struct FlatOutputs {
   Eigen::Quaterniond attitude = Eigen::Quaterniond::Identity();  ///< R, body → world, unit norm
-  /// c = f/m [m/s²] along body z: c = e3ᵀRᵀ(a + g e3 + R D Rᵀ v); ≥ 0 without drag.
+  /// c = f/m [m/s²] along body z: c = e3ᵀRᵀ(a + g e3 + R D Rᵀ v); without drag ≥ 0, except
+  /// |c| < 1e-6 g when thrust_degenerate.
   double collective_thrust = 0.0;
   double collective_thrust_rate = 0.0;                  ///< ċ [m/s³]
   Eigen::Vector3d body_rate = Eigen::Vector3d::Zero();  ///< Ω [rad/s], Ṙ = R Ω̂
@@ -41,7 +42,7 @@ struct FlatOutputs {
 };
 
 /// The flat map: attitude and inputs of `state` (acceleration, jerk, snap, yaw and its two
-/// derivatives; velocity for the drag) under `model`. Noexcept apart from the checks: throws
+/// derivatives; velocity for the drag) under `model`. Does not allocate unless it throws
 /// InvalidInput naming the field when a State field is not finite ("state.jerk[2] is not
 /// finite"), gravity is not finite and > 0, or a drag coefficient is not finite and ≥ 0.
 [[nodiscard]] FlatOutputs flat_outputs(const State& state, const VehicleModel& model = {});
