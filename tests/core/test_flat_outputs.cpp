@@ -85,8 +85,8 @@ TEST(FlatOutputs, ThrustAndHeadingMeetTheDefinitionOnRandomStates) {
       // ZYX with |roll| < π/2: x_b ⊥ y_c, y_b·y_c = cos(roll) > 0.
       EXPECT_LT(std::abs(R.col(0).dot(yc)), 1e-12);
       EXPECT_GT(R.col(1).dot(yc), 0.0);
-      // The projection of x_b points at ψ while x_bᵀ(a + g e3 + d_x v) ... has α_z > 0, at ψ + π
-      // when the demanded thrust points down.
+      // The projection of x_b points at ψ when α = a + g e3 + d_x v points up (α_z > 0), at ψ + π
+      // when it points down.
       const double alpha_z = s.acceleration.z() + m.gravity + m.rotor_drag.x() * s.velocity.z();
       if (R.col(0).head<2>().norm() < 1e-6) continue;
       const double expected = alpha_z > 0.0 ? s.yaw : s.yaw + std::numbers::pi;
