@@ -85,13 +85,15 @@ void DynamicTrajectory::close_request(std::size_t index, EventKind kind, double 
   if (kind != EventKind::change_dropped) return;
   ++stats_.changes_dropped;
   // Appended waypoints no regeneration could add leave the list again: the state is as before.
-  for (WaypointId id : r.appended) {
-    const bool timed = std::any_of(plans_.begin(), plans_.end(), [&](const Plan& p) {
-      return std::any_of(p.times.begin(), p.times.end(),
-                         [&](const WaypointTime& w) { return w.id == id; });
-    });
-    if (!timed) std::erase_if(active_, [&](const Waypoint& w) { return w.id == id; });
-  }
+  for (WaypointId id : r.appended)
+    if (!timed(id)) std::erase_if(active_, [&](const Waypoint& w) { return w.id == id; });
+}
+
+bool DynamicTrajectory::timed(WaypointId id) const {
+  return std::any_of(plans_.begin(), plans_.end(), [&](const Plan& p) {
+    return std::any_of(p.times.begin(), p.times.end(),
+                       [&](const WaypointTime& w) { return w.id == id; });
+  });
 }
 
 void DynamicTrajectory::supersede(WaypointId waypoint, std::uint64_t by, double now) {
@@ -237,6 +239,8 @@ void DynamicTrajectory::fall_back(double now, bool exhausted, double window_end,
     else
       ++i;
   }
+  // No regeneration is coming: waypoints of a dropped list that no plan flies leave the list.
+  std::erase_if(active_, [&](const Waypoint& w) { return !timed(w.id); });
 }
 
 void DynamicTrajectory::retry_remainders(double now) {

@@ -222,8 +222,10 @@ class DynamicTrajectory {
   void requests_at_passing(WaypointId waypoint, double miss, double now);
   /// Requests a regeneration cannot deliver in time fall back to a modifier: those whose waypoint
   /// is inside the security zone or the stitching window, or all of them once `exhausted`; the
-  /// others are then dropped with `why`.
+  /// others are then dropped with `why`, and the waypoints no plan flies leave the list.
   void fall_back(double now, bool exhausted, double window_end, const std::string& why);
+  /// Whether some plan (live or pending) passes waypoint `id`.
+  [[nodiscard]] bool timed(WaypointId id) const;
   [[nodiscard]] bool fallback_due(double t_w, double now, bool exhausted, double window_end,
                                   bool has_modifier) const;
   void retry_remainders(double now);

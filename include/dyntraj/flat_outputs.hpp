@@ -21,7 +21,7 @@ struct VehicleModel {
 
 /// Which construction of the attitude produced a FlatOutputs (docs/flat-outputs.md).
 enum class FlatRegime {
-  regular,  ///< R = Rz(ψ)·Ry(θ)·Rx(φ), |φ| < π/2: body x ⊥ y_c = (−sin ψ, cos ψ, 0)
+  regular,  ///< R = Rz(ψ)·Ry(θ)·Rx(φ), body x ⊥ y_c = (−sin ψ, cos ψ, 0); |φ| < π/2 if d_x = d_y
   /// Thrust axis within ~1e-3 rad of ±y_c (roll ±π/2): body y ⊥ x_c = (cos ψ, sin ψ, 0) instead.
   heading_fallback,
   /// ‖a + g e3 + d_{x,y} v‖ < 1e-6 g (free fall), or no well-conditioned construction (unequal

@@ -41,8 +41,10 @@ double angle_difference(double a, double b) {
 /// A random state with a + g e3 of norm ≥ 1 m/s² (far from free fall).
 State random_state(std::mt19937_64& rng) {
   std::uniform_real_distribution<double> u(-1.0, 1.0);
-  const auto vec = [&](double scale) {
-    return Eigen::Vector3d(scale * u(rng), scale * u(rng), scale * u(rng));
+  const auto vec = [&](double scale) {  // one draw per statement: the same states on every compiler
+    Eigen::Vector3d v;
+    for (int i = 0; i < 3; ++i) v[i] = scale * u(rng);
+    return v;
   };
   State s;
   s.position = vec(20.0);
@@ -82,9 +84,12 @@ TEST(FlatOutputs, ThrustAndHeadingMeetTheDefinitionOnRandomStates) {
       expect_meets_thrust_definition(s, m, f);
       const Eigen::Matrix3d R = f.attitude.toRotationMatrix();
       const Eigen::Vector3d yc(-std::sin(s.yaw), std::cos(s.yaw), 0.0);
-      // ZYX with |roll| < π/2: x_b ⊥ y_c, y_b·y_c = cos(roll) > 0.
+      // ZYX: x_b ⊥ y_c; the thrust axis on the side of β (z_b·β > 0). With equal drag in x and y
+      // (α = β) that is |roll| < π/2: y_b·y_c = cos(roll) > 0.
       EXPECT_LT(std::abs(R.col(0).dot(yc)), 1e-12);
-      EXPECT_GT(R.col(1).dot(yc), 0.0);
+      const Eigen::Vector3d beta = s.acceleration + m.gravity * kE3 + m.rotor_drag.y() * s.velocity;
+      EXPECT_GT(R.col(2).dot(beta), 0.0) << i;
+      if (m.rotor_drag.x() == m.rotor_drag.y()) EXPECT_GT(R.col(1).dot(yc), 0.0) << i;
       // The projection of x_b points at ψ when α = a + g e3 + d_x v points up (α_z > 0), at ψ + π
       // when it points down.
       const double alpha_z = s.acceleration.z() + m.gravity + m.rotor_drag.x() * s.velocity.z();

@@ -101,7 +101,9 @@ Flight fly_sequence(std::uint64_t seed) {
   WaypointId next_id = static_cast<WaypointId>(setup.course.size());
   const double computation = *setup.options.simulated_computation_time;
   const auto jitter = [&](double sigma) {
-    return Vector3d(sigma * normal(rng), sigma * normal(rng), 0.3 * sigma * normal(rng));
+    // One draw per statement: the same sequences on every compiler.
+    const double x = normal(rng), y = normal(rng), z = normal(rng);
+    return Vector3d(sigma * x, sigma * y, 0.3 * sigma * z);
   };
   const auto one_change = [&] {
     const std::vector<Waypoint> active = traj.waypoints();
