@@ -21,7 +21,7 @@ std::uint64_t DynamicTrajectory::request_regeneration(double now) {
   return regenerations_;
 }
 
-double DynamicTrajectory::clear_time(double now) const {
+double DynamicTrajectory::clear_time(double now, bool of_bumps) const {
   const double hold = options_.tuning.regeneration_hold;
   const Plan* plan = live_plan(now);
   if (!(hold > 0.0) || plan == nullptr) return now;
@@ -41,8 +41,9 @@ double DynamicTrajectory::clear_time(double now) const {
     double later = t;
     for (const WaypointTime& w : plan->times)
       if (w.time > end - kAfter && w.time < end + hold) later = std::max(later, w.time + kAfter);
-    for (const BumpModifier& b : plan->composition.bumps.modifiers())
-      if (b.mu < end && b.end > end) later = std::max(later, b.end);
+    if (of_bumps)
+      for (const BumpModifier& b : plan->composition.bumps.modifiers())
+        if (b.mu < end && b.end > end) later = std::max(later, b.end);
     // Strictly later (a rounding step may leave t + window a hair short of a waypoint).
     if (const double next = std::nextafter(later - window, later); later > t + window && next > t) {
       t = next;
@@ -62,9 +63,12 @@ double DynamicTrajectory::hold_horizon(double now) const {
 void DynamicTrajectory::maybe_start_job(double now) {
   if (job_ || !regeneration_wanted_) return;
   // Wait for a clear start only if it comes in time: waiting and then starting at a bad moment
-  // anyway would be worse than starting now.
-  if (const double clear = clear_time(now);
-      clear > now && clear <= hold_since_.value_or(now) + max_deferral()) {
+  // anyway would be worse than starting now. Bumps can chain far; a start clear of the waypoints
+  // alone is the second choice (a window ending just before a waypoint is the worse end).
+  const double deadline = hold_since_.value_or(now) + max_deferral();
+  double clear = clear_time(now, true);
+  if (clear > deadline) clear = clear_time(now, false);
+  if (clear > now && clear <= deadline) {
     if (!hold_since_) {
       hold_since_ = now;
       ++stats_.deferred;

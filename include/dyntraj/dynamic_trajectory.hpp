@@ -159,9 +159,9 @@ class DynamicTrajectory {
   // Regeneration jobs and the worker (dynamic_regeneration.cpp).
   std::uint64_t request_regeneration(double now);
   void maybe_start_job(double now);
-  /// [s] The earliest time ≥ now at which a regeneration may start clear of a waypoint and of a
-  /// decaying bump (now if none is in the way or the hold is off).
-  [[nodiscard]] double clear_time(double now) const;
+  /// [s] The earliest time ≥ now at which a regeneration may start clear of a waypoint and, if
+  /// `of_bumps`, of a decaying bump (now if none is in the way or the hold is off).
+  [[nodiscard]] double clear_time(double now, bool of_bumps) const;
   /// [s] The longest a regeneration is deferred for a clear start.
   [[nodiscard]] double max_deferral() const;
   /// [s] The end of the stitching window of a regeneration started now, plus the hold.

@@ -1,6 +1,6 @@
 // Deferred regenerations (tuning.regeneration_hold): a regeneration starts only where its stitching
-// window ends clear of a waypoint just ahead and of a bump decaying across it, unless such a start
-// lies beyond the longest deferral.
+// window ends clear of a waypoint just ahead and of a bump decaying across it; if that lies beyond
+// the longest deferral, clear of the waypoint alone; if that does too, at once.
 
 #include <gtest/gtest.h>
 
@@ -123,6 +123,33 @@ TEST(RegenerationHold, WaitsForABumpDecayingAcrossTheWindowEnd) {
   EXPECT_LE(*started + window, decayed + kStep + 1e-9);
   EXPECT_EQ(traj.stats().deferred, 1u);
   EXPECT_EQ(traj.stats().failed, 0u) << traj.stats().last_failure;
+}
+
+// A bump whose decay comes too late for the longest deferral does not make the regeneration start
+// at once: it still waits until its window ends past the waypoint just ahead.
+TEST(RegenerationHold, PastALateBumpStillWaitsForTheWaypointAhead) {
+  const double hold = 0.1;  // the longest deferral: 3 × 0.1 s
+  DynamicTrajectory traj(start_state(), simulated(hold));
+  fly_course(traj);
+  const double t2 = time_of(traj, 2);
+  const double window = window_of(traj);
+  fly_to(traj, t2 - window - 0.02);  // a start now ends its window 0.02 s before waypoint 2
+  const double requested = traj.now();
+  const auto r = traj.modify_waypoint(6, target_of(traj, 6) + Vector3d(0, 0.5, 0));
+  ASSERT_EQ(r.outcome, ModificationOutcome::regenerate);
+  ASSERT_EQ(traj.modify_waypoint(2, target_of(traj, 2) + Vector3d(0, 0.05, 0)).outcome,
+            ModificationOutcome::modifier);
+  double decayed = -1.0;
+  for (const dyntraj::BumpModifier& b : traj.live_bumps()) decayed = std::max(decayed, b.end);
+  // The test needs a bump whose decay lies beyond the longest deferral.
+  ASSERT_GT(decayed - window, requested + 3.0 * hold + kStep);
+  const auto events = fly_and_drain(traj, t2 + 3.0);
+  const auto started = start_of(events, r.regeneration);
+  ASSERT_TRUE(started.has_value());
+  EXPECT_GE(*started + window, t2 + 0.05 - 1e-9);
+  EXPECT_LE(*started + window, t2 + 0.05 + kStep + 1e-9);
+  EXPECT_GE(traj.stats().deferred, 1u);
+  ASSERT_TRUE(traj.swap_time(r.regeneration).has_value());
 }
 
 // Waypoints closer in time than the hold leave no clear start: waiting would only move the start
