@@ -87,7 +87,8 @@ bool all_finite(const State& s) noexcept {
          s.jerk.allFinite() && s.snap.allFinite();
 }
 
-Waypoint fixed_state_waypoint(WaypointId id, const State& s, Minimize minimize) {
+Waypoint fixed_state_waypoint(WaypointId id, const State& s, Minimize minimize, bool heading,
+                              Minimize yaw_minimize) {
   Waypoint w;
   w.id = id;
   w.position = s.position;
@@ -95,6 +96,11 @@ Waypoint fixed_state_waypoint(WaypointId id, const State& s, Minimize minimize) 
   if (order > 1) w.velocity = s.velocity;
   if (order > 2) w.acceleration = s.acceleration;
   if (order > 3) w.jerk = s.jerk;
+  if (heading) {
+    w.yaw = s.yaw;
+    w.yaw_rate = s.yaw_rate;
+    if (order_of(yaw_minimize) > 2) w.yaw_acceleration = s.yaw_acceleration;
+  }
   return w;
 }
 

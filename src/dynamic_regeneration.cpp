@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "dynamic_trajectory_internal.hpp"
+#include "dyntraj/yaw.hpp"
 
 namespace dyntraj {
 
@@ -104,10 +105,14 @@ void DynamicTrajectory::start_job(double now) {
   regeneration_wanted_ = false;
   if (plans_.empty()) return;
   const Minimize minimize = options_.minimize;
+  // A heading once planned stays planned: the swapping states carry it on, C² in ψ.
+  const Plan* live = live_plan(now);
+  const bool heading = gives_yaw(active_) || (live != nullptr && live->composition.base->has_yaw());
+  const Minimize yaw_minimize = detail::allocation_options(options_).yaw_minimize;
   for (std::size_t i = 0; i < job->swap_count; ++i) {
     const double t = n_smooth == 0 ? now : job->swap_points[i];
-    job->input.push_back(
-        fixed_state_waypoint(-1 - static_cast<WaypointId>(i), effective_state(t), minimize));
+    job->input.push_back(fixed_state_waypoint(-1 - static_cast<WaypointId>(i), effective_state(t),
+                                              minimize, heading, yaw_minimize));
   }
   // The waypoints still ahead after the stitching window, timed on the plan flown at its end.
   const Plan* at_window_end = live_plan(window_end);
@@ -154,7 +159,6 @@ void DynamicTrajectory::start_job(double now) {
     }
   }
   if (options_.tuning.warm_start) job->allocation.initial_segment_times = job->previous_times;
-  const Plan* live = live_plan(now);
   const bool gaussians = !at_window_end->composition.modifiers.empty() ||
                          (live != nullptr && !live->composition.modifiers.empty());
   job->fallback_factor = options_.modifier_kind == ModifierKind::gaussian && gaussians
@@ -397,7 +401,11 @@ void DynamicTrajectory::finish_job(Job& job, double ready_time) {
 
 void DynamicTrajectory::first_generation(std::span<const Waypoint> waypoints, double now) {
   Job job;
-  job.input.push_back(fixed_state_waypoint(-1, start_, options_.minimize));
+  // A heading is planned when a waypoint or the start state gives one.
+  const bool heading = gives_yaw(waypoints) || start_.yaw != 0.0 || start_.yaw_rate != 0.0 ||
+                       start_.yaw_acceleration != 0.0;
+  job.input.push_back(fixed_state_waypoint(-1, start_, options_.minimize, heading,
+                                           detail::allocation_options(options_).yaw_minimize));
   job.input.insert(job.input.end(), waypoints.begin(), waypoints.end());
   job.allocation = detail::allocation_options(options_);
   job.base_start = now;

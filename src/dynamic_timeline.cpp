@@ -12,6 +12,7 @@ State detail::Composition::evaluate(double t) const noexcept {
   if (t >= end_time) {  // after the last waypoint and its modifiers: hold F(end), at rest
     State s;
     s.position = end_position;
+    s.yaw = end_yaw;
     return s;
   }
   State s = base->evaluate(t - base_start);  // before base_start: the base's start state
@@ -27,8 +28,10 @@ void detail::Composition::refresh_end() {
   for (const BumpModifier& b : bumps.modifiers()) end_time = std::max(end_time, b.end);
   for (const GaussianModifier& m : modifiers.modifiers())
     end_time = std::max(end_time, m.window_end());
-  end_position = base->evaluate(base->duration()).position + modifiers.evaluate(end_time).position +
-                 bumps.evaluate(end_time).position;
+  const State base_end = base->evaluate(base->duration());
+  end_position =
+      base_end.position + modifiers.evaluate(end_time).position + bumps.evaluate(end_time).position;
+  end_yaw = base_end.yaw;
 }
 
 State detail::Snapshot::evaluate(double t) const noexcept {

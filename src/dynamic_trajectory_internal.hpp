@@ -80,7 +80,9 @@ void add_to(State& sum, const State& term) noexcept;
 bool all_finite(const State& s) noexcept;
 /// The waypoint every (re)generation starts from: the state `s`, fixed in every derivative the
 /// minimised order allows (velocity; acceleration from s = 3; jerk from s = 4).
-Waypoint fixed_state_waypoint(WaypointId id, const State& s, Minimize minimize);
+/// With `heading`, also fixed in ψ, ψ̇ and (from minimum yaw jerk) ψ̈ under `yaw_minimize`.
+Waypoint fixed_state_waypoint(WaypointId id, const State& s, Minimize minimize,
+                              bool heading = false, Minimize yaw_minimize = Minimize::jerk);
 /// Throws InvalidInput naming the first bad field of `options`.
 void validate(const DynamicTrajectoryOptions& options);
 /// Why a generated result cannot be flown ("" if it can): segments, waypoints, swapping states.

@@ -12,6 +12,7 @@
 #include <optional>
 
 #include "dyntraj/detail/minimum_derivative_system.hpp"
+#include "time_allocation_yaw.hpp"
 
 namespace dyntraj {
 
@@ -782,6 +783,7 @@ TimeAllocationResult allocate(std::span<const Waypoint> waypoints,
 TimeAllocationResult allocate_times(std::span<const Waypoint> waypoints,
                                     const TimeAllocationOptions& options) {
   validate(waypoints, options);
+  detail::validate_yaw_limits(options.limits);
   std::vector<Waypoint> prepared(waypoints.begin(), waypoints.end());
   if (options.rest_to_rest) {
     for (Waypoint* end : {&prepared.front(), &prepared.back()}) {
@@ -795,13 +797,17 @@ TimeAllocationResult allocate_times(std::span<const Waypoint> waypoints,
   if (!fixed_values_within_limits(prepared, options, result.message)) return result;
   switch (options.minimize) {
     case Minimize::acceleration:
-      return allocate<2>(prepared, options);
+      result = allocate<2>(prepared, options);
+      break;
     case Minimize::jerk:
-      return allocate<3>(prepared, options);
+      result = allocate<3>(prepared, options);
+      break;
     case Minimize::snap:
+      result = allocate<4>(prepared, options);
       break;
   }
-  return allocate<4>(prepared, options);
+  detail::attach_yaw(result, prepared, options);
+  return result;
 }
 
 }  // namespace dyntraj

@@ -23,3 +23,4 @@
 #include "dyntraj/time_allocation.hpp"
 #include "dyntraj/version.hpp"
 #include "dyntraj/waypoint.hpp"
+#include "dyntraj/yaw.hpp"

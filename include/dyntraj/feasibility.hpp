@@ -23,9 +23,11 @@ struct NormMaximum {
 
 /// Limits a trajectory must respect (norms of the 3-D vectors).
 struct DynamicLimits {
-  double velocity = 0.0;       ///< v_max [m/s]
-  double acceleration = 0.0;   ///< a_max [m/s²]
-  std::optional<double> jerk;  ///< j_max [m/s³]; no jerk limit when empty
+  double velocity = 0.0;                   ///< v_max [m/s]
+  double acceleration = 0.0;               ///< a_max [m/s²]
+  std::optional<double> jerk;              ///< j_max [m/s³]; no jerk limit when empty
+  std::optional<double> yaw_rate;          ///< |ψ̇| max [rad/s]; none when empty
+  std::optional<double> yaw_acceleration;  ///< |ψ̈| max [rad/s²]; none when empty
 };
 
 namespace detail {
@@ -186,7 +188,14 @@ static_assert(kSquaredNormSize - 2 <= kMaxRootDegree, "h' must fit the root find
   std::vector<double> coefficients = trajectory.coefficients();
   for (std::size_t index = 0; index < coefficients.size(); ++index)
     coefficients[index] *= inverse_power[index % count];
-  return PiecewisePolynomial(durations, count, std::move(coefficients));
+  PiecewisePolynomial scaled(durations, count, std::move(coefficients));
+  if (!trajectory.has_yaw()) return scaled;
+  const int yaw_count = trajectory.yaw_coefficient_count();
+  for (int j = count; j < yaw_count; ++j) inverse_power[j] = inverse_power[j - 1] / factor;
+  std::vector<double> yaw = trajectory.yaw_coefficients();
+  for (std::size_t index = 0; index < yaw.size(); ++index)
+    yaw[index] *= inverse_power[index % yaw_count];
+  return scaled.with_yaw(yaw_count, std::move(yaw));
 }
 
 /// The factor k for scale_time that makes the trajectory just respect the limits:

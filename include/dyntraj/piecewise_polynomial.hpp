@@ -15,7 +15,8 @@
 namespace dyntraj {
 
 /// Segments i = 0..n−1 of durations T_i > 0 placed end to end from t = 0. On segment i each axis is
-/// a polynomial in local time τ = t − t_i ∈ [0, T_i], coefficients in ascending powers of τ.
+/// a polynomial in local time τ = t − t_i ∈ [0, T_i], coefficients in ascending powers of τ; so is
+/// the heading ψ [rad] when one is attached (with_yaw; otherwise ψ ≡ 0).
 ///
 /// Outside [0, duration] the trajectory is clamped: before 0 it returns the start state (all
 /// derivatives at t = 0), after the end the final position with zero derivatives, so a controller
@@ -89,6 +90,43 @@ class PiecewisePolynomial {
     return coefficients_.data() + (segment * 3 + axis) * coefficient_count_;
   }
   [[nodiscard]] const std::vector<double>& coefficients() const noexcept { return coefficients_; }
+  /// True when a heading ψ is attached (with_yaw).
+  [[nodiscard]] bool has_yaw() const noexcept { return yaw_coefficient_count_ > 0; }
+  /// Coefficients per segment of ψ (0 without heading).
+  [[nodiscard]] int yaw_coefficient_count() const noexcept { return yaw_coefficient_count_; }
+  /// Pointer to the yaw_coefficient_count() ascending coefficients of ψ on one segment.
+  [[nodiscard]] const double* yaw_coefficients(int segment) const noexcept {
+    return yaw_coefficients_.data() + segment * yaw_coefficient_count_;
+  }
+  [[nodiscard]] const std::vector<double>& yaw_coefficients() const noexcept {
+    return yaw_coefficients_;
+  }
+  /// This trajectory with heading ψ: `coefficients[i·count + j]` is c_j of ψ on segment i [rad].
+  /// Throws InvalidInput naming the field for a count outside 1..16, a wrong size or a non-finite
+  /// value.
+  [[nodiscard]] PiecewisePolynomial with_yaw(int count, std::vector<double> coefficients) const {
+    if (empty()) throw InvalidInput("with_yaw: the trajectory is empty");
+    if (count < 1 || count > kMaxCoefficients)
+      throw InvalidInput("yaw coefficient count must be in 1..16, got " + std::to_string(count));
+    if (coefficients.size() != static_cast<std::size_t>(segment_count()) * count)
+      throw InvalidInput("yaw coefficients has " + std::to_string(coefficients.size()) +
+                         " values, expected " + std::to_string(segment_count() * count));
+    for (std::size_t k = 0; k < coefficients.size(); ++k)
+      if (!std::isfinite(coefficients[k]))
+        throw InvalidInput("yaw coefficients[" + std::to_string(k) + "] is not finite");
+    PiecewisePolynomial out = *this;
+    out.yaw_coefficient_count_ = count;
+    out.yaw_coefficients_ = std::move(coefficients);
+    return out;
+  }
+  /// This trajectory without heading.
+  [[nodiscard]] PiecewisePolynomial without_yaw() const {
+    PiecewisePolynomial out = *this;
+    out.yaw_coefficient_count_ = 0;
+    out.yaw_coefficients_.clear();
+    return out;
+  }
+
   [[nodiscard]] Polynomial polynomial(int segment, int axis) const {
     const double* c = coefficients(segment, axis);
     return Polynomial(std::vector<double>(c, c + coefficient_count_));
@@ -102,7 +140,8 @@ class PiecewisePolynomial {
     return bucketed_index(t);
   }
 
-  /// Derivative `order` (0..7) of the position at global time t, clamped as described above.
+  /// Derivative `order` (0..7) of the position at global time t, clamped as described above (the
+  /// heading comes with evaluate(t)).
   [[nodiscard]] Eigen::Vector3d evaluate(double t, int order) const noexcept {
     Eigen::Vector3d r = Eigen::Vector3d::Zero();
     if (empty() || order < 0 || order > kMaxDerivative) return r;
@@ -113,14 +152,18 @@ class PiecewisePolynomial {
     return r;
   }
 
-  /// Position, velocity, acceleration, jerk and snap at global time t, clamped as described above.
+  /// Position, velocity, acceleration, jerk, snap and ψ, ψ̇, ψ̈ at global time t, clamped as
+  /// described above.
   /// One Horner pass carries all five derivatives at once (r_k ← r_k·τ + r_{k−1}, then r_k·k!), the
   /// three axes side by side: no table lookups on the control loop's path.
   [[nodiscard]] State evaluate(double t) const noexcept {
     if (empty()) return State{};
     const auto [i, tau] = locate(t);
     State s = evaluate_segment(i, tau);
-    if (t > duration()) s.velocity = s.acceleration = s.jerk = s.snap = Eigen::Vector3d::Zero();
+    if (t > duration()) {
+      s.velocity = s.acceleration = s.jerk = s.snap = Eigen::Vector3d::Zero();
+      s.yaw_rate = s.yaw_acceleration = 0.0;
+    }
     return s;
   }
 
@@ -142,8 +185,8 @@ class PiecewisePolynomial {
     return evaluate_segment(hint.segment, t - breakpoints_[hint.segment]);
   }
 
-  /// Position..snap on a known segment i (0 ≤ i < segment_count()) at local time τ [s], no
-  /// lookup and no clamping (τ outside [0, T_i] extrapolates). The cost evaluate(t) adds is
+  /// Position..snap and ψ, ψ̇, ψ̈ on a known segment i (0 ≤ i < segment_count()) at local time τ [s],
+  /// no lookup and no clamping (τ outside [0, T_i] extrapolates). The cost evaluate(t) adds is
   /// finding i.
   [[nodiscard]] State evaluate_segment(int i, double tau) const noexcept {
     double r[5][3] = {};
@@ -157,12 +200,25 @@ class PiecewisePolynomial {
     State s;
     for (int k = 0; k < 5; ++k)
       s.derivative(k) = kFactorial[k] * Eigen::Vector3d(r[k][0], r[k][1], r[k][2]);
+    if (yaw_coefficient_count_ > 0) {
+      const double* y = yaw_coefficients_.data() + i * yaw_coefficient_count_;
+      double psi = 0.0, rate = 0.0, acceleration = 0.0;
+      for (int j = yaw_coefficient_count_ - 1; j >= 0; --j) {
+        acceleration = acceleration * tau + rate;
+        rate = rate * tau + psi;
+        psi = psi * tau + y[j];
+      }
+      s.yaw = psi;
+      s.yaw_rate = rate;
+      s.yaw_acceleration = 2.0 * acceleration;
+    }
     return s;
   }
 
-  /// The piecewise polynomial of the derivative of the given order (same segments).
+  /// The piecewise polynomial of the derivative of the given order of the position (same segments,
+  /// no heading).
   [[nodiscard]] PiecewisePolynomial derivative(int order) const {
-    if (empty() || order <= 0) return *this;
+    if (empty() || order <= 0) return without_yaw();
     const int count = std::max(1, coefficient_count_ - order);
     std::vector<double> d(segment_count() * 3 * count, 0.0);
     for (int i = 0; i < segment_count(); ++i)
@@ -227,6 +283,8 @@ class PiecewisePolynomial {
   std::vector<double> breakpoints_;  ///< t_0 = 0 < t_1 < … < t_n = duration [s]
   int coefficient_count_ = 0;
   std::vector<double> coefficients_;
+  int yaw_coefficient_count_ = 0;  ///< 0: no heading
+  std::vector<double> yaw_coefficients_;
   std::vector<int> bucket_first_;  ///< segment holding each bucket's start (see bucketed_index)
   double bucket_rate_ = 0.0;       ///< buckets per second
 };

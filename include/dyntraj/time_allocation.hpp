@@ -16,6 +16,8 @@ namespace dyntraj {
 struct TimeAllocationOptions {
   DynamicLimits limits;                ///< v_max, a_max (required, > 0), optional j_max
   Minimize minimize = Minimize::snap;  ///< the derivative whose squared integral J is minimised
+  /// The derivative of the heading ψ minimised where waypoints give a yaw (docs/heading.md).
+  Minimize yaw_minimize = Minimize::jerk;
   /// ρ in  J(T)/J(T₀) + ρ·ΣT/ΣT₀ (T₀: the limit-scaled initial guess). Dimensionless: ρ above 2s −
   /// 1 pushes every segment against the limits (fast), small ρ gives slower, smoother trajectories
   /// (the default's choice: docs/time-allocation.md).
@@ -62,6 +64,8 @@ struct TimeAllocationResult {
   double max_speed = 0.0;             ///< exact max ‖v‖ over the whole trajectory [m/s]
   double max_acceleration = 0.0;      ///< exact max ‖a‖ over the whole trajectory [m/s²]
   double max_jerk = 0.0;              ///< exact max ‖j‖ over the whole trajectory [m/s³]
+  double max_yaw_rate = 0.0;          ///< exact max |ψ̇| [rad/s] (0 without a heading)
+  double max_yaw_acceleration = 0.0;  ///< exact max |ψ̈| [rad/s²]
   /// Exact maxima over the free segments only, which respect the limits (equal to max_speed …
   /// when no segment time is fixed). [m/s], [m/s²], [m/s³]
   double free_max_speed = 0.0;

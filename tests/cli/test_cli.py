@@ -28,8 +28,10 @@ BASE = {
     "samples": {"per_segment": 11},
 }
 KEYS = ["status", "segment_times", "duration", "cost", "max_speed", "max_acceleration",
-        "coefficients", "samples", "solve_time_us"]
+        "max_yaw_rate", "max_yaw_acceleration", "coefficients", "yaw_coefficients", "samples",
+        "solve_time_us"]
 SAMPLE_KEYS = ["t", "segment", "position", "velocity", "acceleration", "jerk", "snap"]
+SAMPLE_YAW_KEYS = ["yaw", "yaw_rate", "yaw_acceleration"]
 
 
 def problem(**changes):
@@ -227,11 +229,32 @@ class GoodInput(unittest.TestCase):
         self.assertEqual(r["status"], "ok")
         self.assertEqual(r["segment_times"], [2.0, 1.5])
         self.assertEqual(r["duration"], 3.5)
+        self.assertEqual(r["yaw_coefficients"], [])  # no waypoint gives a yaw
         for s in r["samples"]:
-            self.assertEqual(list(s), SAMPLE_KEYS)
+            self.assertEqual(list(s), SAMPLE_KEYS + SAMPLE_YAW_KEYS)
             for k in SAMPLE_KEYS[2:]:
                 self.assertEqual(len(s[k]), 3)
                 self.assertTrue(all(math.isfinite(x) for x in s[k]))
+            self.assertEqual([s[k] for k in SAMPLE_YAW_KEYS], [0, 0, 0])
+
+    def test_yaw_is_met_modulo_two_pi_and_turns_the_short_way(self):
+        p = problem(segment_times=None, limits={"velocity": 5.0, "acceleration": 8.0,
+                                                "yaw_rate": 1.0, "yaw_acceleration": 2.0})
+        p["waypoints"][0]["yaw"] = 3.0
+        p["waypoints"][2]["yaw"] = -3.0  # 3.0 → −3.0 turns +0.28 rad, not −6.0
+        r = self.answer(p)
+        starts = [s for s in r["samples"] if s["t"] in (0.0, r["duration"])]
+        ends = {s["t"]: s["yaw"] for s in starts}
+        self.assertAlmostEqual(ends[0.0], 3.0, delta=1e-9)
+        turn = ends[r["duration"]] - 3.0
+        self.assertAlmostEqual(math.remainder(ends[r["duration"]] + 3.0, 2 * math.pi), 0.0,
+                               delta=1e-9)
+        self.assertAlmostEqual(turn, 2 * math.pi - 6.0, delta=1e-9)
+        self.assertLessEqual(r["max_yaw_rate"], 1.0 + 1e-9)
+        self.assertLessEqual(r["max_yaw_acceleration"], 2.0 + 1e-9)
+        self.assertGreater(r["max_yaw_rate"], 0.0)
+        for s in r["samples"]:
+            self.assertLessEqual(abs(s["yaw_rate"]), r["max_yaw_rate"] + 1e-9)
 
     def test_per_segment_samples(self):
         r = self.answer(problem(samples={"per_segment": 11}))

@@ -21,6 +21,7 @@
 #include "dyntraj/state.hpp"
 #include "dyntraj/time_allocation.hpp"
 #include "dyntraj/waypoint.hpp"
+#include "dyntraj/yaw.hpp"
 #include "json_input.hpp"
 
 namespace dyntraj::cli {
@@ -79,6 +80,7 @@ using SampleSpec = std::variant<std::monostate, PerSegmentSamples, PeriodicSampl
 
 struct SolveRequest {
   Minimize minimize = Minimize::snap;
+  Minimize yaw_minimize = Minimize::jerk;
   std::vector<Waypoint> waypoints;
   std::optional<std::vector<double>> segment_times;  ///< [s]; absent: allocate from limits
   std::optional<Limits> limits;
@@ -88,7 +90,7 @@ struct SolveRequest {
 // ---- parsing ---------------------------------------------------------------------------------
 
 Waypoint parse_waypoint(const JsonField& field, std::size_t index) {
-  field.expect_object({"id", "position", "velocity", "acceleration", "jerk"});
+  field.expect_object({"id", "position", "velocity", "acceleration", "jerk", "yaw", "yaw_rate"});
   Waypoint w;
   w.id = static_cast<WaypointId>(index);  // default id: the index in the list
   if (auto id = field.find("id")) w.id = id->integer();
@@ -96,15 +98,24 @@ Waypoint parse_waypoint(const JsonField& field, std::size_t index) {
   if (auto v = field.find("velocity")) w.velocity = coordinates(*v);
   if (auto a = field.find("acceleration")) w.acceleration = coordinates(*a);
   if (auto j = field.find("jerk")) w.jerk = coordinates(*j);
+  if (auto yaw = field.find("yaw")) w.yaw = number_in(*yaw, -kMaxMagnitude, kMaxMagnitude);
+  if (auto rate = field.find("yaw_rate")) {
+    if (!w.yaw) rate->fail("needs a yaw at the same waypoint");
+    w.yaw_rate = number_in(*rate, -kMaxMagnitude, kMaxMagnitude);
+  }
   return w;
 }
 
 Limits parse_limits(const JsonField& field) {
-  field.expect_object({"velocity", "acceleration", "jerk"});
+  field.expect_object({"velocity", "acceleration", "jerk", "yaw_rate", "yaw_acceleration"});
   Limits limits;
   limits.velocity = number_in(field.at("velocity"), kMinLimit, kMaxMagnitude);
   limits.acceleration = number_in(field.at("acceleration"), kMinLimit, kMaxMagnitude);
   if (auto jerk = field.find("jerk")) limits.jerk = number_in(*jerk, kMinLimit, kMaxMagnitude);
+  if (auto rate = field.find("yaw_rate"))
+    limits.yaw_rate = number_in(*rate, kMinLimit, kMaxMagnitude);
+  if (auto acceleration = field.find("yaw_acceleration"))
+    limits.yaw_acceleration = number_in(*acceleration, kMinLimit, kMaxMagnitude);
   return limits;
 }
 
@@ -130,15 +141,17 @@ SampleSpec parse_samples(const JsonField& field, std::int64_t max_samples) {
 
 SolveRequest parse_solve_request(const Json& document, const SolveBounds& bounds) {
   const JsonField root(document, "");
-  root.expect_object({"minimize", "waypoints", "segment_times", "limits", "samples"});
+  root.expect_object(
+      {"minimize", "yaw_minimize", "waypoints", "segment_times", "limits", "samples"});
   SolveRequest request;
-  if (auto minimize = root.find("minimize")) {
-    const auto m = minimize_from_string(minimize->string());
+  const auto derivative = [](const JsonField& field) {
+    const auto m = minimize_from_string(field.string());
     if (!m)
-      minimize->fail("must be \"acceleration\", \"jerk\" or \"snap\", got " +
-                     describe(minimize->value()));
-    request.minimize = *m;
-  }
+      field.fail("must be \"acceleration\", \"jerk\" or \"snap\", got " + describe(field.value()));
+    return *m;
+  };
+  if (auto minimize = root.find("minimize")) request.minimize = derivative(*minimize);
+  if (auto minimize = root.find("yaw_minimize")) request.yaw_minimize = derivative(*minimize);
   const JsonField waypoints = root.at("waypoints");
   const std::size_t n = waypoints.array_size();
   request.waypoints.reserve(n);
@@ -173,6 +186,7 @@ Solution solve_with_time_allocation(const SolveRequest& request) {
   TimeAllocationOptions options;
   options.limits = *request.limits;
   options.minimize = request.minimize;
+  options.yaw_minimize = request.yaw_minimize;
   options.rest_to_rest = false;
   TimeAllocationResult result = allocate_times(request.waypoints, options);
   if (!result.ok()) throw InvalidInput("limits: " + result.message);
@@ -183,19 +197,15 @@ Solution solve(const SolveRequest& request) {
   if (!request.segment_times) return solve_with_time_allocation(request);
   MinimumDerivativeResult result =
       solve_minimum_derivative(request.waypoints, *request.segment_times, request.minimize);
-  return {*request.segment_times, std::move(result.trajectory), result.cost};
+  return {*request.segment_times,
+          plan_yaw(result.trajectory, request.waypoints, {request.yaw_minimize, false}),
+          result.cost};
 }
 
 /// State on segment `segment` at local time τ. Samples at a segment's end use that segment's own
 /// polynomial, so a sample's values always belong to the segment it is tagged with.
 State evaluate_on_segment(const PiecewisePolynomial& trajectory, int segment, double tau) {
-  State s;
-  for (int axis = 0; axis < 3; ++axis) {
-    const double* c = trajectory.coefficients(segment, axis);
-    for (int order = 0; order <= 4; ++order)
-      s.derivative(order)[axis] = detail::horner(c, trajectory.coefficient_count(), tau, order);
-  }
-  return s;
+  return trajectory.evaluate_segment(segment, tau);  // position … snap and the heading
 }
 
 struct Extrema {
@@ -284,6 +294,17 @@ OrderedJson coefficients_json(const PiecewisePolynomial& trajectory) {
   return segments;
 }
 
+/// ψ's coefficients per segment (ascending powers of τ); empty without a heading.
+OrderedJson yaw_coefficients_json(const PiecewisePolynomial& trajectory) {
+  OrderedJson segments = OrderedJson::array();
+  if (!trajectory.has_yaw()) return segments;
+  for (int i = 0; i < trajectory.segment_count(); ++i) {
+    const double* c = trajectory.yaw_coefficients(i);
+    segments.push_back(std::vector<double>(c, c + trajectory.yaw_coefficient_count()));
+  }
+  return segments;
+}
+
 /// Samples are streamed one by one: a large request should not build a DOM of gigabytes.
 void write_samples(std::ostream& out, const PiecewisePolynomial& trajectory,
                    const std::vector<SamplePoint>& points) {
@@ -299,6 +320,9 @@ void write_samples(std::ostream& out, const PiecewisePolynomial& trajectory,
     sample["acceleration"] = to_json(s.acceleration);
     sample["jerk"] = to_json(s.jerk);
     sample["snap"] = to_json(s.snap);
+    sample["yaw"] = s.yaw;
+    sample["yaw_rate"] = s.yaw_rate;
+    sample["yaw_acceleration"] = s.yaw_acceleration;
     out << (k == 0 ? "" : ",") << sample.dump();
   }
   out << ']';
@@ -323,6 +347,8 @@ void expect_finite(const Solution& solution, const Extrema& extrema,
     const State s = evaluate_on_segment(solution.trajectory, points[k].segment, points[k].tau);
     for (int order = 0; order <= 4; ++order)
       if (!s.derivative(order).allFinite()) fail("samples[" + std::to_string(k) + "]");
+    if (!std::isfinite(s.yaw) || !std::isfinite(s.yaw_rate) || !std::isfinite(s.yaw_acceleration))
+      fail("samples[" + std::to_string(k) + "] yaw");
   }
 }
 
@@ -348,7 +374,11 @@ int solve_document(const Json& document, std::ostream& out, const SolveBounds& b
   head["cost"] = solution.cost;
   head["max_speed"] = extrema.max_speed;
   head["max_acceleration"] = extrema.max_acceleration;
+  const YawMaxima yaw = yaw_maxima(trajectory);
+  head["max_yaw_rate"] = yaw.rate;
+  head["max_yaw_acceleration"] = yaw.acceleration;
   head["coefficients"] = coefficients_json(trajectory);
+  head["yaw_coefficients"] = yaw_coefficients_json(trajectory);
   head["samples"] = nullptr;  // placeholder: streamed below, in its place in the key order
   head["solve_time_us"] = std::chrono::duration<double, std::micro>(stop - start).count();
 

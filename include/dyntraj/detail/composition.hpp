@@ -23,8 +23,9 @@ struct Composition {
   GaussianModifierSet modifiers;
   BumpModifierSet bumps;
   Eigen::Vector3d end_position = Eigen::Vector3d::Zero();
+  double end_yaw = 0.0;  ///< [rad] the base's heading at its end, held after end_time
   [[nodiscard]] State evaluate(double t) const noexcept;
-  void refresh_end();  ///< after the base or its modifiers changed: end_time, end_position
+  void refresh_end();  ///< after the base or its modifiers changed: end_time, end_position, end_yaw
 };
 
 /// The compositions in switch order, and a finite state to fall back on.
