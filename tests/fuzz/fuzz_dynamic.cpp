@@ -245,11 +245,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         trace_point("F(t_w)", traj.preview(*r.waypoint_time).position);
         trace("\n");
         const bool scaled = r.limit_action == dyntraj::LimitOutcome::scaled;
-        // A bump move is also carried over to a pending regeneration, which passes the waypoint
-        // at its own time: preview(t_w) then reads that plan, so only the live one is checked.
+        // A bump move is carried over to a pending regeneration, and a Gaussian one restarts it
+        // from the new target: that plan passes the waypoint at its own time, preview(t_w) then
+        // reads it, so only a move with no regeneration pending is checked here (the request
+        // ledger's property test checks that the target is passed in the end).
         const auto swap = latest_request > 0 ? traj.swap_time(latest_request) : std::nullopt;
-        const bool pending =
-            r.limit_action.has_value() && latest_request > 0 && !(swap && *swap <= traj.now());
+        const bool pending = latest_request > 0 && !(swap && *swap <= traj.now());
         if (!scaled && !pending && !near(traj.preview(*r.waypoint_time).position, target))
           fail("a modifier missed its waypoint", step);
         last_modifier = r.time;
