@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <memory>
 #include <thread>
 #include <vector>
@@ -36,9 +37,15 @@ DynamicTrajectoryOptions options(dyntraj::RegenerationMode mode) {
   return o;
 }
 
-std::vector<dyntraj::Waypoint> course() {
+/// with_heading: a yaw on every waypoint, along the circuit (a 4-D reference).
+std::vector<dyntraj::Waypoint> course(bool with_heading = false) {
   auto waypoints = dyntraj::bench::random_circuit(27);
   waypoints.erase(waypoints.begin());  // the start state is the vehicle's
+  if (with_heading)
+    for (std::size_t i = 0; i + 1 < waypoints.size(); ++i) {
+      const Eigen::Vector3d d = waypoints[i + 1].position - waypoints[i].position;
+      waypoints[i].yaw = std::atan2(d.y(), d.x());
+    }
   return waypoints;
 }
 
@@ -54,11 +61,11 @@ void report_percentiles(benchmark::State& state, std::vector<double>& ns) {
   state.counters["max_ns"] = ns.back();
 }
 
-void evaluate_latency(benchmark::State& state, bool writer_running) {
+void evaluate_latency(benchmark::State& state, bool writer_running, bool with_heading = false) {
   dyntraj::State start;
   start.position = course().back().position;
   DynamicTrajectory traj(start, options(dyntraj::RegenerationMode::worker_thread));
-  traj.set_waypoints(course());
+  traj.set_waypoints(course(with_heading));
   std::atomic<bool> stop{false};
   std::thread writer;
   if (writer_running) {
@@ -100,6 +107,10 @@ BENCHMARK(BM_EvaluateWhileRegenerating)->MinTime(1.0)->UseRealTime();
 
 void BM_EvaluateIdle(benchmark::State& state) { evaluate_latency(state, false); }
 BENCHMARK(BM_EvaluateIdle)->MinTime(0.5);
+
+/// BM_EvaluateIdle with a heading planned (ψ … ψ⃛ in every State).
+void BM_EvaluateIdleWithHeading(benchmark::State& state) { evaluate_latency(state, false, true); }
+BENCHMARK(BM_EvaluateIdleWithHeading)->MinTime(0.5);
 
 // A modification inside the security zone: validation, F(t_w), the modifier, its sampled limit
 // check (65 evaluations of F), copy-and-publish of the snapshot. The vehicle is 0.5 s before the

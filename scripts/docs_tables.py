@@ -106,6 +106,11 @@ def after_table(text):
     return "\n".join(lines[first:]).strip()
 
 
+# The 3-D rows and their 4-D (heading) counterparts, measured in one run.
+HEADING_ROWS = ("BM_SolveMinimumSnap(WithYaw)?/(26|1000)$|BM_EvaluateState(WithYaw)?$|"
+                "BM_EvaluateIdle(WithHeading)?$")
+
+
 def benchmark_tables(build):
     def bench():
         programs = sorted((build / "benchmarks").glob("bench_*"))
@@ -124,6 +129,13 @@ def benchmark_tables(build):
                                                     ROOT / "scripts/segment_lookup_table.py",
                                                     build / "benchmarks/bench_segment_lookup",
                                                     "--repetitions", "5"]))),
+        "heading-cost": (f"scripts/bench_table.py --repetitions 5 --filter '{HEADING_ROWS}' "
+                         "build/release/benchmarks/bench_solver "
+                         "build/release/benchmarks/bench_dynamic_trajectory",
+                         lambda: run([sys.executable, ROOT / "scripts/bench_table.py",
+                                      "--repetitions", "5", "--filter", HEADING_ROWS,
+                                      build / "benchmarks/bench_solver",
+                                      build / "benchmarks/bench_dynamic_trajectory"]).strip()),
         "rho-curve": ("build/release/benchmarks/rho_curve 14",
                       lambda: run([build / "benchmarks/rho_curve", "14"]).strip()),
         "mav-comparison": ("build/release/benchmarks/mav_comparison",

@@ -1,9 +1,11 @@
 // The request ledger: every accepted change is flown, superseded or dropped, each with an event.
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 
 #include "dynamic_trajectory_internal.hpp"
+#include "dyntraj/yaw.hpp"
 
 namespace dyntraj {
 
@@ -176,8 +178,9 @@ void DynamicTrajectory::fall_back(double now, bool exhausted, double window_end,
     }
     if (*t_w > now && modifiers_allowed) {
       bool rescue = false;
+      const auto target = target_of(r.waypoint);
       const ModificationResult m = add_modifier(
-          r.waypoint, target_of(r.waypoint)->position, now, [] {}, false, rescue);
+          r.waypoint, target->position, target->yaw, now, [] {}, false, rescue);
       if (m.accepted()) {
         ++stats_.fallbacks;
         emit_modifier(r.id, r.waypoint, m, now);
@@ -222,11 +225,13 @@ void DynamicTrajectory::fall_back(double now, bool exhausted, double window_end,
       if (target == active_.end() || moved_on_its_own || !(w.time > now) ||
           !fallback_due(w.time, now, exhausted, window_end, false))
         continue;
-      if ((effective_state(w.time).position - target->position).norm() <= detail::kFlownTolerance)
+      const State at = effective_state(w.time);
+      if ((at.position - target->position).norm() <= detail::kFlownTolerance &&
+          (!target->yaw || std::abs(shortest_turn(at.yaw, *target->yaw)) <= detail::kYawTolerance))
         continue;
       bool rescue = false;
       const ModificationResult m = add_modifier(
-          w.id, target->position, now, [] {}, false, rescue);
+          w.id, target->position, target->yaw, now, [] {}, false, rescue);
       if (!m.accepted()) continue;  // its passing reports the miss
       ++stats_.fallbacks;
       emit_modifier(id, w.id, m, now);
@@ -255,7 +260,7 @@ void DynamicTrajectory::retry_remainders(double now) {
     if (target == active_.end() || !t_w || !(*t_w > now)) continue;  // its passing reports it
     bool rescue = false;
     const ModificationResult m = add_modifier(
-        r.waypoint, target->position, now, [] {}, false, rescue);
+        r.waypoint, target->position, target->yaw, now, [] {}, false, rescue);
     if (!m.accepted()) continue;
     emit_modifier(r.id, r.waypoint, m, now);
     if (m.residual_miss <= detail::kFlownTolerance) {

@@ -9,7 +9,7 @@
 namespace dyntraj {
 
 ModificationResult DynamicTrajectory::add_modifier(WaypointId id, const Eigen::Vector3d& position,
-                                                   double now,
+                                                   const std::optional<double>& yaw, double now,
                                                    const std::function<void()>& commit_target,
                                                    bool rescuable, bool& rescue) {
   rescue = false;
@@ -20,9 +20,27 @@ ModificationResult DynamicTrajectory::add_modifier(WaypointId id, const Eigen::V
     r.reason = "waypoint " + std::to_string(id) + " is not ahead on the live reference";
     return r;
   }
-  if (options_.modifier_kind == ModifierKind::bump)
-    return add_bumps(*plan, id, *waypoint_time, position, now, commit_target, rescuable, rescue);
-  return add_gaussian(*plan, id, *waypoint_time, position, now, commit_target);
+  // The heading first, installed only with the position: a rejection of either changes nothing.
+  std::optional<HeadingModifier> heading;
+  if (yaw) {
+    try {
+      heading = heading_modifier(*plan, id, *waypoint_time, *yaw, now);
+    } catch (const std::exception& e) {
+      ModificationResult r = make_result(ModificationOutcome::rejected, now);
+      r.reason = e.what();
+      r.waypoint_time = waypoint_time;
+      return r;
+    }
+  }
+  ModificationResult r =
+      options_.modifier_kind == ModifierKind::bump
+          ? add_bumps(*plan, id, *waypoint_time, position, now, commit_target, rescuable, rescue)
+          : add_gaussian(*plan, id, *waypoint_time, position, now, commit_target);
+  if (heading && r.accepted()) {
+    install_heading_modifier(*live_plan(now), *heading, now);
+    ++stats_.modifiers_added;
+  }
+  return r;
 }
 
 ModificationResult DynamicTrajectory::add_gaussian(Plan& plan, WaypointId id, double t_w,
@@ -39,18 +57,11 @@ ModificationResult DynamicTrajectory::add_gaussian(Plan& plan, WaypointId id, do
   GaussianModifier m;
   try {
     m = GaussianModifier::from_modification(current, position, t_w, now);
-    if (options_.tuning.modifier_neighbour_leak < 1.0) {
-      // Narrower than the paper's σ where another waypoint is near in time, so that the Gaussian
-      // puts at most `leak`·A on it: g(gap) = exp(−gap²/2σ²) ≤ leak.
-      double gap = std::numeric_limits<double>::infinity();
-      for (const WaypointTime& w : plan.times)
-        if (w.id != id) gap = std::min(gap, std::abs(w.time - t_w));
-      for (const WaypointTime& w : passed_) gap = std::min(gap, std::abs(w.time - t_w));
-      const double sigmas = std::sqrt(-2.0 * std::log(options_.tuning.modifier_neighbour_leak));
-      if (gap / sigmas < m.sigma) {
-        m.sigma = gap / sigmas;
-        detail::check_modifier(m, "modifier");
-      }
+    // Narrower than the paper's σ where another waypoint is near in time.
+    const double narrowed = neighbour_sigma(plan, id, t_w);
+    if (narrowed < m.sigma) {
+      m.sigma = narrowed;
+      detail::check_modifier(m, "modifier");
     }
   } catch (const std::exception& e) {
     return rejected(e.what(), now);

@@ -82,9 +82,18 @@ void add_to(State& sum, const State& term) noexcept {
   sum.snap += term.snap;
 }
 
+void add_yaw(State& sum, const State& heading_term) noexcept {
+  sum.yaw += heading_term.position.x();
+  sum.yaw_rate += heading_term.velocity.x();
+  sum.yaw_acceleration += heading_term.acceleration.x();
+  sum.yaw_jerk += heading_term.jerk.x();
+}
+
 bool all_finite(const State& s) noexcept {
   return s.position.allFinite() && s.velocity.allFinite() && s.acceleration.allFinite() &&
-         s.jerk.allFinite() && s.snap.allFinite();
+         s.jerk.allFinite() && s.snap.allFinite() && std::isfinite(s.yaw) &&
+         std::isfinite(s.yaw_rate) && std::isfinite(s.yaw_acceleration) &&
+         std::isfinite(s.yaw_jerk);
 }
 
 Waypoint fixed_state_waypoint(WaypointId id, const State& s, Minimize minimize, bool heading,
@@ -100,6 +109,7 @@ Waypoint fixed_state_waypoint(WaypointId id, const State& s, Minimize minimize, 
     w.yaw = s.yaw;
     w.yaw_rate = s.yaw_rate;
     if (order_of(yaw_minimize) > 2) w.yaw_acceleration = s.yaw_acceleration;
+    if (order_of(yaw_minimize) > 3) w.yaw_jerk = s.yaw_jerk;
   }
   return w;
 }
@@ -108,6 +118,7 @@ TimeAllocationOptions allocation_options(const DynamicTrajectoryOptions& options
   TimeAllocationOptions a;
   a.limits = options.limits;
   a.minimize = options.minimize;
+  a.yaw_minimize = options.yaw_minimize.value_or(options.minimize);
   a.time_weight = options.tuning.time_weight;
   a.max_evaluations = options.tuning.max_evaluations;
   a.max_wall_time = options.tuning.max_wall_time;

@@ -105,14 +105,15 @@ void DynamicTrajectory::start_job(double now) {
   regeneration_wanted_ = false;
   if (plans_.empty()) return;
   const Minimize minimize = options_.minimize;
-  // A heading once planned stays planned: the swapping states carry it on, C² in ψ.
+  job->allocation = detail::allocation_options(options_);
+  // A heading once planned stays planned: the swapping states carry it on, continuous to the
+  // order yaw_minimize keeps (that of the position by default).
   const Plan* live = live_plan(now);
   const bool heading = gives_yaw(active_) || (live != nullptr && live->composition.base->has_yaw());
-  const Minimize yaw_minimize = detail::allocation_options(options_).yaw_minimize;
   for (std::size_t i = 0; i < job->swap_count; ++i) {
     const double t = n_smooth == 0 ? now : job->swap_points[i];
     job->input.push_back(fixed_state_waypoint(-1 - static_cast<WaypointId>(i), effective_state(t),
-                                              minimize, heading, yaw_minimize));
+                                              minimize, heading, job->allocation.yaw_minimize));
   }
   // The waypoints still ahead after the stitching window, timed on the plan flown at its end.
   const Plan* at_window_end = live_plan(window_end);
@@ -137,7 +138,6 @@ void DynamicTrajectory::start_job(double now) {
     fall_back(now, true, window_end, "nothing is left to regenerate beyond the stitching window");
     return;
   }
-  job->allocation = detail::allocation_options(options_);
   job->allocation.rest_to_rest = true;
   job->allocation.initial_segment_times.clear();
   job->allocation.fixed_segment_times.assign(job->input.size() - 1, 0.0);
@@ -403,11 +403,11 @@ void DynamicTrajectory::first_generation(std::span<const Waypoint> waypoints, do
   Job job;
   // A heading is planned when a waypoint or the start state gives one.
   const bool heading = gives_yaw(waypoints) || start_.yaw != 0.0 || start_.yaw_rate != 0.0 ||
-                       start_.yaw_acceleration != 0.0;
-  job.input.push_back(fixed_state_waypoint(-1, start_, options_.minimize, heading,
-                                           detail::allocation_options(options_).yaw_minimize));
-  job.input.insert(job.input.end(), waypoints.begin(), waypoints.end());
+                       start_.yaw_acceleration != 0.0 || start_.yaw_jerk != 0.0;
   job.allocation = detail::allocation_options(options_);
+  job.input.push_back(
+      fixed_state_waypoint(-1, start_, options_.minimize, heading, job.allocation.yaw_minimize));
+  job.input.insert(job.input.end(), waypoints.begin(), waypoints.end());
   job.base_start = now;
   job.swap_count = 1;
   run_job(job);

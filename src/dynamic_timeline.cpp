@@ -18,6 +18,8 @@ State detail::Composition::evaluate(double t) const noexcept {
   State s = base->evaluate(t - base_start);  // before base_start: the base's start state
   add_to(s, modifiers.evaluate(t));
   add_to(s, bumps.evaluate(t));
+  if (!yaw_modifiers.empty()) add_yaw(s, yaw_modifiers.evaluate(t));
+  if (!yaw_bumps.empty()) add_yaw(s, yaw_bumps.evaluate(t));
   return s;
 }
 
@@ -28,10 +30,14 @@ void detail::Composition::refresh_end() {
   for (const BumpModifier& b : bumps.modifiers()) end_time = std::max(end_time, b.end);
   for (const GaussianModifier& m : modifiers.modifiers())
     end_time = std::max(end_time, m.window_end());
+  for (const BumpModifier& b : yaw_bumps.modifiers()) end_time = std::max(end_time, b.end);
+  for (const GaussianModifier& m : yaw_modifiers.modifiers())
+    end_time = std::max(end_time, m.window_end());
   const State base_end = base->evaluate(base->duration());
   end_position =
       base_end.position + modifiers.evaluate(end_time).position + bumps.evaluate(end_time).position;
-  end_yaw = base_end.yaw;
+  end_yaw = base_end.yaw + yaw_modifiers.evaluate(end_time).position.x() +
+            yaw_bumps.evaluate(end_time).position.x();
 }
 
 State detail::Snapshot::evaluate(double t) const noexcept {

@@ -102,6 +102,22 @@ void DynamicTrajectory::check_new_waypoints(std::span<const Waypoint> waypoints,
         throw InvalidInput(waypoint_field(i, kNames[k]) + " cannot be fixed while minimising " +
                            std::string(to_string(options_.minimize)));
     }
+    const Minimize yaw_minimize = options_.yaw_minimize.value_or(options_.minimize);
+    const std::pair<const std::optional<double>*, const char*> heading[] = {
+        {&w.yaw, "yaw"},
+        {&w.yaw_rate, "yaw_rate"},
+        {&w.yaw_acceleration, "yaw_acceleration"},
+        {&w.yaw_jerk, "yaw_jerk"}};
+    for (int k = 0; k < 4; ++k) {
+      const auto& [value, name] = heading[k];
+      if (!value->has_value()) continue;
+      if (!std::isfinite(**value)) throw InvalidInput(waypoint_field(i, name) + " is not finite");
+      if (k > 0 && !w.yaw) throw InvalidInput(waypoint_field(i, name) + " is given without a yaw");
+      if (k > 0 && k >= order_of(yaw_minimize))
+        throw InvalidInput(waypoint_field(i, name) +
+                           " cannot be fixed while minimising the yaw's " +
+                           std::string(to_string(yaw_minimize)));
+    }
   }
 }
 
@@ -170,13 +186,14 @@ ModificationResult DynamicTrajectory::append_waypoints(std::span<const Waypoint>
 
 ModificationResult DynamicTrajectory::modify_waypoint(
     WaypointId id, const Eigen::Vector3d& position, const std::optional<Eigen::Vector3d>& velocity,
-    const std::optional<Eigen::Vector3d>& acceleration) {
+    const std::optional<Eigen::Vector3d>& acceleration, const std::optional<double>& yaw) {
   std::lock_guard lock(mutex_);
   const double now = this->now();
   process(now);
   if (!position.allFinite()) return reject("position is not finite", now);
   if (velocity && !velocity->allFinite()) return reject("velocity is not finite", now);
   if (acceleration && !acceleration->allFinite()) return reject("acceleration is not finite", now);
+  if (yaw && !std::isfinite(*yaw)) return reject("yaw is not finite", now);
   const int order = order_of(options_.minimize);
   if (velocity && order <= 1)
     return reject("velocity cannot be fixed while minimising acceleration", now);
@@ -199,6 +216,7 @@ ModificationResult DynamicTrajectory::modify_waypoint(
     target->position = position;
     if (velocity) target->velocity = velocity;
     if (acceleration) target->acceleration = acceleration;
+    if (yaw) target->yaw = yaw;
   };
   const std::optional<double> waypoint_time = time_of(id, now);
   const bool inside = waypoint_time && *waypoint_time - now < security_time_locked();
@@ -217,7 +235,7 @@ ModificationResult DynamicTrajectory::modify_waypoint(
     return regenerate(std::move(r));
   }
   bool rescue = false;
-  ModificationResult r = add_modifier(id, position, now, commit_target, true, rescue);
+  ModificationResult r = add_modifier(id, position, yaw, now, commit_target, true, rescue);
   if (!r.accepted()) {
     ++stats_.rejected;
     return r;

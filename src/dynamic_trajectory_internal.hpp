@@ -72,15 +72,19 @@ namespace detail {
 
 /// [m] A request is flown, and a waypoint counts as hit, within this distance of its target.
 inline constexpr double kFlownTolerance = 1e-3;
+/// [rad] A heading within this of its target (modulo 2π) is met.
+inline constexpr double kYawTolerance = 1e-9;
 /// Events kept for drain_events.
 inline constexpr std::size_t kMaxEvents = 65536;
 
 std::string format_number(double value);
 void add_to(State& sum, const State& term) noexcept;
+/// Adds the x components of a heading modifier's sum (ψ [rad] and its derivatives) to sum's ψ.
+void add_yaw(State& sum, const State& heading_term) noexcept;
 bool all_finite(const State& s) noexcept;
 /// The waypoint every (re)generation starts from: the state `s`, fixed in every derivative the
 /// minimised order allows (velocity; acceleration from s = 3; jerk from s = 4).
-/// With `heading`, also fixed in ψ, ψ̇ and (from minimum yaw jerk) ψ̈ under `yaw_minimize`.
+/// With `heading`, also fixed in ψ, ψ̇ and the derivatives of ψ below the one `yaw_minimize` names.
 Waypoint fixed_state_waypoint(WaypointId id, const State& s, Minimize minimize,
                               bool heading = false, Minimize yaw_minimize = Minimize::jerk);
 /// Throws InvalidInput naming the first bad field of `options`.

@@ -67,15 +67,22 @@ PiecewisePolynomial plan_yaw(const PiecewisePolynomial& trajectory,
     if (w.yaw_rate && !w.yaw) throw InvalidInput(field + "yaw_rate is given without a yaw");
     if (w.yaw_acceleration && !w.yaw)
       throw InvalidInput(field + "yaw_acceleration is given without a yaw");
+    if (w.yaw_jerk && !w.yaw) throw InvalidInput(field + "yaw_jerk is given without a yaw");
     if (w.yaw && !std::isfinite(*w.yaw)) throw InvalidInput(field + "yaw is not finite");
     if (w.yaw_rate && !std::isfinite(*w.yaw_rate))
       throw InvalidInput(field + "yaw_rate is not finite");
     if (w.yaw_acceleration && !std::isfinite(*w.yaw_acceleration))
       throw InvalidInput(field + "yaw_acceleration is not finite");
+    if (w.yaw_jerk && !std::isfinite(*w.yaw_jerk))
+      throw InvalidInput(field + "yaw_jerk is not finite");
     if (w.yaw_acceleration && order_of(options.minimize) <= 2)
       throw InvalidInput(field +
                          "yaw_acceleration is fixed, but minimising the yaw's acceleration allows "
                          "fixing its rate only");
+    if (w.yaw_jerk && order_of(options.minimize) <= 3)
+      throw InvalidInput(field + "yaw_jerk is fixed, but minimising the yaw's " +
+                         std::string(to_string(options.minimize)) +
+                         " allows fixing derivatives below it only");
     if (w.yaw) knots.push_back(i);
   }
   if (knots.empty()) return trajectory.without_yaw();
@@ -100,11 +107,12 @@ PiecewisePolynomial plan_yaw(const PiecewisePolynomial& trajectory,
       if (w.yaw_rate) problem[j].velocity = Eigen::Vector3d(*w.yaw_rate, 0.0, 0.0);
       if (w.yaw_acceleration)
         problem[j].acceleration = Eigen::Vector3d(*w.yaw_acceleration, 0.0, 0.0);
+      if (w.yaw_jerk) problem[j].jerk = Eigen::Vector3d(*w.yaw_jerk, 0.0, 0.0);
       const bool end = knots[j] == 0 || knots[j] == n - 1;
       if (options.rest_to_rest && end) {  // what the waypoint leaves free stops
         if (!problem[j].velocity) problem[j].velocity = Eigen::Vector3d::Zero();
         if (s > 2 && !problem[j].acceleration) problem[j].acceleration = Eigen::Vector3d::Zero();
-        if (s > 3) problem[j].jerk = Eigen::Vector3d::Zero();
+        if (s > 3 && !problem[j].jerk) problem[j].jerk = Eigen::Vector3d::Zero();
       }
       if (j + 1 < k)
         T[j] = time_of_waypoint(trajectory, knots[j + 1]) - time_of_waypoint(trajectory, knots[j]);
@@ -124,6 +132,7 @@ PiecewisePolynomial plan_yaw(const PiecewisePolynomial& trajectory,
     before[0] = psi[0];
     if (w.yaw_rate && s > 1) before[1] = *w.yaw_rate;
     if (w.yaw_acceleration && s > 2) before[2] = 0.5 * *w.yaw_acceleration;
+    if (w.yaw_jerk && s > 3) before[3] = *w.yaw_jerk / 6.0;
     after = before;
   } else {
     std::copy_n(between.begin(), s, before.begin());

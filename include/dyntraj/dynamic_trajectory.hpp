@@ -80,13 +80,17 @@ class DynamicTrajectory {
     return append_waypoints({&waypoint, 1});
   }
   /// Moves waypoint `id`; a velocity / acceleration given replaces the fixed one (honoured by the
-  /// next regeneration; a modifier moves the position only). Rejected, with the state unchanged,
-  /// for an unknown or passed id, a non-finite value, or a modifier beyond the limit factor
-  /// (Gaussian) or beyond the limits even when widened and scaled down (bump: limit_action).
+  /// next regeneration; a modifier moves the position only); a yaw [rad] given replaces the
+  /// heading there (a regeneration plans it, a modifier of the same kind turns F's heading at t_w
+  /// the short way to it, exactly). Rejected, with the state unchanged, for an unknown or passed
+  /// id, a non-finite value, or a modifier beyond the limit factor (Gaussian) or beyond the limits
+  /// even when widened and scaled down (bump: limit_action; a heading modifier beyond the yaw
+  /// limits, docs/heading.md).
   ModificationResult modify_waypoint(
       WaypointId id, const Eigen::Vector3d& position,
       const std::optional<Eigen::Vector3d>& velocity = std::nullopt,
-      const std::optional<Eigen::Vector3d>& acceleration = std::nullopt);
+      const std::optional<Eigen::Vector3d>& acceleration = std::nullopt,
+      const std::optional<double>& yaw = std::nullopt);
   /// Removes waypoint `id` (regeneration). Rejected for an unknown or passed id, or the last one.
   ModificationResult remove_waypoint(WaypointId id);
   /// Advances the trajectory's time to t (if later) and processes what became due: passed
@@ -177,7 +181,8 @@ class DynamicTrajectory {
   void worker_loop();
   // Modifiers (dynamic_modifiers.cpp, dynamic_bumps.cpp). The target is committed only when the
   // result is accepted; `rescue` is set when a bump move wants a regeneration for its rest.
-  ModificationResult add_modifier(WaypointId id, const Eigen::Vector3d& position, double now,
+  ModificationResult add_modifier(WaypointId id, const Eigen::Vector3d& position,
+                                  const std::optional<double>& yaw, double now,
                                   const std::function<void()>& commit_target, bool rescuable,
                                   bool& rescue);
   ModificationResult add_gaussian(Plan& plan, WaypointId id, double t_w,
@@ -193,6 +198,22 @@ class DynamicTrajectory {
   std::optional<std::vector<BumpModifier>> move_later_plan(Plan& later, WaypointId id,
                                                            std::span<const BumpModifier> added);
   [[nodiscard]] DynamicLimits margin_limits() const;
+  /// [s] The largest σ that leaves at most tuning.modifier_neighbour_leak of a Gaussian at t_w on
+  /// the nearest other waypoint (infinite when the leak is not limited).
+  [[nodiscard]] double neighbour_sigma(const Plan& plan, WaypointId id, double t_w) const;
+  // Heading modifiers (dynamic_heading.cpp).
+  struct HeadingModifier {
+    ModifierKind kind = ModifierKind::bump;
+    GaussianModifier gaussian;  ///< kind gaussian: on ψ, amplitude (Δψ, 0, 0) [rad]
+    BumpModifier bump;          ///< kind bump: likewise
+  };
+  /// The modifier that turns F's heading at t_w the short way to `yaw` (empty when it is there).
+  /// Throws InvalidInput with the reason when the heading limits do not allow it.
+  [[nodiscard]] std::optional<HeadingModifier> heading_modifier(const Plan& plan, WaypointId id,
+                                                                double t_w, double yaw,
+                                                                double now) const;
+  /// Installs `m` on `plan` and discards the plans and the job stitched to the heading before it.
+  void install_heading_modifier(Plan& plan, const HeadingModifier& m, double now);
   /// Bumps for some moves, in the plan's base time (origin), starting at `from`.
   struct BumpPlan {
     LimitedBumps limited;

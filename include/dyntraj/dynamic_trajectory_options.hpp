@@ -40,6 +40,9 @@ using BaseGenerator = std::function<TimeAllocationResult(std::span<const Waypoin
 struct DynamicTrajectoryOptions {
   DynamicLimits limits;                ///< v_max, a_max (required, > 0), optional j_max
   Minimize minimize = Minimize::snap;  ///< the derivative every (re)generation minimises
+  /// The derivative of the heading ψ minimised where waypoints give a yaw; empty = `minimize`,
+  /// so that the swaps keep ψ continuous to the same order as the position (C³ under snap).
+  std::optional<Minimize> yaw_minimize;
   ModificationPolicy policy = ModificationPolicy::full;
   /// The shape of the modifiers added inside the security zone: `bump` keeps the reference within
   /// (1 + tuning.limit_margin)·limits; the paper's `gaussian` is kept to reproduce it.

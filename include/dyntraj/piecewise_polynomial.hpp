@@ -152,7 +152,7 @@ class PiecewisePolynomial {
     return r;
   }
 
-  /// Position, velocity, acceleration, jerk, snap and ψ, ψ̇, ψ̈ at global time t, clamped as
+  /// Position, velocity, acceleration, jerk, snap and ψ … ψ⃛ at global time t, clamped as
   /// described above.
   /// One Horner pass carries all five derivatives at once (r_k ← r_k·τ + r_{k−1}, then r_k·k!), the
   /// three axes side by side: no table lookups on the control loop's path.
@@ -162,7 +162,7 @@ class PiecewisePolynomial {
     State s = evaluate_segment(i, tau);
     if (t > duration()) {
       s.velocity = s.acceleration = s.jerk = s.snap = Eigen::Vector3d::Zero();
-      s.yaw_rate = s.yaw_acceleration = 0.0;
+      s.yaw_rate = s.yaw_acceleration = s.yaw_jerk = 0.0;
     }
     return s;
   }
@@ -185,7 +185,7 @@ class PiecewisePolynomial {
     return evaluate_segment(hint.segment, t - breakpoints_[hint.segment]);
   }
 
-  /// Position..snap and ψ, ψ̇, ψ̈ on a known segment i (0 ≤ i < segment_count()) at local time τ [s],
+  /// Position..snap and ψ … ψ⃛ on a known segment i (0 ≤ i < segment_count()) at local time τ [s],
   /// no lookup and no clamping (τ outside [0, T_i] extrapolates). The cost evaluate(t) adds is
   /// finding i.
   [[nodiscard]] State evaluate_segment(int i, double tau) const noexcept {
@@ -202,8 +202,9 @@ class PiecewisePolynomial {
       s.derivative(k) = kFactorial[k] * Eigen::Vector3d(r[k][0], r[k][1], r[k][2]);
     if (yaw_coefficient_count_ > 0) {
       const double* y = yaw_coefficients_.data() + i * yaw_coefficient_count_;
-      double psi = 0.0, rate = 0.0, acceleration = 0.0;
+      double psi = 0.0, rate = 0.0, acceleration = 0.0, jerk = 0.0;
       for (int j = yaw_coefficient_count_ - 1; j >= 0; --j) {
+        jerk = jerk * tau + acceleration;
         acceleration = acceleration * tau + rate;
         rate = rate * tau + psi;
         psi = psi * tau + y[j];
@@ -211,6 +212,7 @@ class PiecewisePolynomial {
       s.yaw = psi;
       s.yaw_rate = rate;
       s.yaw_acceleration = 2.0 * acceleration;
+      s.yaw_jerk = 6.0 * jerk;
     }
     return s;
   }

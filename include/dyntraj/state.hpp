@@ -14,6 +14,7 @@ struct State {
   double yaw = 0.0;       ///< heading ψ about world z [rad], unwrapped (may leave [−π, π])
   double yaw_rate = 0.0;  ///< ψ̇ [rad/s]
   double yaw_acceleration = 0.0;  ///< ψ̈ [rad/s²]
+  double yaw_jerk = 0.0;          ///< ψ⃛ [rad/s³]
 
   /// Derivative of the given order, 0 (position) to 4 (snap).
   [[nodiscard]] const Eigen::Vector3d& derivative(int order) const noexcept {

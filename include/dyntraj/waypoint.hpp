@@ -19,6 +19,7 @@ struct Waypoint {
   std::optional<double> yaw;               ///< heading ψ [rad]; free (interpolated) when empty
   std::optional<double> yaw_rate;          ///< ψ̇ [rad/s]; only with a yaw
   std::optional<double> yaw_acceleration;  ///< ψ̈ [rad/s²]; only with a yaw
+  std::optional<double> yaw_jerk;          ///< ψ⃛ [rad/s³]; only with a yaw
 
   /// The fixed derivative of order 1..3, or nullptr when that order is free.
   [[nodiscard]] const Eigen::Vector3d* fixed_derivative(int order) const noexcept {

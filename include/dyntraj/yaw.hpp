@@ -30,8 +30,9 @@ struct YawPlanningOptions {
 /// the first and after the last, the polynomial of degree < s its natural end conditions leave
 /// (a constant when one waypoint gives a yaw and no rate). Without any yaw the heading is removed.
 /// Throws InvalidInput naming the field for a waypoint count that does not match, a non-finite
-/// yaw, yaw_rate or yaw_acceleration, a rate or acceleration without a yaw, or a fixed
-/// yaw_acceleration while minimising the yaw's acceleration.
+/// yaw, yaw_rate, yaw_acceleration or yaw_jerk, one of those three without a yaw, or a fixed
+/// derivative of ψ at or above the minimised one (yaw_acceleration under acceleration, yaw_jerk
+/// under acceleration or jerk).
 [[nodiscard]] PiecewisePolynomial plan_yaw(const PiecewisePolynomial& trajectory,
                                            std::span<const Waypoint> waypoints,
                                            const YawPlanningOptions& options = {});

@@ -7,9 +7,10 @@
 /// - a rejected modify / remove, or a setup call that threw InvalidInput, left the state
 ///   byte-identical (the sampled reference, the targets, their times, the passed waypoints); a
 ///   rejection names its reason; any other exception escapes and fails;
-/// - an accepted modifier puts its waypoint on the reference (F(t_w) = w̃), unless a bump move
-///   was scaled to the limits (limit_action scaled: then it is missed by residual_miss) or a
-///   regeneration is pending (the move is carried over to it, which times the waypoint itself);
+/// - an accepted modifier puts its waypoint on the reference (F(t_w) = w̃, and its yaw, modulo
+///   2π, when the move gives one), unless a bump move was scaled to the limits (limit_action
+///   scaled: then it is missed by residual_miss) or a regeneration is pending (the move is
+///   carried over to it, which times the waypoint itself);
 /// - once the newest regeneration request is live and no modifier was added to that plan, every
 ///   active waypoint in it is on the reference at its time: no accepted move is lost. (A modifier
 ///   leaks into its neighbours, the paper's known weak point, so after one only its own waypoint
@@ -38,6 +39,7 @@
 
 #include "dyntraj/dynamic_trajectory.hpp"
 #include "dyntraj/error.hpp"
+#include "dyntraj/yaw.hpp"
 
 namespace {
 
@@ -100,7 +102,9 @@ void trace_point(const char* name, const Vector3d& p) {
 
 bool finite(const State& s) {
   return s.position.allFinite() && s.velocity.allFinite() && s.acceleration.allFinite() &&
-         s.jerk.allFinite() && s.snap.allFinite();
+         s.jerk.allFinite() && s.snap.allFinite() && std::isfinite(s.yaw) &&
+         std::isfinite(s.yaw_rate) && std::isfinite(s.yaw_acceleration) &&
+         std::isfinite(s.yaw_jerk);
 }
 
 std::vector<double> fingerprint(DynamicTrajectory& traj) {
@@ -111,6 +115,7 @@ std::vector<double> fingerprint(DynamicTrajectory& traj) {
     const State s = traj.preview(now + 0.25 * k);
     for (int order = 0; order <= 4; ++order)
       for (int axis = 0; axis < 3; ++axis) f.push_back(s.derivative(order)[axis]);
+    f.insert(f.end(), {s.yaw, s.yaw_rate, s.yaw_acceleration, s.yaw_jerk});
   }
   for (const Waypoint& w : traj.waypoints()) {
     f.push_back(static_cast<double>(w.id));
@@ -118,6 +123,7 @@ std::vector<double> fingerprint(DynamicTrajectory& traj) {
     for (int k = 1; k <= 3; ++k)
       if (const Vector3d* d = w.fixed_derivative(k))
         for (int axis = 0; axis < 3; ++axis) f.push_back((*d)[axis]);
+    f.push_back(w.yaw.value_or(-1e300));
   }
   for (const auto& w : traj.waypoint_times()) f.push_back(w.time);
   for (const auto& w : traj.passed_waypoints())
@@ -142,7 +148,9 @@ std::vector<Waypoint> waypoint_list(Bytes& in) {
   for (Waypoint& w : list) {
     w.id = in.byte() % 12;
     w.position = in.point(30.0);
-    if (in.byte() % 4 == 0) w.velocity = in.point(3.0);
+    const std::uint8_t extras = in.byte();
+    if (extras % 4 == 0) w.velocity = in.point(3.0);
+    if (extras % 8 >= 6) w.yaw = in.number(4.0);
   }
   return list;
 }
@@ -153,6 +161,7 @@ void trace_list(const char* call, const std::vector<Waypoint>& list) {
     trace(" {id %lld", static_cast<long long>(w.id));
     trace_point("p", w.position);
     if (w.velocity) trace_point("v", *w.velocity);
+    if (w.yaw) trace(" yaw=%.17g", *w.yaw);
     trace("}");
   }
 }
@@ -226,12 +235,15 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       std::optional<Vector3d> velocity, acceleration;
       if (derivatives % 4 == 1) velocity = in.point(3.0);
       if (derivatives % 8 == 2) acceleration = in.point(3.0);
+      std::optional<double> yaw;
+      if (derivatives % 16 >= 12) yaw = in.number(4.0);
       trace("modify_waypoint: id %lld", static_cast<long long>(id));
       trace_point("p", target);
       if (velocity) trace_point("v", *velocity);
       if (acceleration) trace_point("a", *acceleration);
+      if (yaw) trace(" yaw=%.17g", *yaw);
       const std::uint64_t added_before = traj.stats().modifiers_added;
-      const auto r = traj.modify_waypoint(id, target, velocity, acceleration);
+      const auto r = traj.modify_waypoint(id, target, velocity, acceleration, yaw);
       trace(" -> %s %s\n", std::string(to_string(r.outcome)).c_str(), r.reason.c_str());
       if (r.outcome == ModificationOutcome::rejected) {
         if (r.reason.empty()) fail("a rejection without a reason", step);
@@ -253,6 +265,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         const bool pending = latest_request > 0 && !(swap && *swap <= traj.now());
         if (!scaled && !pending && !near(traj.preview(*r.waypoint_time).position, target))
           fail("a modifier missed its waypoint", step);
+        if (yaw && !pending &&
+            !(std::abs(dyntraj::shortest_turn(*yaw, traj.preview(*r.waypoint_time).yaw)) <= 1e-9))
+          fail("a heading modifier missed its yaw", step);
         last_modifier = r.time;
         bump_since_request = bump_since_request || r.limit_action.has_value();
       } else if (r.outcome == ModificationOutcome::regenerate) {

@@ -53,18 +53,20 @@ inline Eigen::Vector3d target_of(DynamicTrajectory& traj, WaypointId id) {
   return Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
 }
 
-/// Everything observable about the reference and its waypoints: samples of F up to snap over
-/// 0–20 s, the targets and their times.
+/// Everything observable about the reference and its waypoints: samples of F up to snap and of
+/// its heading over 0–20 s, the targets and their times.
 inline std::vector<double> fingerprint(DynamicTrajectory& traj) {
   std::vector<double> f;
   for (int k = 0; k <= 400; ++k) {
     const State s = traj.preview(0.05 * k);
     for (int order = 0; order <= 4; ++order)
       for (int axis = 0; axis < 3; ++axis) f.push_back(s.derivative(order)[axis]);
+    f.insert(f.end(), {s.yaw, s.yaw_rate, s.yaw_acceleration, s.yaw_jerk});
   }
   for (const Waypoint& w : traj.waypoints()) {
     f.push_back(static_cast<double>(w.id));
     for (int axis = 0; axis < 3; ++axis) f.push_back(w.position[axis]);
+    f.push_back(w.yaw.value_or(-1e300));
   }
   for (const WaypointTime& w : traj.waypoint_times()) f.push_back(w.time);
   return f;

@@ -22,8 +22,11 @@ struct Composition {
   /// Only the kind of options.modifier_kind is ever filled; the other costs one emptiness test.
   GaussianModifierSet modifiers;
   BumpModifierSet bumps;
+  /// Modifiers of the heading ψ, same kinds: amplitude (Δψ, 0, 0) [rad]; ψ gains their x.
+  GaussianModifierSet yaw_modifiers;
+  BumpModifierSet yaw_bumps;
   Eigen::Vector3d end_position = Eigen::Vector3d::Zero();
-  double end_yaw = 0.0;  ///< [rad] the base's heading at its end, held after end_time
+  double end_yaw = 0.0;  ///< [rad] F's heading at end_time, held after it
   [[nodiscard]] State evaluate(double t) const noexcept;
   void refresh_end();  ///< after the base or its modifiers changed: end_time, end_position, end_yaw
 };
