@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Tests of `dyntraj solve` through the real binary: the command-line contract in docs/cli.md,
+"""Tests of `dyntraj solve` and `dyntraj replay` through the real binary: the command-line contract in docs/cli.md,
 kept inside the repository so a clean clone can run them (ctest -L cli).
 
 usage: test_cli.py PATH/TO/dyntraj REPO_ROOT
@@ -32,17 +32,37 @@ KEYS = ["status", "segment_times", "duration", "cost", "max_speed", "max_acceler
         "solve_time_us"]
 SAMPLE_KEYS = ["t", "segment", "position", "velocity", "acceleration", "jerk", "snap"]
 SAMPLE_YAW_KEYS = ["yaw", "yaw_rate", "yaw_acceleration"]
+REPLAY_KEYS = ["status", "samples", "events", "waypoint_times", "log"]
+REPLAY_SAMPLE_KEYS = ["t", "position", "velocity", "acceleration", "jerk"] + SAMPLE_YAW_KEYS
+# 170° then −170°: the short way is +20°, not −340°.
+YAW_1, YAW_2 = math.radians(170.0), math.radians(-170.0)
+REPLAY = {
+    "parameters": {"limits": {"velocity": 5.0, "acceleration": 5.0}},
+    "computation_time": 0.05,
+    "start": {"position": [0, 0, 1]},
+    "events": [
+        {"t": 0.0, "set_waypoints": [{"id": 1, "position": [5, 0, 1], "yaw": YAW_1},
+                                     {"id": 2, "position": [10, 3, 1], "yaw": YAW_2, "yaw_rate": 0.0}]},
+        {"t": 1.0, "append": {"id": 3, "position": [15, 0, 1], "yaw": 0.0}},
+    ],
+    "sample": {"dt": 0.5, "until": 4.0},
+}
 
 
-def problem(**changes):
-    """BASE with top-level keys replaced; a value of None removes the key."""
-    p = copy.deepcopy(BASE)
+def changed(base, changes):
+    """A copy of `base` with top-level keys replaced; a value of None removes the key."""
+    p = copy.deepcopy(base)
     for key, value in changes.items():
         if value is None:
             p.pop(key, None)
         else:
             p[key] = value
     return p
+
+
+def problem(**changes):
+    """BASE with top-level keys replaced (changed)."""
+    return changed(BASE, changes)
 
 
 def run(args, stdin=b""):
@@ -425,6 +445,119 @@ class Allocation(unittest.TestCase):
         for s in r["samples"]:  # sampled speeds never exceed the exact maximum reported
             self.assertLessEqual(sum(v * v for v in s["velocity"]) ** 0.5, r["max_speed"] * (1 + 1e-9))
         self.assertAlmostEqual(r["duration"], sum(r["segment_times"]), places=9)
+
+
+def replay_problem(**changes):
+    """REPLAY with top-level keys replaced (changed)."""
+    return changed(REPLAY, changes)
+
+
+def replay(payload):
+    """The parsed answer of `dyntraj replay -` for a valid input."""
+    code, out, err = run(["replay", "-"], json.dumps(payload).encode())
+    if code != 0:
+        raise AssertionError(f"replay exit {code}: {err}")
+    return json.loads(out)
+
+
+def sample_at(payload, t, steps=64):
+    """The replay's sample at time t: sampled with dt = t / steps until t, the last sample."""
+    s = replay(dict(payload, sample={"dt": t / steps, "until": t}))["samples"][-1]
+    if abs(s["t"] - t) > 1e-12:
+        raise AssertionError(f"last sample at {s['t']}, not {t}")
+    return s
+
+
+class ReplayHeading(unittest.TestCase):
+    """`dyntraj replay` with yaw: waypoint, start and limit keys in, ψ, ψ̇, ψ̈ in every sample."""
+
+    def expect_error(self, payload, *fields):
+        code, out, err = run(["replay", "-"], json.dumps(payload).encode())
+        self.assertEqual(code, 2, f"exit {code}, stderr {err!r}")
+        self.assertEqual(out, "")
+        self.assertEqual(len(err.splitlines()), 1, err)
+        for field in fields:
+            self.assertIn(field, err)
+
+    def test_sample_keys_and_no_heading_without_yaw(self):
+        p = replay_problem()
+        for e in p["events"]:
+            for w in e.get("set_waypoints", []) + [e.get("append", {})]:
+                w.pop("yaw", None), w.pop("yaw_rate", None)
+        r = replay(p)
+        self.assertEqual(list(r), REPLAY_KEYS)
+        self.assertEqual(len(r["samples"]), 9)
+        for s in r["samples"]:
+            self.assertEqual(list(s), REPLAY_SAMPLE_KEYS)
+            self.assertEqual([s[k] for k in SAMPLE_YAW_KEYS], [0, 0, 0])
+
+    def test_each_yaw_is_met_at_its_waypoint_and_turns_the_short_way(self):
+        times = replay(replay_problem(sample={"dt": 0.5, "until": 12.0}))["waypoint_times"]
+        self.assertTrue(all(times[k] is not None for k in "123"), times)
+        reached = {}
+        for key, target in (("1", YAW_1), ("2", YAW_2), ("3", 0.0)):
+            s = sample_at(replay_problem(), times[key])
+            self.assertAlmostEqual(math.remainder(s["yaw"] - target, 2 * math.pi), 0.0, delta=1e-9, msg=key)
+            reached[key] = s
+        self.assertAlmostEqual(reached["2"]["yaw_rate"], 0.0, delta=1e-9)  # the given rate
+        self.assertAlmostEqual(reached["1"]["yaw"], YAW_1, delta=1e-9)  # 0 → 170°: +170°
+        self.assertAlmostEqual(reached["2"]["yaw"] - reached["1"]["yaw"], math.radians(20.0), delta=1e-9)
+        self.assertAlmostEqual(reached["3"]["yaw"] - reached["2"]["yaw"], math.radians(170.0), delta=1e-9)
+
+    def test_start_heading_is_held_and_flown_from(self):
+        p = replay_problem(start={"position": [0, 0, 1], "yaw": -1.0, "yaw_rate": 0.0,
+                                  "yaw_acceleration": 0.0})
+        p["events"][0]["t"] = 0.5  # the start state is held until the first trajectory
+        r = replay(dict(p, sample={"dt": 0.25, "until": 1.0}))
+        self.assertEqual([s["yaw"] for s in r["samples"][:3]], [-1.0, -1.0, -1.0])
+        self.assertAlmostEqual(r["samples"][3]["yaw"], -1.0, delta=0.1)  # continuous from the start
+
+    def test_yaw_limits_bound_the_samples(self):
+        fast = replay_problem(sample={"dt": 0.01, "until": 12.0})
+        free = max(abs(s["yaw_rate"]) for s in replay(fast)["samples"])
+        limit = free / 2  # binds: the free plan turns twice as fast
+        fast["parameters"]["limits"].update(yaw_rate=limit, yaw_acceleration=5.0)
+        r = replay(fast)
+        self.assertLessEqual(max(abs(s["yaw_rate"]) for s in r["samples"]), limit * (1 + 1e-6))
+        self.assertLessEqual(max(abs(s["yaw_acceleration"]) for s in r["samples"]), 5.0 * (1 + 1e-6))
+        self.assertGreater(max(abs(s["yaw_rate"]) for s in r["samples"]), 0.9 * limit)
+
+    def test_deterministic(self):
+        p = replay_problem(sample={"dt": 0.05, "until": 8.0})
+        a = run(["replay", "-"], json.dumps(p).encode())
+        self.assertEqual(a, run(["replay", "-"], json.dumps(p).encode()))
+
+    def test_bad_heading_values_name_the_key(self):
+        def with_first(**w):
+            p = replay_problem()
+            p["events"][0]["set_waypoints"][0].update(w)
+            return p
+        first = "events[0].set_waypoints[0]"
+        self.expect_error(with_first(yaw="north"), first + ".yaw", "number")
+        self.expect_error(with_first(yaw=1e7), first + ".yaw", "within")
+        self.expect_error(with_first(yaw=None), first + ".yaw", "number")
+        p = with_first(yaw_rate=1.0)
+        del p["events"][0]["set_waypoints"][0]["yaw"]
+        self.expect_error(p, first + ".yaw_rate", "needs a yaw")
+        self.expect_error(with_first(yaw_acceleration=1.0), "yaw_acceleration", "unknown key")
+        p = replay_problem()
+        p["events"][1]["append"]["yaw"] = [1.0]
+        self.expect_error(p, "events[1].append.yaw", "number")
+        p = replay_problem(start={"position": [0, 0, 1], "yaw_rate": True})
+        self.expect_error(p, "start.yaw_rate", "number")
+        for key, value in (("yaw_rate", 0.0), ("yaw_acceleration", -1.0), ("yaw_rate", "fast")):
+            p = replay_problem()
+            p["parameters"]["limits"][key] = value
+            self.expect_error(p, "parameters.limits." + key)
+
+    def test_yaw_in_a_move_is_refused(self):
+        for key in ("yaw", "yaw_rate"):
+            p = replay_problem()
+            p["events"].append({"t": 1.5, "modify": {"id": 3, "position": [15, 1, 1], key: 1.0}})
+            self.expect_error(p, f"events[2].modify.{key}", "yaw in a move is not supported")
+        p = replay_problem()
+        p["events"].append({"t": 1.5, "modify": {"id": 3, "position": [15, 1, 1]}})
+        self.assertEqual(len(replay(p)["events"]), 3)  # a move without a yaw keeps it
 
 
 if __name__ == "__main__":

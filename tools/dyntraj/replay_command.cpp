@@ -42,14 +42,24 @@ Eigen::Vector3d point(const JsonField& field) {
   return v;
 }
 
+/// A heading [rad] or one of its derivatives, within ±kMaxMagnitude (as `solve`).
+double heading(const JsonField& field) {
+  return number_within(field, -kMaxMagnitude, kMaxMagnitude);
+}
+
 Waypoint parse_waypoint(const JsonField& field) {
-  field.expect_object({"id", "position", "velocity", "acceleration", "jerk"});
+  field.expect_object({"id", "position", "velocity", "acceleration", "jerk", "yaw", "yaw_rate"});
   Waypoint w;
   w.id = field.at("id").integer();
   w.position = point(field.at("position"));
   if (auto v = field.find("velocity")) w.velocity = point(*v);
   if (auto a = field.find("acceleration")) w.acceleration = point(*a);
   if (auto j = field.find("jerk")) w.jerk = point(*j);
+  if (auto yaw = field.find("yaw")) w.yaw = heading(*yaw);
+  if (auto rate = field.find("yaw_rate")) {
+    if (!w.yaw) rate->fail("needs a yaw at the same waypoint");
+    w.yaw_rate = heading(*rate);
+  }
   return w;
 }
 
@@ -103,10 +113,13 @@ void parse_parameters(const JsonField& field, DynamicTrajectoryOptions& o) {
     o.minimize = *parsed;
   }
   const JsonField limits = field.at("limits");
-  limits.expect_object({"velocity", "acceleration", "jerk"});
+  limits.expect_object({"velocity", "acceleration", "jerk", "yaw_rate", "yaw_acceleration"});
   o.limits.velocity = number_within(limits.at("velocity"), 1e-3, kMaxMagnitude);
   o.limits.acceleration = number_within(limits.at("acceleration"), 1e-3, kMaxMagnitude);
   if (auto j = limits.find("jerk")) o.limits.jerk = number_within(*j, 1e-3, kMaxMagnitude);
+  if (auto r = limits.find("yaw_rate")) o.limits.yaw_rate = number_within(*r, 1e-3, kMaxMagnitude);
+  if (auto a = limits.find("yaw_acceleration"))
+    o.limits.yaw_acceleration = number_within(*a, 1e-3, kMaxMagnitude);
   if (auto c = field.find("security_factor")) o.security_factor = number_within(*c, 0.0, 1e3);
   if (auto n = field.find("n_smooth")) {
     const std::int64_t value = n->integer();
@@ -154,7 +167,11 @@ Event parse_event(const JsonField& field, double previous_t) {
   } else if (auto a = field.find("append")) {
     e.action = AppendEvent{parse_waypoints(*a)};
   } else if (auto m = field.find("modify")) {
-    m->expect_object({"id", "position", "velocity", "acceleration"});
+    m->expect_object({"id", "position", "velocity", "acceleration", "yaw", "yaw_rate"});
+    // modify_waypoint keeps the waypoint's yaw and takes none: a move's heading is refused here,
+    // the one place to parse it and pass it on once the library takes it.
+    for (const char* key : {"yaw", "yaw_rate"})
+      if (auto yaw = m->find(key)) yaw->fail("is refused: yaw in a move is not supported");
     ModifyEvent modify;
     modify.id = m->at("id").integer();
     modify.position = point(m->at("position"));
@@ -178,10 +195,14 @@ ReplayRequest parse_replay_request(const Json& document) {
   if (auto c = root.find("computation_time"))
     request.options.simulated_computation_time = number_within(*c, 1e-9, 1e3);
   const JsonField start = root.at("start");
-  start.expect_object({"position", "velocity", "acceleration"});
+  start.expect_object(
+      {"position", "velocity", "acceleration", "yaw", "yaw_rate", "yaw_acceleration"});
   request.start.position = point(start.at("position"));
   if (auto v = start.find("velocity")) request.start.velocity = point(*v);
   if (auto a = start.find("acceleration")) request.start.acceleration = point(*a);
+  if (auto yaw = start.find("yaw")) request.start.yaw = heading(*yaw);
+  if (auto rate = start.find("yaw_rate")) request.start.yaw_rate = heading(*rate);
+  if (auto a = start.find("yaw_acceleration")) request.start.yaw_acceleration = heading(*a);
   const JsonField events = root.at("events");
   const std::size_t n = events.array_size();
   if (n > kMaxEvents) events.fail("has more than " + std::to_string(kMaxEvents) + " events");
@@ -299,7 +320,10 @@ int replay_document(const Json& document, std::ostream& out) {
                                 {"position", vector_json(s.position)},
                                 {"velocity", vector_json(s.velocity)},
                                 {"acceleration", vector_json(s.acceleration)},
-                                {"jerk", vector_json(s.jerk)}};
+                                {"jerk", vector_json(s.jerk)},
+                                {"yaw", s.yaw},
+                                {"yaw_rate", s.yaw_rate},
+                                {"yaw_acceleration", s.yaw_acceleration}};
     samples += k == 0 ? "" : ",";
     samples += sample.dump();
     remember_times();
