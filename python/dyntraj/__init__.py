@@ -1,7 +1,8 @@
 """dyntraj: quadrotor trajectories that change while they are flown.
 
 A thin layer over the C++ library: minimum-derivative solves (``solve``), time allocation under
-limits (``allocate_times``), the ``DynamicTrajectory`` whose waypoints move while it is flown, and
+limits (``allocate_times``), a heading ψ where waypoints give a yaw, the flat outputs
+(``flat_outputs``: attitude, thrust, body rates), the ``DynamicTrajectory`` whose waypoints move while it is flown, and
 the race simulator (``race``, ``sweep``). Units are SI throughout: m, s, m/s, m/s², m/s³, m/s⁴.
 Vectors come back as float64 numpy arrays of shape (3,), samples as (N, 3). Invalid input raises
 ``InvalidInput`` (a ``ValueError``) with the C++ library's message, which names the field.
@@ -20,6 +21,7 @@ from ._dyntraj import (  # noqa: F401  (re-exported)
     Waypoint,
     __version__,
     allocate_times,
+    flat_outputs,
     solve,
 )
 from . import _dyntraj
@@ -34,6 +36,7 @@ __all__ = [
     "Waypoint",
     "__version__",
     "allocate_times",
+    "flat_outputs",
     "race",
     "race_config",
     "solve",

@@ -4,7 +4,8 @@ from typing import Any, Optional, Sequence
 from ._dyntraj import (AllocationResult as AllocationResult, DynamicTrajectory as DynamicTrajectory,
                        InvalidInput as InvalidInput, ModificationResult as ModificationResult,
                        State as State, Trajectory as Trajectory, Waypoint as Waypoint,
-                       __version__ as __version__, allocate_times as allocate_times, solve as solve)
+                       __version__ as __version__, allocate_times as allocate_times,
+                       flat_outputs as flat_outputs, solve as solve)
 
 SWEEP_SPEEDS: tuple[float, ...]
 SWEEP_DELAYS: tuple[float, ...]

@@ -1,4 +1,4 @@
-"""Type stubs of the compiled module (python/src). Units: m, s, m/s, m/s², m/s³, m/s⁴."""
+"""Type stubs of the compiled module (python/src). Units: m, s, m/s, m/s², m/s³, m/s⁴; rad, rad/s, rad/s²."""
 from typing import Any, Literal, Optional, Sequence, Union
 
 import numpy as np
@@ -15,18 +15,23 @@ class InvalidInput(ValueError): ...
 class Waypoint:
     def __init__(self, position: ArrayLike, velocity: Optional[ArrayLike] = None,
                  acceleration: Optional[ArrayLike] = None, jerk: Optional[ArrayLike] = None,
-                 id: Optional[int] = None) -> None: ...
+                 id: Optional[int] = None, yaw: Optional[float] = None,
+                 yaw_rate: Optional[float] = None, yaw_acceleration: Optional[float] = None) -> None: ...
     position: Vec3
     velocity: Optional[Vec3]
     acceleration: Optional[Vec3]
     jerk: Optional[Vec3]
+    yaw: Optional[float]  # [rad], met modulo 2π; None: free
+    yaw_rate: Optional[float]  # [rad/s], only with a yaw
+    yaw_acceleration: Optional[float]  # [rad/s²], only with a yaw
     @property
     def id(self) -> Optional[int]: ...
 
 class State:
     def __init__(self, position: Optional[ArrayLike] = None, velocity: Optional[ArrayLike] = None,
                  acceleration: Optional[ArrayLike] = None, jerk: Optional[ArrayLike] = None,
-                 snap: Optional[ArrayLike] = None) -> None: ...
+                 snap: Optional[ArrayLike] = None, yaw: Optional[float] = None,
+                 yaw_rate: Optional[float] = None, yaw_acceleration: Optional[float] = None) -> None: ...
     @property
     def position(self) -> Vec3: ...
     @property
@@ -37,11 +42,19 @@ class State:
     def jerk(self) -> Vec3: ...
     @property
     def snap(self) -> Vec3: ...
+    @property
+    def yaw(self) -> float: ...  # [rad], unwrapped
+    @property
+    def yaw_rate(self) -> float: ...
+    @property
+    def yaw_acceleration(self) -> float: ...
 
-Samples = dict[str, npt.NDArray[np.float64]]  # 't': (N,), 'position' … 'snap': (N, 3)
+# 't', 'yaw', 'yaw_rate', 'yaw_acceleration': (N,); 'position' … 'snap': (N, 3)
+Samples = dict[str, npt.NDArray[np.float64]]
 
 class Trajectory:
-    def __init__(self, segment_times: ArrayLike, coefficients: ArrayLike) -> None: ...
+    def __init__(self, segment_times: ArrayLike, coefficients: ArrayLike,
+                 yaw_coefficients: Optional[ArrayLike] = None) -> None: ...
     @property
     def duration(self) -> float: ...
     @property
@@ -52,6 +65,10 @@ class Trajectory:
     def segment_times(self) -> npt.NDArray[np.float64]: ...
     @property
     def coefficients(self) -> npt.NDArray[np.float64]: ...  # (segments, 3, coefficient_count)
+    @property
+    def has_yaw(self) -> bool: ...
+    @property
+    def yaw_coefficients(self) -> npt.NDArray[np.float64]: ...  # (segments, yaw_coefficient_count)
     def evaluate(self, t: float) -> State: ...
     def sample(self, times: ArrayLike, *, out: Optional[Samples] = None) -> Samples: ...
     def max_norm(self, order: int) -> tuple[float, float]: ...
@@ -78,18 +95,32 @@ class AllocationResult:
     @property
     def max_jerk(self) -> float: ...
     @property
+    def max_yaw_rate(self) -> float: ...
+    @property
+    def max_yaw_acceleration(self) -> float: ...
+    @property
     def evaluations(self) -> int: ...
     @property
     def time_scale(self) -> float: ...
     @property
     def wall_time(self) -> float: ...
 
-def solve(waypoints: Sequence[Waypoint], segment_times: ArrayLike, minimize: Minimize = "snap") -> Trajectory: ...
+def solve(waypoints: Sequence[Waypoint], segment_times: ArrayLike, minimize: Minimize = "snap",
+          yaw_minimize: Minimize = "jerk") -> Trajectory: ...
 def allocate_times(waypoints: Sequence[Waypoint], *, velocity: float, acceleration: float,
                    jerk: Optional[float] = None, minimize: Minimize = "snap", time_weight: float = 30.0,
                    rest_to_rest: bool = True, fixed_segment_times: Optional[ArrayLike] = None,
                    initial_segment_times: Optional[ArrayLike] = None, max_evaluations: int = 40,
-                   max_wall_time: float = 0.0) -> AllocationResult: ...
+                   max_wall_time: float = 0.0, yaw_rate: Optional[float] = None,
+                   yaw_acceleration: Optional[float] = None,
+                   yaw_minimize: Minimize = "jerk") -> AllocationResult: ...
+
+FlatRegime = Literal["regular", "heading_fallback", "thrust_degenerate"]
+# 'attitude': (4,) quaternion (w, x, y, z), body → world; 'collective_thrust' [m/s²],
+# 'collective_thrust_rate' [m/s³]: float; 'body_rate' [rad/s], 'body_angular_acceleration'
+# [rad/s²]: (3,); 'regime': FlatRegime
+FlatOutputs = dict[str, Any]
+def flat_outputs(state: State, vehicle: Optional[dict[str, Any]] = None) -> FlatOutputs: ...
 
 class ModificationResult:
     @property

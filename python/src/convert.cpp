@@ -1,6 +1,7 @@
 #include "convert.hpp"
 
 #include <cmath>
+#include <utility>
 
 namespace dyntraj::python {
 
@@ -78,6 +79,11 @@ double to_double(py::handle value, std::string_view field) {
   }
 }
 
+std::optional<double> to_optional_double(py::handle value, std::string_view field) {
+  if (value.is_none()) return std::nullopt;
+  return to_double(value, field);
+}
+
 bool to_bool(py::handle value, std::string_view field) {
   if (!py::isinstance<py::bool_>(value))
     fail(field, "expected True or False, got " + describe(value));
@@ -119,6 +125,11 @@ std::vector<Waypoint> to_waypoints(py::handle value, std::string_view field, Way
     const auto& w = item.cast<const PyWaypoint&>();
     waypoints.push_back(w.waypoint);
     waypoints.back().id = w.id.value_or(first_id + static_cast<WaypointId>(i));
+    // The same words as plan_yaw's check, which a DynamicTrajectory reaches only when it generates.
+    for (const auto& [name, member, doc] : kHeadingFields)
+      if (const auto& value = w.waypoint.*member; value && !std::isfinite(*value))
+        throw InvalidInput(std::string(field) + "[" + std::to_string(i) + "]." + name +
+                           " is not finite");
   }
   return waypoints;
 }
@@ -130,15 +141,17 @@ Minimize to_minimize(py::handle value, std::string_view field) {
   return *m;
 }
 
-void sample_outputs(py::handle out, py::ssize_t n, py::array_t<double> (&arrays)[5]) {
+void sample_outputs(py::handle out, py::ssize_t n, py::array_t<double> (&arrays)[kSampleCount]) {
   if (out.is_none()) {
-    for (auto& a : arrays) a = py::array_t<double>({n, py::ssize_t{3}});
+    for (int k = 0; k < kSampleCount; ++k)
+      arrays[k] =
+          k < kVectorSamples ? py::array_t<double>({n, py::ssize_t{3}}) : py::array_t<double>(n);
     return;
   }
   if (!py::isinstance<py::dict>(out))
     fail("out", "expected the dict of an earlier sample() call, got " + describe(out));
   const auto dict = py::reinterpret_borrow<py::dict>(out);
-  for (int k = 0; k < 5; ++k) {
+  for (int k = 0; k < kSampleCount; ++k) {
     const std::string field = std::string("out[\"") + kSampleNames[k] + "\"]";
     if (!dict.contains(kSampleNames[k])) fail(field, "missing");
     const py::object a = dict[kSampleNames[k]];
@@ -146,8 +159,11 @@ void sample_outputs(py::handle out, py::ssize_t n, py::array_t<double> (&arrays)
     if (!py::isinstance<py::array_t<double, kFlags>>(a))
       fail(field, "expected a C-contiguous float64 array, got " + describe(a));
     arrays[k] = a.cast<py::array_t<double>>();
-    if (arrays[k].ndim() != 2 || arrays[k].shape(0) != n || arrays[k].shape(1) != 3)
-      fail(field, "expected shape (" + std::to_string(n) + ", 3), got " + shape_of(arrays[k]));
+    const bool vector = k < kVectorSamples;
+    if (arrays[k].ndim() != (vector ? 2 : 1) || arrays[k].shape(0) != n ||
+        (vector && arrays[k].shape(1) != 3))
+      fail(field, "expected shape (" + std::to_string(n) + (vector ? ", 3), got " : ",), got ") +
+                      shape_of(arrays[k]));
     if (!arrays[k].writeable()) fail(field, "is read-only");
   }
 }

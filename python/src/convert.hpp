@@ -49,6 +49,8 @@ std::vector<double> to_doubles(py::handle value, std::string_view field);
 
 /// A number (int or float, numpy scalars included); InvalidInput naming `field` otherwise.
 double to_double(py::handle value, std::string_view field);
+/// None → empty, else to_double (non-finite values pass: the C++ checks name them).
+std::optional<double> to_optional_double(py::handle value, std::string_view field);
 /// A boolean.
 bool to_bool(py::handle value, std::string_view field);
 /// A whole number in [low, high].
@@ -56,7 +58,20 @@ long long to_integer(py::handle value, std::string_view field, long long low, lo
 /// A str.
 std::string to_text(py::handle value, std::string_view field);
 
-/// A sequence of dyntraj.Waypoint; a waypoint without id gets `first_id + its index`.
+/// The optional heading fields of a Waypoint, by their Python (and C++) names.
+struct HeadingField {
+  const char* name;
+  std::optional<double> Waypoint::*member;
+  const char* doc;
+};
+inline constexpr HeadingField kHeadingFields[3] = {
+    {"yaw", &Waypoint::yaw, "Heading ψ [rad], met modulo 2π (each turn the short way), or None"},
+    {"yaw_rate", &Waypoint::yaw_rate, "ψ̇ [rad/s], only with a yaw, or None (free)"},
+    {"yaw_acceleration", &Waypoint::yaw_acceleration,
+     "ψ̈ [rad/s²], only with a yaw, or None (free)"}};
+
+/// A sequence of dyntraj.Waypoint; a waypoint without id gets `first_id + its index`. A non-finite
+/// yaw, yaw_rate or yaw_acceleration is refused here, naming it ("waypoints[1].yaw is not finite").
 std::vector<Waypoint> to_waypoints(py::handle value, std::string_view field,
                                    WaypointId first_id = 0);
 
@@ -66,41 +81,46 @@ Minimize to_minimize(py::handle value, std::string_view field = "minimize");
 py::array_t<double> to_numpy(const Eigen::Vector3d& v);
 py::object to_numpy_or_none(const std::optional<Eigen::Vector3d>& v);
 
-/// The names of sample()'s (N, 3) arrays, derivative order 0..4.
-inline constexpr const char* kSampleNames[5] = {"position", "velocity", "acceleration", "jerk",
-                                                "snap"};
+/// The names of sample()'s arrays: (N, 3) for derivative order 0..4, then (N,) for the heading.
+inline constexpr int kVectorSamples = 5;
+inline constexpr int kSampleCount = 8;
+inline constexpr const char* kSampleNames[kSampleCount] = {
+    "position", "velocity", "acceleration", "jerk", "snap", "yaw", "yaw_rate", "yaw_acceleration"};
 
-/// The five output arrays of sample(): new ones, or those of `out` (a dict from an earlier sample
-/// call: each a writable, C-contiguous float64 array of shape (n, 3), else InvalidInput).
-void sample_outputs(py::handle out, py::ssize_t n, py::array_t<double> (&arrays)[5]);
+/// The output arrays of sample(): new ones, or those of `out` (a dict from an earlier sample call:
+/// each a writable, C-contiguous float64 array of shape (n, 3) or (n,), else InvalidInput).
+void sample_outputs(py::handle out, py::ssize_t n, py::array_t<double> (&arrays)[kSampleCount]);
 
 /// Evaluates `evaluate(t)` at every time in `times` (GIL released for the loop) into a dict of
-/// (N, 3) arrays position … snap, plus "t" (the times as float64, shape (N,)); into the arrays
-/// of `out` when it is not None.
+/// (N, 3) arrays position … snap and (N,) arrays yaw, yaw_rate, yaw_acceleration, plus "t" (the
+/// times as float64, shape (N,)); into the arrays of `out` when it is not None.
 template <class Evaluate>
 py::dict sample_states(py::handle times, py::handle out, const Evaluate& evaluate) {
   const DoubleArray t = to_times(times, "times");
   const py::ssize_t n = t.shape(0);
-  py::array_t<double> arrays[5];
+  py::array_t<double> arrays[kSampleCount];
   sample_outputs(out, n, arrays);
-  double* o[5];
-  for (int k = 0; k < 5; ++k) o[k] = arrays[k].mutable_data();
+  double* o[kSampleCount];
+  for (int k = 0; k < kSampleCount; ++k) o[k] = arrays[k].mutable_data();
   const double* in = t.data();
   {
     py::gil_scoped_release release;
     for (py::ssize_t i = 0; i < n; ++i) {
       const State s = evaluate(in[i]);
-      for (int k = 0; k < 5; ++k) {
+      for (int k = 0; k < kVectorSamples; ++k) {
         const Eigen::Vector3d& d = s.derivative(k);
         o[k][3 * i] = d[0];
         o[k][3 * i + 1] = d[1];
         o[k][3 * i + 2] = d[2];
       }
+      o[5][i] = s.yaw;
+      o[6][i] = s.yaw_rate;
+      o[7][i] = s.yaw_acceleration;
     }
   }
   py::dict result;
   result["t"] = t;
-  for (int k = 0; k < 5; ++k) result[kSampleNames[k]] = arrays[k];
+  for (int k = 0; k < kSampleCount; ++k) result[kSampleNames[k]] = arrays[k];
   return result;
 }
 

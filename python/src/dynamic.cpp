@@ -3,9 +3,11 @@
 #include <pybind11/stl.h>
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <memory>
 #include <string>
+#include <utility>
 
 #include "bindings.hpp"
 #include "convert.hpp"
@@ -31,13 +33,23 @@ DynamicLimits to_limits(py::handle value) {
       acceleration = true;
     } else if (name == "jerk") {
       if (!item.is_none()) limits.jerk = to_double(item, "limits.jerk");
+    } else if (name == "yaw_rate") {
+      limits.yaw_rate = to_optional_double(item, "limits.yaw_rate");
+    } else if (name == "yaw_acceleration") {
+      limits.yaw_acceleration = to_optional_double(item, "limits.yaw_acceleration");
     } else {
       throw InvalidInput("limits: unknown key \"" + name +
-                         "\" (expected velocity, acceleration, jerk)");
+                         "\" (expected velocity, acceleration, jerk, yaw_rate, yaw_acceleration)");
     }
   }
   if (!velocity || !acceleration)
     throw InvalidInput("limits: velocity and acceleration are required");
+  // The options' own check leaves the heading's limits to the allocation: name them here.
+  for (const auto& [limit, name] : {std::pair{limits.yaw_rate, "limits.yaw_rate"},
+                                    std::pair{limits.yaw_acceleration, "limits.yaw_acceleration"}})
+    if (limit && !(std::isfinite(*limit) && *limit > 0.0))
+      throw InvalidInput(std::string(name) + ": must be finite and > 0, got " +
+                         std::to_string(*limit));
   return limits;
 }
 

@@ -14,4 +14,5 @@ PYBIND11_MODULE(_dyntraj, m) {
   dyntraj::python::bind_trajectory(m);
   dyntraj::python::bind_dynamic(m);
   dyntraj::python::bind_race(m);
+  dyntraj::python::bind_flat_outputs(m);
 }

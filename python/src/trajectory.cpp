@@ -15,6 +15,7 @@
 #include "dyntraj/minimum_derivative.hpp"
 #include "dyntraj/piecewise_polynomial.hpp"
 #include "dyntraj/time_allocation.hpp"
+#include "dyntraj/yaw.hpp"
 
 namespace dyntraj::python {
 
@@ -29,19 +30,48 @@ struct Allocation {
 };
 
 State make_state(py::handle position, py::handle velocity, py::handle acceleration, py::handle jerk,
-                 py::handle snap) {
+                 py::handle snap, py::handle yaw, py::handle yaw_rate,
+                 py::handle yaw_acceleration) {
   State s;
   const py::handle given[5] = {position, velocity, acceleration, jerk, snap};
   static constexpr const char* kNames[5] = {"position", "velocity", "acceleration", "jerk", "snap"};
   for (int k = 0; k < 5; ++k)
     if (!given[k].is_none()) s.derivative(k) = to_vec3(given[k], kNames[k]);
+  s.yaw = to_optional_double(yaw, "yaw").value_or(0.0);
+  s.yaw_rate = to_optional_double(yaw_rate, "yaw_rate").value_or(0.0);
+  s.yaw_acceleration = to_optional_double(yaw_acceleration, "yaw_acceleration").value_or(0.0);
   return s;
+}
+
+/// Sets a waypoint's heading fields (None: free).
+void set_heading(Waypoint& w, py::handle yaw, py::handle yaw_rate, py::handle yaw_acceleration) {
+  const py::handle given[3] = {yaw, yaw_rate, yaw_acceleration};
+  for (int k = 0; k < 3; ++k)
+    w.*kHeadingFields[k].member = to_optional_double(given[k], kHeadingFields[k].name);
+}
+
+py::object optional_number(const std::optional<double>& x) {
+  return x ? py::object(py::float_(*x)) : py::none();
+}
+
+std::string number_text(double x) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g", x);
+  return text;
 }
 
 std::string vec3_text(const Eigen::Vector3d& v) {
   char text[96];
   std::snprintf(text, sizeof text, "[%g, %g, %g]", v[0], v[1], v[2]);
   return text;
+}
+
+/// (segments, yaw_coefficient_count) copy of ψ's coefficients; (segments, 0) without a heading.
+py::array_t<double> yaw_coefficient_array(const PiecewisePolynomial& p) {
+  const py::ssize_t segments = p.segment_count(), count = p.yaw_coefficient_count();
+  py::array_t<double> a({segments, count});
+  std::copy(p.yaw_coefficients().begin(), p.yaw_coefficients().end(), a.mutable_data());
+  return a;
 }
 
 /// (segments, 3, coefficient_count) copy of the coefficients.
@@ -52,14 +82,25 @@ py::array_t<double> coefficient_array(const PiecewisePolynomial& p) {
   return a;
 }
 
-Trajectory trajectory_from_arrays(py::handle segment_times, py::handle coefficients) {
+Trajectory trajectory_from_arrays(py::handle segment_times, py::handle coefficients,
+                                  py::handle yaw_coefficients) {
   std::vector<double> T = to_doubles(segment_times, "segment_times");
   const DoubleArray c = to_double_array(coefficients, "coefficients");
   if (c.ndim() != 3 || c.shape(0) != static_cast<py::ssize_t>(T.size()) || c.shape(1) != 3)
     throw InvalidInput("coefficients: expected shape (" + std::to_string(T.size()) +
                        ", 3, coefficient_count)");
-  return std::make_shared<PiecewisePolynomial>(T, static_cast<int>(c.shape(2)),
-                                               std::vector<double>(c.data(), c.data() + c.size()));
+  PiecewisePolynomial p(T, static_cast<int>(c.shape(2)),
+                        std::vector<double>(c.data(), c.data() + c.size()));
+  if (!yaw_coefficients.is_none()) {
+    const DoubleArray y = to_double_array(yaw_coefficients, "yaw_coefficients");
+    if (y.ndim() != 2 || y.shape(0) != static_cast<py::ssize_t>(T.size()))
+      throw InvalidInput("yaw_coefficients: expected shape (" + std::to_string(T.size()) +
+                         ", yaw_coefficient_count)");
+    if (y.shape(1) > 0)
+      p = p.with_yaw(static_cast<int>(y.shape(1)),
+                     std::vector<double>(y.data(), y.data() + y.size()));
+  }
+  return std::make_shared<PiecewisePolynomial>(std::move(p));
 }
 
 py::array_t<double> to_numpy(const std::vector<double>& v) {
@@ -68,19 +109,24 @@ py::array_t<double> to_numpy(const std::vector<double>& v) {
   return a;
 }
 
-Trajectory solve(py::handle waypoints, py::handle segment_times, py::handle minimize) {
+/// The position's optimum, then the heading on its segments with free ends (as `dyntraj solve`).
+Trajectory solve(py::handle waypoints, py::handle segment_times, py::handle minimize,
+                 py::handle yaw_minimize) {
   const std::vector<Waypoint> w = to_waypoints(waypoints, "waypoints");
   const std::vector<double> T = to_doubles(segment_times, "segment_times");
   const Minimize m = to_minimize(minimize);
+  const YawPlanningOptions yaw{to_minimize(yaw_minimize, "yaw_minimize"), false};
   py::gil_scoped_release release;
-  return std::make_shared<PiecewisePolynomial>(solve_minimum_derivative(w, T, m).trajectory);
+  return std::make_shared<PiecewisePolynomial>(
+      plan_yaw(solve_minimum_derivative(w, T, m).trajectory, w, yaw));
 }
 
 Allocation allocate(py::handle waypoints, py::handle velocity, py::handle acceleration,
                     py::handle jerk, py::handle minimize, py::handle time_weight,
                     py::handle rest_to_rest, py::handle fixed_segment_times,
                     py::handle initial_segment_times, py::handle max_evaluations,
-                    py::handle max_wall_time) {
+                    py::handle max_wall_time, py::handle yaw_rate, py::handle yaw_acceleration,
+                    py::handle yaw_minimize) {
   const std::vector<Waypoint> w = to_waypoints(waypoints, "waypoints");
   TimeAllocationOptions o;
   o.limits.velocity = to_double(velocity, "velocity");
@@ -96,6 +142,9 @@ Allocation allocate(py::handle waypoints, py::handle velocity, py::handle accele
   o.max_evaluations =
       static_cast<int>(to_integer(max_evaluations, "max_evaluations", 0, 1'000'000'000));
   o.max_wall_time = to_double(max_wall_time, "max_wall_time");
+  o.limits.yaw_rate = to_optional_double(yaw_rate, "yaw_rate");
+  o.limits.yaw_acceleration = to_optional_double(yaw_acceleration, "yaw_acceleration");
+  o.yaw_minimize = to_minimize(yaw_minimize, "yaw_minimize");
   Allocation a;
   {
     py::gil_scoped_release release;
@@ -136,12 +185,23 @@ double sample_loop_seconds(const PiecewisePolynomial& trajectory, py::handle tim
 }  // namespace
 
 void bind_trajectory(py::module_& m) {
-  py::class_<PyWaypoint>(m, "Waypoint",
-                         "A point the trajectory passes: position fixed, each derivative given is "
-                         "fixed too, each one left None is free.")
+  py::class_<PyWaypoint> waypoint(
+      m, "Waypoint",
+      "A point the trajectory passes: position fixed, each derivative given is "
+      "fixed too, each one left None is free.");
+  for (const auto& [name, member, doc] : kHeadingFields)
+    waypoint.def_property(
+        name, [member](const PyWaypoint& w) { return optional_number(w.waypoint.*member); },
+        [member, name](PyWaypoint& w, py::handle v) {
+          w.waypoint.*member = to_optional_double(v, name);
+        },
+        doc);
+  waypoint
       .def(py::init([](py::handle position, py::handle velocity, py::handle acceleration,
-                       py::handle jerk, py::handle id) {
+                       py::handle jerk, py::handle id, py::handle yaw, py::handle yaw_rate,
+                       py::handle yaw_acceleration) {
              PyWaypoint w;
+             set_heading(w.waypoint, yaw, yaw_rate, yaw_acceleration);
              w.waypoint.position = to_vec3(position, "position");
              w.waypoint.velocity = to_optional_vec3(velocity, "velocity");
              w.waypoint.acceleration = to_optional_vec3(acceleration, "acceleration");
@@ -155,7 +215,8 @@ void bind_trajectory(py::module_& m) {
            }),
            py::arg("position"), py::arg("velocity") = py::none(),
            py::arg("acceleration") = py::none(), py::arg("jerk") = py::none(),
-           py::arg("id") = py::none())
+           py::arg("id") = py::none(), py::arg("yaw") = py::none(),
+           py::arg("yaw_rate") = py::none(), py::arg("yaw_acceleration") = py::none())
       .def_property(
           "position", [](const PyWaypoint& w) { return to_numpy(w.waypoint.position); },
           [](PyWaypoint& w, py::handle v) { w.waypoint.position = to_vec3(v, "position"); },
@@ -184,16 +245,21 @@ void bind_trajectory(py::module_& m) {
           [](const PyWaypoint& w) {
             return py::make_tuple(
                 to_numpy(w.waypoint.position), to_numpy_or_none(w.waypoint.velocity),
-                to_numpy_or_none(w.waypoint.acceleration), to_numpy_or_none(w.waypoint.jerk), w.id);
+                to_numpy_or_none(w.waypoint.acceleration), to_numpy_or_none(w.waypoint.jerk), w.id,
+                optional_number(w.waypoint.yaw), optional_number(w.waypoint.yaw_rate),
+                optional_number(w.waypoint.yaw_acceleration));
           },
           [](const py::tuple& t) {
-            if (t.size() != 5) throw InvalidInput("Waypoint state: expected 5 items");
+            // 5 items: pickled before the heading existed.
+            if (t.size() != 5 && t.size() != 8)
+              throw InvalidInput("Waypoint state: expected 8 items");
             PyWaypoint w;
             w.waypoint.position = to_vec3(t[0], "position");
             w.waypoint.velocity = to_optional_vec3(t[1], "velocity");
             w.waypoint.acceleration = to_optional_vec3(t[2], "acceleration");
             w.waypoint.jerk = to_optional_vec3(t[3], "jerk");
             if (!t[4].is_none()) w.waypoint.id = *(w.id = t[4].cast<WaypointId>());
+            if (t.size() == 8) set_heading(w.waypoint, t[5], t[6], t[7]);
             return w;
           }))
       .def("__repr__", [](const PyWaypoint& w) {
@@ -202,14 +268,19 @@ void bind_trajectory(py::module_& m) {
         if (w.waypoint.acceleration)
           text += ", acceleration=" + vec3_text(*w.waypoint.acceleration);
         if (w.waypoint.jerk) text += ", jerk=" + vec3_text(*w.waypoint.jerk);
+        for (const auto& [name, member, doc] : kHeadingFields)
+          if (const auto& value = w.waypoint.*member)
+            text += std::string(", ") + name + "=" + number_text(*value);
         if (w.id) text += ", id=" + std::to_string(*w.id);
         return text + ")";
       });
 
-  py::class_<State>(m, "State", "Position and derivatives up to snap at one instant.")
+  py::class_<State>(m, "State",
+                    "Position and derivatives up to snap, and the heading, at one instant.")
       .def(py::init(&make_state), py::arg("position") = py::none(),
            py::arg("velocity") = py::none(), py::arg("acceleration") = py::none(),
-           py::arg("jerk") = py::none(), py::arg("snap") = py::none())
+           py::arg("jerk") = py::none(), py::arg("snap") = py::none(), py::arg("yaw") = py::none(),
+           py::arg("yaw_rate") = py::none(), py::arg("yaw_acceleration") = py::none())
       .def_property_readonly(
           "position", [](const State& s) { return to_numpy(s.position); }, "[m], shape (3,)")
       .def_property_readonly(
@@ -221,30 +292,39 @@ void bind_trajectory(py::module_& m) {
           "jerk", [](const State& s) { return to_numpy(s.jerk); }, "[m/s³], shape (3,)")
       .def_property_readonly(
           "snap", [](const State& s) { return to_numpy(s.snap); }, "[m/s⁴], shape (3,)")
+      .def_readonly("yaw", &State::yaw, "Heading ψ [rad], unwrapped (may leave [−π, π])")
+      .def_readonly("yaw_rate", &State::yaw_rate, "ψ̇ [rad/s]")
+      .def_readonly("yaw_acceleration", &State::yaw_acceleration, "ψ̈ [rad/s²]")
       .def(py::pickle(
           [](const State& s) {
             return py::make_tuple(to_numpy(s.position), to_numpy(s.velocity),
-                                  to_numpy(s.acceleration), to_numpy(s.jerk), to_numpy(s.snap));
+                                  to_numpy(s.acceleration), to_numpy(s.jerk), to_numpy(s.snap),
+                                  s.yaw, s.yaw_rate, s.yaw_acceleration);
           },
           [](const py::tuple& t) {
-            if (t.size() != 5) throw InvalidInput("State state: expected 5 items");
-            return make_state(t[0], t[1], t[2], t[3], t[4]);
+            // 5 items: pickled before the heading existed.
+            if (t.size() == 5)
+              return make_state(t[0], t[1], t[2], t[3], t[4], py::none(), py::none(), py::none());
+            if (t.size() != 8) throw InvalidInput("State state: expected 8 items");
+            return make_state(t[0], t[1], t[2], t[3], t[4], t[5], t[6], t[7]);
           }))
       .def("__repr__", [](const State& s) {
         return "State(position=" + vec3_text(s.position) + ", velocity=" + vec3_text(s.velocity) +
-               ", acceleration=" + vec3_text(s.acceleration) + ")";
+               ", acceleration=" + vec3_text(s.acceleration) + ", yaw=" + number_text(s.yaw) + ")";
       });
 
   py::class_<PiecewisePolynomial, std::shared_ptr<PiecewisePolynomial>>(
       m, "Trajectory",
       "A piecewise polynomial from t = 0 [s]; clamped outside [0, duration] (start state before, "
       "final position at rest after). Immutable: safe to share between threads.")
-      .def(py::init([](py::handle segment_times, py::handle coefficients) {
-             return trajectory_from_arrays(segment_times, coefficients);
-           }),
+      .def(py::init(
+               [](py::handle segment_times, py::handle coefficients, py::handle yaw_coefficients) {
+                 return trajectory_from_arrays(segment_times, coefficients, yaw_coefficients);
+               }),
            py::arg("segment_times"), py::arg("coefficients"),
+           py::arg("yaw_coefficients") = py::none(),
            "From segment durations [s] and coefficients of shape (segments, 3, count), ascending "
-           "powers of the local time.")
+           "powers of the local time; the heading's of shape (segments, yaw_count), or None.")
       .def_property_readonly("duration", &PiecewisePolynomial::duration, "Σ T_i [s]")
       .def_property_readonly("segment_count", &PiecewisePolynomial::segment_count)
       .def_property_readonly("coefficient_count", &PiecewisePolynomial::coefficient_count)
@@ -255,6 +335,11 @@ void bind_trajectory(py::module_& m) {
       .def_property_readonly("coefficients", &coefficient_array,
                              "Shape (segments, 3, coefficient_count), ascending powers of τ = t − "
                              "t_i [m/s^j]")
+      .def_property_readonly("has_yaw", &PiecewisePolynomial::has_yaw,
+                             "A heading ψ is planned (some waypoint gave a yaw)")
+      .def_property_readonly("yaw_coefficients", &yaw_coefficient_array,
+                             "ψ's coefficients, shape (segments, yaw_coefficient_count), ascending "
+                             "powers of τ [rad/s^j]; (segments, 0) without a heading")
       .def(
           "evaluate",
           [](const PiecewisePolynomial& p, py::handle t) { return p.evaluate(to_double(t, "t")); },
@@ -266,7 +351,8 @@ void bind_trajectory(py::module_& m) {
           },
           py::arg("times"), py::kw_only(), py::arg("out") = py::none(),
           "States at every time [s] of a 1-D array, in one C++ loop without the GIL: dict of "
-          "(N, 3) float64 arrays 'position' … 'snap', and 't' (N,). out: the dict of an earlier "
+          "(N, 3) float64 arrays 'position' … 'snap', (N,) 'yaw', 'yaw_rate', "
+          "'yaw_acceleration', and 't' (N,). out: the dict of an earlier "
           "call with as many times, whose arrays are filled instead of new ones.")
       .def(
           "max_norm",
@@ -280,11 +366,16 @@ void bind_trajectory(py::module_& m) {
           "(value [m/s^order], time [s]).")
       .def(py::pickle(
           [](const PiecewisePolynomial& p) {
-            return py::make_tuple(to_numpy(p.segment_durations()), coefficient_array(p));
+            return py::make_tuple(to_numpy(p.segment_durations()), coefficient_array(p),
+                                  yaw_coefficient_array(p));
           },
           [](const py::tuple& state) {
-            if (state.size() != 2) throw InvalidInput("Trajectory state: expected 2 items");
-            return trajectory_from_arrays(state[0], state[1]);
+            // 2 items: pickled before the heading existed.
+            if (state.size() != 2 && state.size() != 3)
+              throw InvalidInput("Trajectory state: expected 3 items");
+            return trajectory_from_arrays(
+                state[0], state[1],
+                state.size() == 3 ? py::object(state[2]) : py::object(py::none()));
           }))
       .def("__repr__", [](const PiecewisePolynomial& p) {
         return "Trajectory(segments=" + std::to_string(p.segment_count()) +
@@ -317,6 +408,12 @@ void bind_trajectory(py::module_& m) {
       .def_property_readonly(
           "max_jerk", [](const Allocation& a) { return a.result.max_jerk; }, "[m/s³], exact")
       .def_property_readonly(
+          "max_yaw_rate", [](const Allocation& a) { return a.result.max_yaw_rate; },
+          "[rad/s], exact; 0 without a heading")
+      .def_property_readonly(
+          "max_yaw_acceleration", [](const Allocation& a) { return a.result.max_yaw_acceleration; },
+          "[rad/s²], exact")
+      .def_property_readonly(
           "evaluations", [](const Allocation& a) { return a.result.evaluations; },
           "Objective evaluations used")
       .def_property_readonly(
@@ -331,19 +428,25 @@ void bind_trajectory(py::module_& m) {
 
   m.def(
       "solve",
-      [](py::handle waypoints, py::handle segment_times, py::handle minimize) {
-        return solve(waypoints, segment_times, minimize);
+      [](py::handle waypoints, py::handle segment_times, py::handle minimize,
+         py::handle yaw_minimize) {
+        return solve(waypoints, segment_times, minimize, yaw_minimize);
       },
       py::arg("waypoints"), py::arg("segment_times"), py::arg("minimize") = "snap",
+      py::arg("yaw_minimize") = "jerk",
       "Minimum-derivative trajectory through the waypoints for fixed segment times [s] "
-      "(one per segment); minimize: 'acceleration' | 'jerk' | 'snap'. Raises InvalidInput "
-      "(ValueError) naming the field.");
+      "(one per segment); minimize: 'acceleration' | 'jerk' | 'snap'. Where waypoints give a "
+      "yaw, the heading is planned on the same segments (docs/heading.md), minimising "
+      "yaw_minimize. Raises InvalidInput (ValueError) naming the field.");
   m.def("allocate_times", &allocate, py::arg("waypoints"), py::kw_only(), py::arg("velocity"),
         py::arg("acceleration"), py::arg("jerk") = py::none(), py::arg("minimize") = "snap",
         py::arg("time_weight") = 30.0, py::arg("rest_to_rest") = true,
         py::arg("fixed_segment_times") = py::none(), py::arg("initial_segment_times") = py::none(),
         py::arg("max_evaluations") = 40, py::arg("max_wall_time") = 0.0,
-        "Segment times under speed [m/s], acceleration [m/s²] (and jerk [m/s³]) limits, and the "
+        py::arg("yaw_rate") = py::none(), py::arg("yaw_acceleration") = py::none(),
+        py::arg("yaw_minimize") = "jerk",
+        "Segment times under speed [m/s], acceleration [m/s²] (and jerk [m/s³], yaw rate [rad/s], "
+        "yaw acceleration [rad/s²]) limits, and the "
         "trajectory through them. rest_to_rest fixes zero derivatives at both ends where the "
         "waypoints leave them free. An infeasible problem returns status 'infeasible' and "
         "trajectory None; malformed input raises InvalidInput (ValueError).");

@@ -122,11 +122,15 @@ def test_sample_is_the_evaluate_loop_with_numpy_shapes():
     traj = dyntraj.solve(waypoints_of(PROBLEM), PROBLEM["segment_times"])
     times = np.concatenate([[-1.0], np.linspace(0, traj.duration, 101), [traj.duration + 3]])
     S = traj.sample(times)
-    assert set(S) == {"t", "position", "velocity", "acceleration", "jerk", "snap"}
+    assert set(S) == {"t", "position", "velocity", "acceleration", "jerk", "snap", "yaw", "yaw_rate",
+                      "yaw_acceleration"}
     for name in ["position", "velocity", "acceleration", "jerk", "snap"]:
         assert S[name].shape == (len(times), 3) and S[name].dtype == np.float64
         for k, t in enumerate(times):
             np.testing.assert_array_equal(S[name][k], getattr(traj.evaluate(t), name))
+    for name in ["yaw", "yaw_rate", "yaw_acceleration"]:  # (N,), 0 without a heading
+        assert S[name].shape == (len(times),) and S[name].dtype == np.float64
+        np.testing.assert_array_equal(S[name], 0.0)
     assert S["t"].shape == (len(times),) and S["t"].dtype == np.float64
     # Ints, lists and non-contiguous views are converted; an empty list gives empty arrays.
     np.testing.assert_array_equal(traj.sample([0, 1, 2])["position"], traj.sample(np.array([0.0, 1.0, 2.0]))["position"])
