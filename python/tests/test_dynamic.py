@@ -151,6 +151,7 @@ def test_a_replay_equals_the_cli(cli):
     and outcomes: events due at or before each sample time first, then set_time and evaluate."""
     import json
     waypoints = [{"id": i, "position": w.position.tolist()} for i, w in enumerate(course())]
+    waypoints[0]["yaw"], waypoints[2]["yaw"] = 3.0, -3.0  # the heading too, across ±π
     events = [{"t": 0.0, "set_waypoints": waypoints},
               {"t": 0.55, "modify": {"id": 2, "position": [12, 1.0, 2]}},
               {"t": 3.62, "modify": {"id": 1, "position": [8, 3.01, 1]}},  # inside T_security
@@ -185,7 +186,8 @@ def test_a_replay_equals_the_cli(cli):
         dt.set_time(t)
         s = dt.evaluate(t)
         assert sample["t"] == t
-        for name in ["position", "velocity", "acceleration", "jerk"]:
+        for name in ["position", "velocity", "acceleration", "jerk", "yaw", "yaw_rate", "yaw_acceleration"]:
             np.testing.assert_allclose(getattr(s, name), sample[name], rtol=0, atol=1e-12)
+    assert any(sample["yaw_rate"] != 0 for sample in expected["samples"])
     assert outcomes == [e["outcome"] for e in expected["events"]], outcomes
     assert outcomes[1] == "regenerate" and "modifier" in outcomes[2:], outcomes  # both paths
