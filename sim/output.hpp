@@ -14,10 +14,14 @@ namespace dyntraj::race {
 /// run always prints the same bytes). Non-finite values print as null.
 [[nodiscard]] std::string format_number(double x);
 
-/// The summary object, keys in the order: speed_limit, delay, strategy, seed,
+/// The summary object, keys in this order: speed_limit, delay, strategy, seed,
 /// max_reference_speed, mean_reference_speed, max_speed, mean_speed, time_elapsed, gates_passed,
-/// gates_total, success. One line, no trailing newline.
+/// gates_total, success, then scenario, lap_times, worst_gate_offset, crashed, heading,
+/// worst_camera_angle_deg, mean_camera_angle_deg. One line, no trailing newline.
 [[nodiscard]] std::string summary_json(const RaceResult& result);
+
+/// [°] of an angle in radians (the camera angles of the summary and tables).
+[[nodiscard]] double degrees(double radians) noexcept;
 
 /// Writes into `dir` (created if needed): summary.json, details.json (planner statistics, why the
 /// race ended), gates.csv (one row per gate instance); with `logs` also trajectory.csv (vehicle and
@@ -30,7 +34,7 @@ void write_run(const RaceResult& result, const std::filesystem::path& dir, bool 
 /// Mean lap time of a run that completed every lap [s]; 0 otherwise.
 [[nodiscard]] double mean_lap_time(const RaceResult& result);
 /// Per run, its mean lap time over that of the `ideal` run on the same problem (speed limit,
-/// seed, modifier kind, gate speed, noise, laps) in `results`; 0 where either is missing.
+/// seed, modifier kind, gate speed, noise, laps, heading) in `results`; 0 where either is missing.
 [[nodiscard]] std::vector<double> lap_time_vs_ideal(std::span<const RaceResult> results);
 /// The paper's layout: one table per delay, a row per speed limit, a column per strategy; each cell
 /// the mean success over seeds (minimum in brackets) and the mean top speed.

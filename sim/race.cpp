@@ -7,6 +7,7 @@
 #include <utility>
 #include <vector>
 
+#include "camera.hpp"
 #include "dyntraj/error.hpp"
 
 namespace dyntraj::race {
@@ -107,6 +108,9 @@ void check_config(const RaceConfig& c) {
           "must be > 0 and smaller than half the gate opening");
   require(non_negative(c.perception_latency), "perception_latency", "must be >= 0");
   require(positive(c.crash_distance), "crash_distance", "must be > 0");
+  require(std::isfinite(c.constant_yaw) && std::abs(c.constant_yaw) <= 100.0, "heading.yaw",
+          "must be a finite number within [-100, 100] rad");
+  require(non_negative(c.camera_min_distance), "camera_min_distance", "must be >= 0");
 }
 
 DynamicTrajectoryOptions planner_options(const RaceConfig& config) {
@@ -180,8 +184,10 @@ RaceResult run_race(const RaceConfig& config) {
 
   const Quadrotor quad(config.vehicle);
   const GeometricController controller(config.vehicle, config.gains);
+  const HeadingPlan heading = plan_heading(track, config.heading, config.constant_yaw);
   State start;
   start.position = track.start;
+  start.yaw = heading.start_yaw;
   DynamicTrajectory trajectory(start, planner_options(config));
 
   // Perception noise and state-estimate noise come from their own streams of the seed.
@@ -201,11 +207,13 @@ RaceResult run_race(const RaceConfig& config) {
     Waypoint w;
     w.id = k;
     w.position = last_sent[static_cast<std::size_t>(k)];
+    w.yaw = heading.gates[static_cast<std::size_t>(k)];
     waypoints.push_back(w);
   }
   Waypoint finish;
   finish.id = finish_id;
   finish.position = track.finish;
+  finish.yaw = heading.finish;
   waypoints.push_back(finish);
   const auto record = [&](WaypointId id, const ModificationResult& r, const Eigen::Vector3d& p) {
     result.sends.push_back(Send{r.time, id, r.outcome, r.reason, r.limit_action, r.residual_miss,
@@ -238,6 +246,8 @@ RaceResult run_race(const RaceConfig& config) {
   const double time_limit = 2.0 * result.initial_duration + 20.0;
 
   VehicleState state = quad.hover_state(track.start);
+  state.attitude = Eigen::AngleAxisd(heading.start_yaw, Eigen::Vector3d::UnitZ());
+  CameraMetric camera;
   VehicleCommand command{config.vehicle.mass * config.vehicle.gravity, Eigen::Vector3d::Zero()};
   std::int64_t perception_tick = -1;
   int next_gate = 0;  // first unresolved instance
@@ -330,6 +340,11 @@ RaceResult run_race(const RaceConfig& config) {
       estimate.position += noise(estimate_rng, config.state_noise_position);
       estimate.velocity += noise(estimate_rng, config.state_noise_velocity);
       command = controller.compute(estimate, reference).command;
+      if (next_gate < instances) {
+        const Gate& gate = track.gate_of(next_gate);
+        camera.add(t, state.attitude, state.position, gate, gate.centre(t),
+                   config.camera_min_distance);
+      }
       if (config.observer) config.observer(t, trajectory);
 
       const double speed = state.velocity.norm(), reference_speed = reference.velocity.norm();
@@ -381,6 +396,10 @@ RaceResult run_race(const RaceConfig& config) {
     result.mean_speed = speed_sum / static_cast<double>(speed_samples);
     result.mean_reference_speed = reference_speed_sum / static_cast<double>(speed_samples);
   }
+  result.worst_camera_angle = camera.worst;
+  result.worst_camera_angle_time = camera.worst_time;
+  result.mean_camera_angle = camera.mean();
+  result.camera_samples = camera.samples;
   if (result.waypoints_passed > 0) result.mean_waypoint_miss = miss_sum / result.waypoints_passed;
   result.speed_overshoot = std::max(0.0, result.max_reference_speed / config.speed_limit - 1.0);
   result.acceleration_overshoot =

@@ -10,6 +10,7 @@
 
 #include "controller.hpp"
 #include "dyntraj/dynamic_trajectory.hpp"
+#include "heading.hpp"
 #include "track.hpp"
 #include "vehicle.hpp"
 
@@ -70,6 +71,11 @@ struct RaceConfig {
   double body_radius = 0.2;           ///< [m]
   double log_rate = 50.0;             ///< [Hz] rows of the trajectory log (0: no log)
   double crash_distance = 5.0;        ///< vehicle this far from the reference: crashed [m]
+  /// Which yaw the gate waypoints ask for (plan_heading on the track at t = 0).
+  HeadingPolicy heading = HeadingPolicy::constant;
+  double constant_yaw = 0.0;  ///< [rad] the `constant` policy's heading (0: none planned)
+  /// [m] The camera angle counts while the next gate is ahead and farther than this (docs/race.md).
+  double camera_min_distance = 2.0;
   QuadrotorParams vehicle;
   ControllerGains gains;
   /// Called after every control tick with the time and the planner (diagnostics; may be empty).
@@ -146,6 +152,13 @@ struct RaceResult {
   std::vector<double> lap_times;
   /// [m] Largest in-plane distance of a crossing point from its gate's centre, passes and misses.
   double worst_gate_offset = 0.0;
+  /// [rad] Worst and mean angle between the vehicle's body x axis (its actual attitude) and the
+  /// direction to the next unresolved gate's true centre, over the control ticks where that gate is
+  /// ahead and farther than camera_min_distance (camera_counts); when the worst was seen [s].
+  double worst_camera_angle = 0.0;
+  double mean_camera_angle = 0.0;
+  double worst_camera_angle_time = 0.0;
+  std::int64_t camera_samples = 0;
   std::vector<GateOutcome> gates;
   std::vector<Send> sends;           ///< every modify_waypoint call perception made
   std::vector<DynamicEvent> events;  ///< what the planner reported (drain_events), in order

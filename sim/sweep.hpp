@@ -21,14 +21,16 @@ struct SweepConfig {
   /// base configuration's. Every run above once per value.
   std::vector<double> gate_speeds;
   std::vector<double> perception_noises;
+  /// Heading policies: every run above once per policy; empty = the base configuration's.
+  std::vector<HeadingPolicy> headings;
   int seeds = 5;  ///< seeds first_seed .. first_seed + seeds − 1
   std::uint64_t first_seed = 1;
   RaceConfig base;       ///< everything else (speed, delay, strategy, seed overwritten)
   unsigned threads = 0;  ///< 0: std::thread::hardware_concurrency(), at least 1
 };
 
-/// The runs of a sweep, in a fixed order (modifier, gate speed, noise, speed, delay, strategy,
-/// seed). `ideal` has no
+/// The runs of a sweep, in a fixed order (heading, modifier, gate speed, noise, speed, delay,
+/// strategy, seed). `ideal` has no
 /// delay, so it is run once per speed and seed (with delay 0), not once per delay.
 [[nodiscard]] std::vector<RaceConfig> sweep_runs(const SweepConfig& sweep);
 
@@ -40,7 +42,7 @@ struct SweepConfig {
 
 /// Folder name of one run inside a sweep's output: v10_d0.5_full_s1 (Gaussian modifiers, the
 /// paper's), v10_d0.5_full_s1_bump (bumps); _g0.5 / _n0.05 when the gate speed is not 0.1 m/s or
-/// the perception noise not 0.
+/// the perception noise not 0; _velocity / _next-gate for those heading policies.
 [[nodiscard]] std::string run_name(const RaceConfig& config);
 
 }  // namespace dyntraj::race

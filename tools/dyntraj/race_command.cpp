@@ -30,8 +30,10 @@ constexpr std::string_view kUsage =
     "dyntraj race [--scenario FILE] [--speed V] [--acceleration A] [--delay D] "
     "[--computation-time S] [--measured-computation] [--strategy full|regen-only|lgm-only|ideal] "
     "[--modifier gaussian|bump] [--seed N] [--laps N] [--gate-speed V] [--threshold M] "
-    "[--perception-noise M] [--hold-time S] [--out DIR] [--no-plots] [--sweep] [--seeds N] "
-    "[--speeds V,V] [--modifiers gaussian,bump] [--gate-speeds V,V] [--noises M,M] [--threads N]";
+    "[--perception-noise M] [--hold-time S] [--heading constant|velocity|next-gate] [--out DIR] "
+    "[--no-plots] [--sweep] [--seeds N] [--speeds V,V] [--delays D,D] [--strategies NAME,NAME] "
+    "[--modifiers gaussian,bump] [--gate-speeds V,V] [--noises M,M] "
+    "[--headings constant,velocity,next-gate] [--threads N]";
 
 double parse_double(std::string_view option, std::string_view text) {
   double value = 0.0;
@@ -68,6 +70,17 @@ std::vector<double> parse_list(std::string_view option, std::string_view text, d
   }
 }
 
+/// A comma-separated list of names, each passed through `parse_one`.
+template <typename Parse>
+void for_each_name(std::string_view text, Parse parse_one) {
+  for (;;) {
+    const auto comma = text.find(',');
+    parse_one(text.substr(0, comma));
+    if (comma == std::string_view::npos) return;
+    text = text.substr(comma + 1);
+  }
+}
+
 struct Options {
   RaceConfig config;
   std::filesystem::path out = "race_output";
@@ -75,11 +88,14 @@ struct Options {
   int seeds = 5;
   bool plots = true;
   unsigned threads = 0;
-  std::vector<ModifierKind> modifiers;  ///< sweep: empty = config.modifier only
-  std::vector<double> speeds;           ///< sweep: speed limits; empty = 5, 10, 15, 20 m/s
-  std::vector<double> gate_speeds;      ///< sweep: empty = config.gate_speed only
-  std::vector<double> noises;           ///< sweep: empty = config.perception_noise only
-  bool help = false;                    ///< print the usage and exit 0
+  std::vector<ModifierKind> modifiers;        ///< sweep: empty = config.modifier only
+  std::vector<double> speeds;                 ///< sweep: speed limits; empty = 5, 10, 15, 20 m/s
+  std::vector<double> gate_speeds;            ///< sweep: empty = config.gate_speed only
+  std::vector<double> noises;                 ///< sweep: empty = config.perception_noise only
+  std::vector<double> delays;                 ///< sweep: empty = 0, 0.5, 1 s
+  std::vector<std::string> strategies;        ///< sweep: empty = all four
+  std::vector<race::HeadingPolicy> headings;  ///< sweep: empty = config.heading only
+  bool help = false;                          ///< print the usage and exit 0
 };
 
 /// The value of --scenario (or --scenario=FILE), if given: loaded before every other option, so
@@ -129,14 +145,25 @@ Options parse(std::span<const std::string_view> args) {
       o.config.modifier = race::parse_modifier(next(), name);
     else if (name == "--modifiers") {
       o.modifiers.clear();
-      std::string_view list = next();
-      for (;;) {
-        const auto comma = list.find(',');
-        o.modifiers.push_back(race::parse_modifier(list.substr(0, comma), name));
-        if (comma == std::string_view::npos) break;
-        list = list.substr(comma + 1);
-      }
-    } else if (name == "--seed")
+      for_each_name(next(), [&](std::string_view k) {
+        o.modifiers.push_back(race::parse_modifier(k, name));
+      });
+    } else if (name == "--heading")
+      o.config.heading = race::parse_heading(next(), name);
+    else if (name == "--headings") {
+      o.headings.clear();
+      for_each_name(
+          next(), [&](std::string_view k) { o.headings.push_back(race::parse_heading(k, name)); });
+    } else if (name == "--strategies") {
+      o.strategies.clear();
+      for_each_name(next(), [&](std::string_view k) {
+        RaceConfig probe;
+        race::set_strategy(probe, k, name);
+        o.strategies.emplace_back(k);
+      });
+    } else if (name == "--delays")
+      o.delays = parse_list(name, next(), 0.0, 100.0);
+    else if (name == "--seed")
       o.config.seed = static_cast<std::uint64_t>(parse_integer(name, next(), 0, 1LL << 53));
     else if (name == "--laps")
       o.config.laps = static_cast<int>(parse_integer(name, next(), 1, 100));
@@ -203,6 +230,9 @@ int run_sweep(const Options& o, std::ostream& out) {
   if (!o.speeds.empty()) sweep.speed_limits = o.speeds;
   sweep.gate_speeds = o.gate_speeds;
   sweep.perception_noises = o.noises;
+  sweep.headings = o.headings;
+  if (!o.delays.empty()) sweep.delays = o.delays;
+  if (!o.strategies.empty()) sweep.strategies = o.strategies;
   sweep.modifiers =
       o.modifiers.empty() ? std::vector<ModifierKind>{o.config.modifier} : o.modifiers;
   const std::vector<RaceConfig> runs = race::sweep_runs(sweep);

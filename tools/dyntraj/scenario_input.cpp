@@ -138,7 +138,8 @@ void parse_vehicle(const JsonField& field, RaceConfig& config) {
 void apply_scenario(const Json& document, RaceConfig& result) {
   RaceConfig config = result;  // all or nothing
   const JsonField root(document, "");
-  root.expect_object({"name", "track", "vehicle", "limits", "perception", "computation"});
+  root.expect_object(
+      {"name", "track", "vehicle", "limits", "perception", "computation", "heading"});
   parse_track(root.at("track"), config);
   if (auto n = root.find("name")) config.track->name = n->string();
   if (auto v = root.find("vehicle")) parse_vehicle(*v, config);
@@ -158,6 +159,18 @@ void apply_scenario(const Json& document, RaceConfig& result) {
     c->expect_object({"delay", "time"});
     if (auto d = c->find("delay")) config.delay = number_in(*d, 0.0, 100.0);
     if (auto t = c->find("time")) config.nominal_computation_time = number_in(*t, 1e-6, 100.0);
+  }
+  if (auto h = root.find("heading")) {
+    h->expect_object({"policy", "yaw"});
+    if (auto p = h->find("policy")) {
+      const std::string name = p->string();
+      try {
+        config.heading = race::parse_heading(name, "heading.policy");
+      } catch (const InvalidInput&) {
+        p->fail("must be \"constant\", \"velocity\" or \"next-gate\", got " + describe(p->value()));
+      }
+    }
+    if (auto y = h->find("yaw")) config.constant_yaw = number_in(*y, -100.0, 100.0);
   }
   for (const Gate& gate : config.track->gates)
     if (!(config.body_radius < 0.5 * gate.opening))
