@@ -120,6 +120,23 @@ TEST(ScenarioFile, BadValuesAreNamed) {
                  "track.gates[1].motion.axis");
 }
 
+TEST(ScenarioFile, TheHeadingSectionSetsThePolicyAndBadOnesAreNamed) {
+  Json j = scenario();
+  j["heading"] = Json::parse(R"({"policy": "next-gate", "yaw": 0.5})");
+  RaceConfig config;
+  apply_scenario(j, config);
+  EXPECT_EQ(config.heading, race::HeadingPolicy::next_gate);
+  EXPECT_DOUBLE_EQ(config.constant_yaw, 0.5);
+  j["heading"]["policy"] = "sideways";
+  expect_refused(j, "heading.policy");
+  j["heading"]["policy"] = 3;
+  expect_refused(j, "heading.policy");
+  j["heading"] = Json::parse(R"({"policy": "constant", "yaw": 1000})");
+  expect_refused(j, "heading.yaw");
+  j["heading"] = Json::parse(R"({"roll": 1})");
+  expect_refused(j, "heading.roll");
+}
+
 TEST(ScenarioFile, NonUnitDirectionsAreNormalised) {
   Json j = scenario();
   j["track"]["gates"][0]["normal"] = Json::array({0, 3, 4});
