@@ -83,6 +83,22 @@ def scenario_sweep(build, scenario):
 
 
 SCENARIOS = ["climb-and-dive", "split-s", "slalom", "figure-eight"]
+HEADING_SWEEP = ["--headings", "constant,velocity,next-gate", "--speeds", "5,10", "--delays", "0.5",
+                 "--strategies", "full", "--seeds", "5", "--threads", "2", "--no-plots"]
+
+
+def heading_sweep(build):
+    """The camera-angle table of a heading sweep on the stadium and on climb-and-dive."""
+    parts, legend = [], ""
+    for scenario in ["stadium", "climb-and-dive"]:
+        path = ROOT / "sim" / "scenarios" / f"{scenario}.json"
+        with tempfile.TemporaryDirectory() as out:
+            run([build / "tools/dyntraj/dyntraj", "race", "--sweep", "--scenario", path,
+                 *HEADING_SWEEP, "--out", out])
+            text = pathlib.Path(out, "results.md").read_text()
+        legend, table = text[text.index("## Heading"):].split("\n", 2)[2].strip().split("\n\n", 1)
+        parts.append(f"**{scenario}**\n\n{table}")
+    return "\n\n".join([legend, *parts])
 
 
 def race_tables(build):
@@ -92,6 +108,9 @@ def race_tables(build):
                          lambda name=name: scenario_sweep(build, name))
         for name in SCENARIOS}
     return {**tables,
+        "race-heading": ("dyntraj race --sweep --scenario sim/scenarios/S.json "
+                         + " ".join(HEADING_SWEEP) + " (S: stadium, climb-and-dive)",
+                         lambda: heading_sweep(build)),
         "race-gates-0.1": (f"dyntraj race --sweep --modifiers gaussian,bump --gate-speed 0.1",
                            lambda: race_sweep(build, "0.1")),
         "race-gates-0.5": (f"dyntraj race --sweep --modifiers gaussian,bump --gate-speed 0.5",

@@ -128,6 +128,11 @@ void write_run(const RaceResult& r, const std::filesystem::path& dir, bool logs)
     << ",\n  \"crashed\": " << (r.crashed ? "true" : "false")
     << ",\n  \"max_tracking_error\": " << format_number(r.max_tracking_error)
     << ",\n  \"initial_duration\": " << format_number(r.initial_duration)
+    << ",\n  \"camera\": {\"worst_angle_deg\": " << format_number(degrees(r.worst_camera_angle))
+    << ", \"worst_time\": " << format_number(r.worst_camera_angle_time)
+    << ", \"mean_angle_deg\": " << format_number(degrees(r.mean_camera_angle))
+    << ", \"samples\": " << r.camera_samples
+    << ", \"min_distance\": " << format_number(c.camera_min_distance) << "}"
     << ",\n  \"acceleration_limit\": " << format_number(c.acceleration_limit)
     << ",\n  \"computation_time\": "
     << (c.measured_computation && !c.ideal

@@ -108,7 +108,7 @@ void check_config(const RaceConfig& c) {
           "must be > 0 and smaller than half the gate opening");
   require(non_negative(c.perception_latency), "perception_latency", "must be >= 0");
   require(positive(c.crash_distance), "crash_distance", "must be > 0");
-  require(std::isfinite(c.constant_yaw) && std::abs(c.constant_yaw) <= 100.0, "heading.yaw",
+  require(std::abs(c.constant_yaw) <= 100.0, "heading.yaw",
           "must be a finite number within [-100, 100] rad");
   require(non_negative(c.camera_min_distance), "camera_min_distance", "must be >= 0");
 }

@@ -260,8 +260,9 @@ std::string heading_table(std::span<const RaceResult> results) {
          "centre, while that gate is ahead and farther than "
       << format_number(min_distance)
       << " m [°]: worst over the seeds, the "
-         "mean of each seed's worst, and the mean angle; success as above (worst seed in "
-         "brackets).\n\n| heading | strategy | speed limit | delay | success | worst angle | mean "
+         "mean of each seed's worst, and the mean angle; success = gates passed / gates total, "
+         "mean over seeds (worst seed in brackets).\n\n| heading | strategy | speed limit | delay "
+         "| success | worst angle | mean "
          "worst | mean angle | crashes |\n|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& [key, c] : cells) {
     const auto heading = static_cast<HeadingPolicy>(std::get<0>(key));

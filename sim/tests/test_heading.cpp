@@ -127,12 +127,12 @@ TEST(HeadingPlan, EachPolicyGivesTheGeometrysYaws) {
 TEST(HeadingPlan, VerticalGatesAndStackedCentresLeaveTheYawFree) {
   Track t;
   t.laps = 1;
-  t.gates = {gate_at({5, 0, 2}, {0, 0, 1}), gate_at({5, 0.2, 6}, {1, 0, 0}),
+  t.gates = {gate_at({5, 0, 2}, {0.05, 0, 1}), gate_at({5, 0.2, 6}, {1, 0, 0}),
              gate_at({10, 0, 6}, {1, 0, 0})};
   t.start = {0, 0, 2};
   t.finish = {12, 0, 6};
   const HeadingPlan velocity = plan_heading(t, HeadingPolicy::velocity);
-  EXPECT_FALSE(velocity.gates[0].has_value());  // faces straight up
+  EXPECT_FALSE(velocity.gates[0].has_value());  // faces up, 3° from vertical
   EXPECT_TRUE(velocity.gates[1].has_value());
   const HeadingPlan next = plan_heading(t, HeadingPolicy::next_gate);
   EXPECT_FALSE(next.gates[0].has_value());  // the next centre is straight above (0.2 m aside)

@@ -46,7 +46,7 @@ SCENARIO = {
               "gates": [{"position": [5, 0, 1], "size": 1.5,
                          "motion": {"axis": [0, 1, 0], "amplitude": 1, "speed": 0.2}}]},
     "vehicle": {"mass": 1}, "limits": {"velocity": 5}, "perception": {"rate": 30},
-    "computation": {"delay": 0.1},
+    "computation": {"delay": 0.1}, "heading": {"policy": "constant", "yaw": 0},
 }
 # Every object of the inputs above, as a path of keys and indices.
 SOLVE_OBJECTS = [(), ("waypoints", 0), ("limits",), ("samples",)]
@@ -55,7 +55,7 @@ REPLAY_OBJECTS = [(), ("parameters",), ("parameters", "limits"), ("start",), ("e
                   ("sample",)]
 SCENARIO_OBJECTS = [(), ("track",), ("track", "start"), ("track", "finish"), ("track", "gates", 0),
                     ("track", "gates", 0, "motion"), ("vehicle",), ("limits",), ("perception",),
-                    ("computation",)]
+                    ("computation",), ("heading",)]
 
 
 def run(args, stdin=b""):
@@ -162,6 +162,43 @@ class ScenarioCommandLine(unittest.TestCase):
                 self.assertLessEqual(len(summary["lap_times"]), 1)
                 self.assertEqual(summary["gates_total"], 5)  # one lap of five gates
                 self.assertEqual(summary["delay"], 0.5)      # from the file
+
+    def test_the_heading_option_overrides_the_file_and_reports_the_camera(self):
+        with tempfile.TemporaryDirectory() as out:
+            scenario = Path(out) / "heading.json"
+            scenario.write_text(json.dumps({
+                "track": {"start": {"position": [0, 0, 2]}, "laps": 1,
+                          "gates": [{"position": [8, 0, 2], "normal": [1, 0, 0]},
+                                    {"position": [8, 10, 2], "normal": [-1, 0, 0]}]},
+                "limits": {"velocity": 4}, "heading": {"policy": "velocity"}}))
+            angles = {}
+            for args in ([], ["--heading", "next-gate"], ["--heading=constant"]):
+                code, text, err = run(["race", "--scenario", str(scenario), *args, "--no-plots",
+                                       "--out", out])
+                self.assertEqual(code, 0, err)
+                summary = json.loads(text.strip().splitlines()[-1])
+                angles[summary["heading"]] = summary["worst_camera_angle_deg"]
+                self.assertGreaterEqual(summary["mean_camera_angle_deg"], 0)
+            self.assertEqual(set(angles), {"velocity", "next-gate", "constant"})
+            self.assertGreater(angles["constant"], 90)  # the way back is flown facing away
+            self.assertLess(angles["next-gate"], angles["constant"] / 2)
+
+    def test_a_bad_heading_is_one_line_naming_the_option_or_key(self):
+        code, out, err = run(["race", "--heading", "sideways", "--no-plots"])
+        self.assertEqual((code, out), (2, ""))
+        self.assertEqual(len(err.strip().splitlines()), 1, err)
+        self.assertIn("--heading", err)
+        self.assertIn("sideways", err)
+        code, out, err = run(["race", "--sweep", "--headings", "constant,up", "--no-plots"])
+        self.assertEqual(code, 2)
+        self.assertIn("--headings", err)
+        with tempfile.NamedTemporaryFile("w", suffix=".json") as f:
+            json.dump({"track": {"gates": [{"position": [5, 0, 2]}]}, "heading": {"policy": "up"}}, f)
+            f.flush()
+            code, out, err = run(["race", "--scenario", f.name, "--no-plots"])
+        self.assertEqual(code, 2)
+        self.assertEqual(len(err.strip().splitlines()), 1, err)
+        self.assertIn("heading.policy", err)
 
     def test_a_bad_scenario_is_one_line_naming_the_file_and_key(self):
         with tempfile.NamedTemporaryFile("w", suffix=".json") as f:
