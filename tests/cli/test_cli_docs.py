@@ -11,6 +11,7 @@ usage: test_cli_docs.py PATH/TO/dyntraj REPO_ROOT
 import copy
 import json
 import re
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -184,18 +185,21 @@ class ScenarioCommandLine(unittest.TestCase):
             self.assertLess(angles["next-gate"], angles["constant"] / 2)
 
     def test_a_bad_heading_is_one_line_naming_the_option_or_key(self):
-        code, out, err = run(["race", "--heading", "sideways", "--no-plots"])
+        out_dir = tempfile.mkdtemp()
+        self.addCleanup(shutil.rmtree, out_dir, True)
+        code, out, err = run(["race", "--heading", "sideways", "--no-plots", "--out", out_dir])
         self.assertEqual((code, out), (2, ""))
         self.assertEqual(len(err.strip().splitlines()), 1, err)
         self.assertIn("--heading", err)
         self.assertIn("sideways", err)
-        code, out, err = run(["race", "--sweep", "--headings", "constant,up", "--no-plots"])
+        code, out, err = run(["race", "--sweep", "--headings", "constant,up", "--no-plots", "--out",
+                              out_dir])
         self.assertEqual(code, 2)
         self.assertIn("--headings", err)
         with tempfile.NamedTemporaryFile("w", suffix=".json") as f:
             json.dump({"track": {"gates": [{"position": [5, 0, 2]}]}, "heading": {"policy": "up"}}, f)
             f.flush()
-            code, out, err = run(["race", "--scenario", f.name, "--no-plots"])
+            code, out, err = run(["race", "--scenario", f.name, "--no-plots", "--out", out_dir])
         self.assertEqual(code, 2)
         self.assertEqual(len(err.strip().splitlines()), 1, err)
         self.assertIn("heading.policy", err)
