@@ -34,7 +34,8 @@ struct HeadingPlan {
 /// atan2 of the normal's horizontal part (free where it is shorter than 0.1: within ~6° of
 /// vertical); `next-gate`: the bisector of that and the horizontal direction from the gate's centre
 /// to the next instance's (the finish after the last), or that direction alone for a (nearly)
-/// vertical normal, free where the two centres are within 0.5 m horizontally. Both start facing
+/// vertical normal or a following gate straight behind, free where the two centres are within
+/// 0.5 m horizontally. Both start facing
 /// the first gate from the start (0 when it is within 0.5 m horizontally). `constant`: every entry
 /// and the start `constant_yaw`, or all free when it is 0. The finish is free except for constant.
 [[nodiscard]] HeadingPlan plan_heading(const Track& track, HeadingPolicy policy,

@@ -140,6 +140,17 @@ TEST(HeadingPlan, VerticalGatesAndStackedCentresLeaveTheYawFree) {
   EXPECT_NEAR(*next.gates[1], 0.5 * std::atan2(-0.2, 5.0), 1e-12);  // bisector of 0 and that
 }
 
+TEST(HeadingPlan, AFollowingGateStraightBehindIsFaced) {
+  Track t;
+  t.laps = 1;
+  t.gates = {gate_at({5, 0, 2}, {1, 0, 0}), gate_at({0, 0.01, 2}, {-1, 0, 0})};
+  t.start = {0, 0, 2};
+  t.finish = {-5, 0, 2};
+  const HeadingPlan next = plan_heading(t, HeadingPolicy::next_gate);
+  ASSERT_TRUE(next.gates[0].has_value());
+  EXPECT_NEAR(std::abs(*next.gates[0]), kPi, 0.01);  // no bisector of +x and −x: face −x
+}
+
 TEST(HeadingPolicy, NamesRoundTripAndBadOnesNameTheField) {
   for (HeadingPolicy p :
        {HeadingPolicy::constant, HeadingPolicy::velocity, HeadingPolicy::next_gate})
