@@ -13,6 +13,9 @@ namespace {
 constexpr double kMinHorizontalNormal = 0.1;
 /// [m] Gates closer than this horizontally give no direction to face.
 constexpr double kMinHorizontalDistance = 0.5;
+/// Travel and the direction ahead more than ~174° apart (their unit sum shorter than 2 cos 87°)
+/// have no bisector to speak of: the gate ahead is faced.
+constexpr double kMinBisector = 0.1;
 
 }  // namespace
 
@@ -69,8 +72,9 @@ HeadingPlan plan_heading(const Track& track, HeadingPolicy policy, double consta
     if (!horizontal_yaw(to_next, kMinHorizontalDistance)) continue;
     const Eigen::Vector2d ahead = to_next.head<2>().normalized();
     const Eigen::Vector2d travel = normal.head<2>();
-    const Eigen::Vector2d facing =
+    Eigen::Vector2d facing =
         travel.norm() > kMinHorizontalNormal ? Eigen::Vector2d(ahead + travel.normalized()) : ahead;
+    if (facing.norm() < kMinBisector) facing = ahead;  // the following gate straight behind
     yaw = std::atan2(facing.y(), facing.x());
   }
   return plan;

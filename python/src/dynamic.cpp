@@ -277,19 +277,21 @@ void bind_dynamic(py::module_& m) {
       .def(
           "modify_waypoint",
           [](DynamicTrajectory& d, py::handle id, py::handle position, py::handle velocity,
-             py::handle acceleration) {
+             py::handle acceleration, py::handle yaw) {
             const WaypointId w = to_integer(id, "id", std::numeric_limits<WaypointId>::min(),
                                             std::numeric_limits<WaypointId>::max());
             const Eigen::Vector3d p = to_vec3(position, "position");
             const auto v = to_optional_vec3(velocity, "velocity");
             const auto a = to_optional_vec3(acceleration, "acceleration");
+            const auto heading = to_optional_double(yaw, "yaw");
             py::gil_scoped_release release;
-            return d.modify_waypoint(w, p, v, a);
+            return d.modify_waypoint(w, p, v, a, heading);
           },
           py::arg("id"), py::arg("position"), py::arg("velocity") = py::none(),
-          py::arg("acceleration") = py::none(),
+          py::arg("acceleration") = py::none(), py::arg("yaw") = py::none(),
           "Moves waypoint `id` to position [m] (velocity [m/s], acceleration [m/s²] replace the "
-          "fixed ones). A modifier inside the security zone, a regeneration outside it.")
+          "fixed ones; yaw [rad] the heading there). A modifier inside the security zone, a "
+          "regeneration outside it.")
       .def(
           "remove_waypoint",
           [](DynamicTrajectory& d, py::handle id) {

@@ -90,6 +90,24 @@ def test_a_dynamic_trajectory_flies_the_heading_within_its_limits():
     assert S["yaw"][0] == YAWS[0]
 
 
+def test_a_moved_yaw_is_met_by_a_regeneration_and_by_a_heading_modifier():
+    dt = dyntraj.DynamicTrajectory(start=dyntraj.State(position=[0, 0, 1]),
+                                   limits=dict(velocity=5, acceleration=5), computation_time=0.05)
+    dt.set_waypoints(course()[1:])
+    first, last = dt.waypoints()[0], dt.waypoints()[-1]
+    r = dt.modify_waypoint(last.id, last.position, yaw=1.0)  # far ahead: a regeneration
+    assert r.outcome == "regenerate"
+    dt.set_time(0.5)
+    assert abs(wrapped(dt.preview(dict(dt.waypoint_times())[last.id]).yaw - 1.0)) <= 1e-9
+    t_w = dict(dt.waypoint_times())[first.id]
+    dt.set_time(t_w - 0.1)  # inside the security zone (5 × 0.05 s)
+    r = dt.modify_waypoint(first.id, first.position, yaw=-2.0)
+    assert r.outcome == "modifier", r
+    assert abs(wrapped(dt.preview(t_w).yaw + 2.0)) <= 1e-9
+    with pytest.raises(dyntraj.InvalidInput, match="yaw"):
+        dt.modify_waypoint(first.id, first.position, yaw="north")
+
+
 def test_flat_outputs_of_hover():
     f = dyntraj.flat_outputs(dyntraj.State(position=[1, 2, 3]))
     np.testing.assert_array_equal(f["attitude"], [1, 0, 0, 0])  # identity (w, x, y, z)

@@ -550,15 +550,28 @@ class ReplayHeading(unittest.TestCase):
             p["parameters"]["limits"][key] = value
             self.expect_error(p, "parameters.limits." + key)
 
-    def test_yaw_in_a_move_is_refused(self):
-        for key in ("yaw", "yaw_rate"):
-            p = replay_problem()
-            p["events"].append({"t": 1.5, "modify": {"id": 3, "position": [15, 1, 1], key: 1.0}})
-            self.expect_error(p, f"events[2].modify.{key}", "yaw in a move is not supported")
-        p = replay_problem()
+    def test_a_move_with_a_yaw_is_met_and_one_without_keeps_it(self):
+        # Waypoint 3 (yaw 0) turned to 1.0 rad early (a regeneration) and back to 0.5 rad late
+        # (inside the security zone: a heading modifier): met exactly either way.
+        times = replay(replay_problem(sample={"dt": 0.5, "until": 12.0}))["waypoint_times"]
+        for t_move, y, yaw in ((1.5, 1, 1.0), (times["3"] - 0.15, 0, 0.5)):
+            p = replay_problem(sample={"dt": 0.5, "until": 12.0})
+            p["events"].append({"t": t_move, "modify": {"id": 3, "position": [15, y, 1], "yaw": yaw}})
+            r = replay(p)
+            self.assertIsNotNone(r["waypoint_times"]["3"], r)
+            s = sample_at(p, r["waypoint_times"]["3"])
+            self.assertAlmostEqual(math.remainder(s["yaw"] - yaw, 2 * math.pi), 0.0, delta=1e-9,
+                                   msg=t_move)
+        p = replay_problem(sample={"dt": 0.5, "until": 12.0})
         p["events"].append({"t": 1.5, "modify": {"id": 3, "position": [15, 1, 1]}})
-        self.assertEqual(len(replay(p)["events"]), 3)  # a move without a yaw keeps it
-
+        r = replay(p)
+        s = sample_at(p, r["waypoint_times"]["3"])
+        self.assertAlmostEqual(math.remainder(s["yaw"], 2 * math.pi), 0.0, delta=1e-9)
+        for key, value, message in (("yaw", "east", "number"), ("yaw", 1e7, "within"),
+                                    ("yaw_rate", 1.0, "unknown key")):
+            p = replay_problem()
+            p["events"].append({"t": 1.5, "modify": {"id": 3, "position": [15, 1, 1], key: value}})
+            self.expect_error(p, f"events[2].modify.{key}", message)
 
 if __name__ == "__main__":
     if len(sys.argv) < 3:

@@ -86,6 +86,7 @@ struct ModifyEvent {
   WaypointId id = 0;
   Eigen::Vector3d position;
   std::optional<Eigen::Vector3d> velocity, acceleration;
+  std::optional<double> yaw;
 };
 struct RemoveEvent {
   WaypointId id = 0;
@@ -167,16 +168,13 @@ Event parse_event(const JsonField& field, double previous_t) {
   } else if (auto a = field.find("append")) {
     e.action = AppendEvent{parse_waypoints(*a)};
   } else if (auto m = field.find("modify")) {
-    m->expect_object({"id", "position", "velocity", "acceleration", "yaw", "yaw_rate"});
-    // modify_waypoint keeps the waypoint's yaw and takes none: a move's heading is refused here,
-    // the one place to parse it and pass it on once the library takes it.
-    for (const char* key : {"yaw", "yaw_rate"})
-      if (auto yaw = m->find(key)) yaw->fail("is refused: yaw in a move is not supported");
+    m->expect_object({"id", "position", "velocity", "acceleration", "yaw"});
     ModifyEvent modify;
     modify.id = m->at("id").integer();
     modify.position = point(m->at("position"));
     if (auto v = m->find("velocity")) modify.velocity = point(*v);
     if (auto acc = m->find("acceleration")) modify.acceleration = point(*acc);
+    if (auto yaw = m->find("yaw")) modify.yaw = heading(*yaw);
     e.action = modify;
   } else {
     const JsonField r = field.at("remove");
@@ -253,7 +251,7 @@ ModificationResult apply(DynamicTrajectory& traj, const Event& event, std::strin
   }
   if (const auto* m = std::get_if<ModifyEvent>(&event.action)) {
     kind = "modify";
-    return traj.modify_waypoint(m->id, m->position, m->velocity, m->acceleration);
+    return traj.modify_waypoint(m->id, m->position, m->velocity, m->acceleration, m->yaw);
   }
   kind = "remove";
   return traj.remove_waypoint(std::get<RemoveEvent>(event.action).id);
