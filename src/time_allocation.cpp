@@ -12,6 +12,8 @@
 #include <optional>
 
 #include "dyntraj/detail/minimum_derivative_system.hpp"
+#include "dyntraj/vehicle_limits.hpp"
+#include "time_allocation_vehicle.hpp"
 #include "time_allocation_yaw.hpp"
 
 namespace dyntraj {
@@ -784,6 +786,7 @@ TimeAllocationResult allocate_times(std::span<const Waypoint> waypoints,
                                     const TimeAllocationOptions& options) {
   validate(waypoints, options);
   detail::validate_yaw_limits(options.limits);
+  detail::validate_vehicle_limits(options.limits, "limits.");
   std::vector<Waypoint> prepared(waypoints.begin(), waypoints.end());
   if (options.rest_to_rest) {
     for (Waypoint* end : {&prepared.front(), &prepared.back()}) {
@@ -807,6 +810,7 @@ TimeAllocationResult allocate_times(std::span<const Waypoint> waypoints,
       break;
   }
   detail::attach_yaw(result, prepared, options);
+  detail::attach_vehicle_limits(result, prepared, options);
   return result;
 }
 

@@ -28,6 +28,13 @@ struct DynamicLimits {
   std::optional<double> jerk;              ///< j_max [m/s³]; no jerk limit when empty
   std::optional<double> yaw_rate;          ///< |ψ̇| max [rad/s]; none when empty
   std::optional<double> yaw_acceleration;  ///< |ψ̈| max [rad/s²]; none when empty
+  /// Mass-normalised collective thrust c = ‖a + g e3‖ bounds [m/s²] (no rotor drag), each none
+  /// when empty: 0 ≤ thrust_min < gravity < thrust_max (hover needs c = g).
+  std::optional<double> thrust_min;
+  std::optional<double> thrust_max;  ///< [m/s²]
+  /// ‖Ω‖ max [rad/s], checked by vehicle_limits.hpp's proven upper bound; none when empty.
+  std::optional<double> body_rate;
+  double gravity = 9.81;  ///< g [m/s²] of the thrust and body-rate limits, finite and > 0
 };
 
 namespace detail {

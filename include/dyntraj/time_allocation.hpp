@@ -66,6 +66,10 @@ struct TimeAllocationResult {
   double max_jerk = 0.0;              ///< exact max ‖j‖ over the whole trajectory [m/s³]
   double max_yaw_rate = 0.0;          ///< exact max |ψ̇| [rad/s] (0 without a heading)
   double max_yaw_acceleration = 0.0;  ///< exact max |ψ̈| [rad/s²]
+  double min_thrust = 0.0;            ///< exact min of c = ‖a + g e3‖ (limits.gravity) [m/s²]
+  double max_thrust = 0.0;            ///< exact max of c [m/s²]
+  /// Proven upper bound on max ‖Ω‖ (body_rate_bound) [rad/s]; 0 unless limits.body_rate is set.
+  double max_body_rate = 0.0;
   /// Exact maxima over the free segments only, which respect the limits (equal to max_speed …
   /// when no segment time is fixed). [m/s], [m/s²], [m/s³]
   double free_max_speed = 0.0;
@@ -91,6 +95,9 @@ struct TimeAllocationResult {
 ///    one uniform stretch when the problem is scale invariant (all segments free, fixed derivatives
 ///    zero), else per segment, each offending segment by its own ratio (a fixed start velocity or
 ///    acceleration, e.g. a swap point of a moving vehicle, makes the maxima U-shaped in T_i).
+/// 4. heading (yaw limits), then thrust and body-rate limits when set: the free segments stretched
+///    together until the exact thrust range and the proven body-rate bound (vehicle_limits.hpp)
+///    meet them, then bisected back to the shortest such stretch (to 1e-4 relative).
 /// Whatever the optimiser does, the free segments of a returned trajectory respect the limits.
 ///
 /// Fixed segments (fixed_segment_times) are not limited: a regeneration's stitching segments
