@@ -21,6 +21,7 @@
 #include "dyntraj/feasibility.hpp"
 #include "dyntraj/piecewise_polynomial.hpp"
 #include "dyntraj/polynomial.hpp"
+#include "dyntraj/vehicle_limits.hpp"
 
 namespace dyntraj {
 
@@ -114,17 +115,29 @@ namespace dyntraj {
 
 /// Exact peaks of F over a window (global times).
 struct BumpPeaks {
-  NormMaximum speed;                ///< max ‖v‖ [m/s]
-  NormMaximum acceleration;         ///< max ‖a‖ [m/s²]
-  std::optional<NormMaximum> jerk;  ///< max ‖j‖ [m/s³], when asked for
+  NormMaximum speed;                  ///< max ‖v‖ [m/s]
+  NormMaximum acceleration;           ///< max ‖a‖ [m/s²]
+  std::optional<NormMaximum> jerk;    ///< max ‖j‖ [m/s³], when asked for
+  std::optional<ThrustRange> thrust;  ///< exact range of c [m/s²], with a thrust limit
+  std::optional<double> body_rate;    ///< proven bound on ‖Ω‖ [rad/s], with a body-rate limit
 };
 
+namespace detail {
+/// F (compose_with_bumps' pieces, local time t − t0) with the heading of `base` attached: bumps
+/// move the position only. F itself when the base has no heading.
+[[nodiscard]] PiecewisePolynomial with_base_yaw(const PiecewisePolynomial& f,
+                                                const PiecewisePolynomial& base, double t0);
+}  // namespace detail
+
 /// Exact max ‖v‖, ‖a‖ (and ‖j‖ if `with_jerk`) of base + existing + added over [t0, t1]
-/// (compose_with_bumps, then max_norm). Throws as compose_with_bumps.
+/// (compose_with_bumps, then max_norm); with `vehicle`, also the thrust range and the body-rate
+/// bound (vehicle_limits.hpp, heading of the base) for the vehicle limits it sets. Throws as
+/// compose_with_bumps.
 [[nodiscard]] inline BumpPeaks peak_norms(const PiecewisePolynomial& base,
                                           std::span<const BumpModifier> existing,
                                           std::span<const BumpModifier> added, double t0, double t1,
-                                          bool with_jerk = false) {
+                                          bool with_jerk = false,
+                                          const DynamicLimits* vehicle = nullptr) {
   const PiecewisePolynomial f = compose_with_bumps(base, existing, added, t0, t1);
   const auto global = [t0](NormMaximum m) {
     m.time += t0;
@@ -132,6 +145,13 @@ struct BumpPeaks {
   };
   BumpPeaks peaks{global(max_norm(f, 1)), global(max_norm(f, 2)), std::nullopt};
   if (with_jerk) peaks.jerk = global(max_norm(f, 3));
+  if (vehicle != nullptr && (vehicle->thrust_min || vehicle->thrust_max)) {
+    peaks.thrust = thrust_range(f, vehicle->gravity);
+    peaks.thrust->min_time += t0;
+    peaks.thrust->max_time += t0;
+  }
+  if (vehicle != nullptr && vehicle->body_rate)
+    peaks.body_rate = body_rate_bound(detail::with_base_yaw(f, base, t0), vehicle->gravity).upper;
   return peaks;
 }
 
@@ -164,7 +184,10 @@ enum class LimitOutcome {
 
 /// Policies for limit_aware_bumps.
 struct BumpLimitOptions {
-  DynamicLimits limits;           ///< v_max, a_max (> 0), optional j_max
+  /// v_max, a_max (> 0), optional j_max; optional thrust_min, thrust_max, body_rate (checked on
+  /// F with the base's heading; margin applies to them as to the others: c ≤ (1 − margin)·f_max,
+  /// c ≥ f_min/(1 − margin), bound ≤ (1 − margin)·ω_max).
+  DynamicLimits limits;
   double margin = 0.05;           ///< aim at (1 − margin)·limits, in [0, 1)
   bool allow_widening = true;     ///< try wider windows after µ first
   double max_width_after = 10.0;  ///< widest window after µ tried [s]
@@ -210,7 +233,8 @@ struct LimitedBumps {
 ///     largest s ∈ [0, 1] (to scale_tolerance) that meets the limits → scaled, with
 ///     residual_miss = (1 − s)·max‖d_j‖. Unmoved waypoints stay exact (their constraints are
 ///     zero, so s·A still meets them). The peaks are convex in s (‖v₀(t) + s·v_b(t)‖ is), so
-///     the feasible s form an interval: bisection;
+///     the feasible s form an interval: bisection (with thrust_min or body_rate set they need
+///     not; the s kept is checked within the limits, maybe not the largest);
 ///  5. otherwise (or if even s = 0 exceeds a limit: the trajectory was over them already, or the
 ///     system is singular) → rejected with the reason.
 /// Throws InvalidInput for invalid limits or options, and as plan_waypoint_bumps.
@@ -228,6 +252,7 @@ struct LimitedBumps {
     throw InvalidInput("options.limits.acceleration must be finite and > 0");
   if (limits.jerk && !positive(*limits.jerk))
     throw InvalidInput("options.limits.jerk must be finite and > 0");
+  detail::validate_vehicle_limits(limits, "options.limits.");
   if (!(options.margin >= 0.0 && options.margin < 1.0))
     throw InvalidInput("options.margin must be in [0, 1)");
   if (!positive(options.max_width_after))
@@ -238,6 +263,8 @@ struct LimitedBumps {
     throw InvalidInput("options.scale_tolerance must be in (0, 1)");
   const double aim = 1.0 - options.margin;
   const bool with_jerk = limits.jerk.has_value();
+  const DynamicLimits* vehicle =
+      limits.thrust_min || limits.thrust_max || limits.body_rate ? &limits : nullptr;
 
   LimitedBumps result;
   // Worst peak / limit: ≤ aim is feasible.
@@ -245,6 +272,11 @@ struct LimitedBumps {
     double r =
         std::max(p.speed.value / limits.velocity, p.acceleration.value / limits.acceleration);
     if (with_jerk) r = std::max(r, p.jerk->value / *limits.jerk);
+    if (p.thrust && limits.thrust_max) r = std::max(r, p.thrust->max / *limits.thrust_max);
+    if (p.thrust && limits.thrust_min)
+      r = std::max(r, p.thrust->min > 0.0 ? *limits.thrust_min / p.thrust->min
+                                          : std::numeric_limits<double>::infinity());
+    if (p.body_rate) r = std::max(r, *p.body_rate / *limits.body_rate);
     return r;
   };
   const auto describe = [&](const BumpPeaks& p) {
@@ -256,6 +288,14 @@ struct LimitedBumps {
     std::string text = part("speed", p.speed, limits.velocity, "m/s") + ", " +
                        part("acceleration", p.acceleration, limits.acceleration, "m/s^2");
     if (with_jerk) text += ", " + part("jerk", *p.jerk, *limits.jerk, "m/s^3");
+    if (p.thrust)
+      text += ", thrust in [" + std::to_string(p.thrust->min) + ", " +
+              std::to_string(p.thrust->max) + "] m/s^2 (limits " +
+              std::to_string(limits.thrust_min.value_or(0.0)) + ", " +
+              (limits.thrust_max ? std::to_string(*limits.thrust_max) : std::string("none")) + ")";
+    if (p.body_rate)
+      text += ", body rate <= " + std::to_string(*p.body_rate) + " rad/s (limit " +
+              std::to_string(*limits.body_rate) + ")";
     return text;
   };
   const auto window_end_of = [&](const std::vector<BumpModifier>& bumps) {
@@ -276,7 +316,8 @@ struct LimitedBumps {
             std::numeric_limits<double>::infinity()};
     if (t.plan.status != AmplitudeStatus::solved || t.plan.bumps.empty()) return t;
     t.end = window_end_of(t.plan.bumps);
-    t.peaks = peak_norms(base, existing, t.plan.bumps, modification_time, t.end, with_jerk);
+    t.peaks =
+        peak_norms(base, existing, t.plan.bumps, modification_time, t.end, with_jerk, vehicle);
     ++result.evaluations;
     t.ratio = ratio(t.peaks);
     return t;
@@ -360,7 +401,7 @@ struct LimitedBumps {
 
   // s = 0: the trajectory without the new bumps, over the same window.
   const BumpPeaks unmodified =
-      peak_norms(base, existing, {}, modification_time, best.end, with_jerk);
+      peak_norms(base, existing, {}, modification_time, best.end, with_jerk, vehicle);
   ++result.evaluations;
   result.peaks = best.peaks;
   result.window_end = best.end;
@@ -392,7 +433,7 @@ struct LimitedBumps {
   while (high - low > options.scale_tolerance) {
     const double s = 0.5 * (low + high);
     const BumpPeaks p =
-        peak_norms(base, existing, scaled(s), modification_time, best.end, with_jerk);
+        peak_norms(base, existing, scaled(s), modification_time, best.end, with_jerk, vehicle);
     ++result.evaluations;
     if (ratio(p) <= aim) {
       low = s;
