@@ -28,7 +28,8 @@ BASE = {
     "samples": {"per_segment": 11},
 }
 KEYS = ["status", "segment_times", "duration", "cost", "max_speed", "max_acceleration",
-        "max_yaw_rate", "max_yaw_acceleration", "coefficients", "yaw_coefficients", "samples",
+        "max_yaw_rate", "max_yaw_acceleration", "min_thrust", "max_thrust", "max_body_rate",
+        "coefficients", "yaw_coefficients", "samples",
         "solve_time_us"]
 SAMPLE_KEYS = ["t", "segment", "position", "velocity", "acceleration", "jerk", "snap"]
 SAMPLE_YAW_KEYS = ["yaw", "yaw_rate", "yaw_acceleration"]
@@ -69,6 +70,14 @@ class BadInput(unittest.TestCase):
         self.assertEqual(len(lines), 1, f"stderr must be exactly one line, got {err!r}")
         for field in fields:
             self.assertIn(field, lines[0])
+
+    def test_vehicle_limits_against_gravity_name_the_field(self):
+        limits = {"velocity": 5, "acceleration": 8}
+        self.expect_error(solve(problem(segment_times=None, limits={**limits, "thrust_min": 10.0})),
+                          "limits.thrust_min")
+        self.expect_error(solve(problem(segment_times=None, limits={**limits, "thrust_max": 9.0})),
+                          "limits.thrust_max")
+        self.expect_error(solve(problem(limits={**limits, "body_rate": -1.0})), "limits.body_rate")
 
     def test_one_waypoint(self):
         self.expect_error(solve(problem(waypoints=[{"position": [0, 0, 0]}], segment_times=[])), "waypoints")
@@ -256,6 +265,19 @@ class GoodInput(unittest.TestCase):
         for s in r["samples"]:
             self.assertLessEqual(abs(s["yaw_rate"]), r["max_yaw_rate"] + 1e-9)
 
+    def test_vehicle_limits_bound_thrust_and_body_rate(self):
+        p = problem(segment_times=None, limits={"velocity": 10.0, "acceleration": 20.0,
+                                                "thrust_min": 6.0, "thrust_max": 12.0,
+                                                "body_rate": 1.0})
+        for w in (p["waypoints"][0], p["waypoints"][-1]):
+            w["velocity"] = [0, 0, 0]
+            w["acceleration"] = [0, 0, 0]
+        r = self.answer(p)
+        self.assertLessEqual(r["max_thrust"], 12.0 * (1 + 1e-12))
+        self.assertGreaterEqual(r["min_thrust"], 6.0 * (1 - 1e-12))
+        self.assertLessEqual(r["max_body_rate"], 1.0 * (1 + 1e-12))
+        self.assertLessEqual(r["min_thrust"], 9.81)
+
     def test_per_segment_samples(self):
         r = self.answer(problem(samples={"per_segment": 11}))
         s = r["samples"]
@@ -363,8 +385,8 @@ class GoodInput(unittest.TestCase):
 
     def test_edges_of_the_input_domain_give_finite_answers(self):
         def finite(x):
-            if isinstance(x, dict):
-                return all(finite(v) for v in x.values())
+            if isinstance(x, dict):  # max_body_rate is null where thrust points down: no bound
+                return all(finite(v) or (k == "max_body_rate" and v is None) for k, v in x.items())
             if isinstance(x, list):
                 return all(finite(v) for v in x)
             return x is not None and (not isinstance(x, float) or math.isfinite(x))

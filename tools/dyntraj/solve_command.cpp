@@ -20,6 +20,7 @@
 #include "dyntraj/piecewise_polynomial.hpp"
 #include "dyntraj/state.hpp"
 #include "dyntraj/time_allocation.hpp"
+#include "dyntraj/vehicle_limits.hpp"
 #include "dyntraj/waypoint.hpp"
 #include "dyntraj/yaw.hpp"
 #include "json_input.hpp"
@@ -107,7 +108,8 @@ Waypoint parse_waypoint(const JsonField& field, std::size_t index) {
 }
 
 Limits parse_limits(const JsonField& field) {
-  field.expect_object({"velocity", "acceleration", "jerk", "yaw_rate", "yaw_acceleration"});
+  field.expect_object({"velocity", "acceleration", "jerk", "yaw_rate", "yaw_acceleration",
+                       "thrust_min", "thrust_max", "body_rate", "gravity"});
   Limits limits;
   limits.velocity = number_in(field.at("velocity"), kMinLimit, kMaxMagnitude);
   limits.acceleration = number_in(field.at("acceleration"), kMinLimit, kMaxMagnitude);
@@ -116,6 +118,13 @@ Limits parse_limits(const JsonField& field) {
     limits.yaw_rate = number_in(*rate, kMinLimit, kMaxMagnitude);
   if (auto acceleration = field.find("yaw_acceleration"))
     limits.yaw_acceleration = number_in(*acceleration, kMinLimit, kMaxMagnitude);
+  // The vehicle limits' relation to gravity (f_min < g < f_max) is checked by allocate_times.
+  if (auto g = field.find("gravity")) limits.gravity = number_in(*g, kMinLimit, kMaxMagnitude);
+  if (auto f = field.find("thrust_min")) limits.thrust_min = number_in(*f, 0.0, kMaxMagnitude);
+  if (auto f = field.find("thrust_max"))
+    limits.thrust_max = number_in(*f, kMinLimit, kMaxMagnitude);
+  if (auto rate = field.find("body_rate"))
+    limits.body_rate = number_in(*rate, kMinLimit, kMaxMagnitude);
   return limits;
 }
 
@@ -377,6 +386,15 @@ int solve_document(const Json& document, std::ostream& out, const SolveBounds& b
   const YawMaxima yaw = yaw_maxima(trajectory);
   head["max_yaw_rate"] = yaw.rate;
   head["max_yaw_acceleration"] = yaw.acceleration;
+  const double gravity = request.limits ? request.limits->gravity : DynamicLimits{}.gravity;
+  const ThrustRange thrust = thrust_range(trajectory, gravity);
+  head["min_thrust"] = thrust.min;
+  head["max_thrust"] = thrust.max;
+  const double body_rate = body_rate_bound(trajectory, gravity).upper;
+  if (std::isfinite(body_rate))
+    head["max_body_rate"] = body_rate;
+  else
+    head["max_body_rate"] = nullptr;  // thrust not upward somewhere: no bound
   head["coefficients"] = coefficients_json(trajectory);
   head["yaw_coefficients"] = yaw_coefficients_json(trajectory);
   head["samples"] = nullptr;  // placeholder: streamed below, in its place in the key order
