@@ -127,7 +127,7 @@ def after_table(text):
 
 # The 3-D rows and their 4-D (heading) counterparts, measured in one run.
 HEADING_ROWS = ("BM_SolveMinimumSnap(WithYaw)?/(26|1000)$|BM_EvaluateState(WithYaw)?$|"
-                "BM_EvaluateIdle(WithHeading)?$")
+                "BM_EvaluateIdle(WithHeading)?(/|$)")
 
 
 def benchmark_tables(build):

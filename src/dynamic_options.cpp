@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "dynamic_trajectory_internal.hpp"
+#include "dyntraj/vehicle_limits.hpp"
 
 namespace dyntraj {
 
@@ -141,6 +142,12 @@ void validate(const DynamicTrajectoryOptions& o) {
               format_number(o.limits.acceleration));
   require(!o.limits.jerk || (std::isfinite(*o.limits.jerk) && *o.limits.jerk > 0.0),
           "options.limits.jerk must be finite and > 0 when given");
+  require(!o.limits.yaw_rate || (std::isfinite(*o.limits.yaw_rate) && *o.limits.yaw_rate > 0.0),
+          "options.limits.yaw_rate must be finite and > 0 when given");
+  require(!o.limits.yaw_acceleration ||
+              (std::isfinite(*o.limits.yaw_acceleration) && *o.limits.yaw_acceleration > 0.0),
+          "options.limits.yaw_acceleration must be finite and > 0 when given");
+  detail::validate_vehicle_limits(o.limits, "options.limits.");
   require(
       std::isfinite(o.security_factor) && o.security_factor >= 0.0,
       "options.security_factor must be finite and >= 0, got " + format_number(o.security_factor));

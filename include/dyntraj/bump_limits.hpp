@@ -143,7 +143,9 @@ namespace detail {
     m.time += t0;
     return m;
   };
-  BumpPeaks peaks{global(max_norm(f, 1)), global(max_norm(f, 2)), std::nullopt};
+  BumpPeaks peaks;
+  peaks.speed = global(max_norm(f, 1));
+  peaks.acceleration = global(max_norm(f, 2));
   if (with_jerk) peaks.jerk = global(max_norm(f, 3));
   if (vehicle != nullptr && (vehicle->thrust_min || vehicle->thrust_max)) {
     peaks.thrust = thrust_range(f, vehicle->gravity);

@@ -37,9 +37,18 @@ DynamicLimits to_limits(py::handle value) {
       limits.yaw_rate = to_optional_double(item, "limits.yaw_rate");
     } else if (name == "yaw_acceleration") {
       limits.yaw_acceleration = to_optional_double(item, "limits.yaw_acceleration");
+    } else if (name == "thrust_min") {
+      limits.thrust_min = to_optional_double(item, "limits.thrust_min");
+    } else if (name == "thrust_max") {
+      limits.thrust_max = to_optional_double(item, "limits.thrust_max");
+    } else if (name == "body_rate") {
+      limits.body_rate = to_optional_double(item, "limits.body_rate");
+    } else if (name == "gravity") {
+      limits.gravity = to_double(item, "limits.gravity");
     } else {
       throw InvalidInput("limits: unknown key \"" + name +
-                         "\" (expected velocity, acceleration, jerk, yaw_rate, yaw_acceleration)");
+                         "\" (expected velocity, acceleration, jerk, yaw_rate, yaw_acceleration, "
+                         "thrust_min, thrust_max, body_rate, gravity)");
     }
   }
   if (!velocity || !acceleration)

@@ -191,3 +191,13 @@ def test_a_replay_equals_the_cli(cli):
     assert any(sample["yaw_rate"] != 0 for sample in expected["samples"])
     assert outcomes == [e["outcome"] for e in expected["events"]], outcomes
     assert outcomes[1] == "regenerate" and "modifier" in outcomes[2:], outcomes  # both paths
+
+
+def test_vehicle_limits_are_taken_and_bad_ones_name_the_field():
+    limits = dict(velocity=5, acceleration=5, thrust_min=2.0, thrust_max=15.0, body_rate=6.0)
+    dt = dyntraj.DynamicTrajectory(limits=limits, computation_time=0.05)
+    dt.set_waypoints([dyntraj.Waypoint([5, 0, 1]), dyntraj.Waypoint([10, 3, 1])])
+    assert dt.has_trajectory
+    for key, value in (("thrust_max", 9.0), ("thrust_min", 10.0), ("body_rate", -1.0)):
+        with pytest.raises(dyntraj.InvalidInput, match=key):
+            dyntraj.DynamicTrajectory(limits=dict(limits, **{key: value}), computation_time=0.05)

@@ -662,6 +662,18 @@ TEST(DynamicTrajectory, BadOptionsThrowNamingTheField) {
   o = simulated();
   o.simulated_computation_time = kNaN;
   throws_naming(o, "simulated_computation_time");
+  o = simulated();
+  o.limits.yaw_rate = 0.0;
+  throws_naming(o, "options.limits.yaw_rate");
+  o = simulated();
+  o.limits.yaw_acceleration = kNaN;
+  throws_naming(o, "options.limits.yaw_acceleration");
+  o = simulated();
+  o.limits.thrust_max = 9.0;  // below hover
+  throws_naming(o, "options.limits.thrust_max");
+  o = simulated();
+  o.limits.body_rate = -1.0;
+  throws_naming(o, "options.limits.body_rate");
   State bad = start_state();
   bad.position.x() = kNaN;
   EXPECT_THROW(DynamicTrajectory(bad, simulated()), InvalidInput);
