@@ -46,7 +46,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (!answer.contains(key)) fail(std::string("the answer has no ") + key, input, text);
   if (answer["coefficients"].size() != answer["segment_times"].size())
     fail("one coefficient block per segment time expected", input, text);
-  if (const std::string bad = dyntraj_fuzz::first_non_finite(answer, "answer"); !bad.empty())
+  // max_body_rate is null, by contract, where no body-rate bound exists (a_z + g ≤ 0 somewhere).
+  nlohmann::json checked = answer;
+  if (checked.contains("max_body_rate") && checked["max_body_rate"].is_null())
+    checked.erase("max_body_rate");
+  if (const std::string bad = dyntraj_fuzz::first_non_finite(checked, "answer"); !bad.empty())
     fail(bad, input, text);
   return 0;
 }
