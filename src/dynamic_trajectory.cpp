@@ -6,6 +6,7 @@
 #include <utility>
 
 #include "dynamic_trajectory_internal.hpp"
+#include "dyntraj/yaw.hpp"
 
 namespace dyntraj {
 
@@ -112,6 +113,8 @@ void DynamicTrajectory::check_new_waypoints(std::span<const Waypoint> waypoints,
       const auto& [value, name] = heading[k];
       if (!value->has_value()) continue;
       if (!std::isfinite(**value)) throw InvalidInput(waypoint_field(i, name) + " is not finite");
+      if (k == 0 && !(std::abs(**value) <= kMaxYawMagnitude))
+        throw InvalidInput(waypoint_field(i, name) + " is beyond ±1e6 rad");
       if (k > 0 && !w.yaw) throw InvalidInput(waypoint_field(i, name) + " is given without a yaw");
       if (k > 0 && k >= order_of(yaw_minimize))
         throw InvalidInput(waypoint_field(i, name) +
@@ -194,6 +197,7 @@ ModificationResult DynamicTrajectory::modify_waypoint(
   if (velocity && !velocity->allFinite()) return reject("velocity is not finite", now);
   if (acceleration && !acceleration->allFinite()) return reject("acceleration is not finite", now);
   if (yaw && !std::isfinite(*yaw)) return reject("yaw is not finite", now);
+  if (yaw && !(std::abs(*yaw) <= kMaxYawMagnitude)) return reject("yaw is beyond ±1e6 rad", now);
   const int order = order_of(options_.minimize);
   if (velocity && order <= 1)
     return reject("velocity cannot be fixed while minimising acceleration", now);

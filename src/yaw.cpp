@@ -41,7 +41,8 @@ PiecewisePolynomial yaw_as_trajectory(const PiecewisePolynomial& p) {
 
 double shortest_turn(double from, double to) noexcept {
   constexpr double kTwoPi = 2.0 * std::numbers::pi;
-  double d = std::fmod(to - from, kTwoPi);  // (−2π, 2π), NaN for non-finite input
+  // fmod is exact, so reducing each angle first keeps a huge one from swallowing the other.
+  double d = std::fmod(std::fmod(to, kTwoPi) - std::fmod(from, kTwoPi), kTwoPi);  // (−2π, 2π)
   if (d > std::numbers::pi) d -= kTwoPi;
   if (d <= -std::numbers::pi) d += kTwoPi;
   return d;
@@ -69,6 +70,8 @@ PiecewisePolynomial plan_yaw(const PiecewisePolynomial& trajectory,
       throw InvalidInput(field + "yaw_acceleration is given without a yaw");
     if (w.yaw_jerk && !w.yaw) throw InvalidInput(field + "yaw_jerk is given without a yaw");
     if (w.yaw && !std::isfinite(*w.yaw)) throw InvalidInput(field + "yaw is not finite");
+    if (w.yaw && !(std::abs(*w.yaw) <= kMaxYawMagnitude))
+      throw InvalidInput(field + "yaw is beyond ±1e6 rad");
     if (w.yaw_rate && !std::isfinite(*w.yaw_rate))
       throw InvalidInput(field + "yaw_rate is not finite");
     if (w.yaw_acceleration && !std::isfinite(*w.yaw_acceleration))

@@ -246,7 +246,8 @@ class BasicModifierSet {
       std::ptrdiff_t count = 0;
       for (; first < batch_end; ++first) {
         active[count] = first;
-        count += ((Traits::window_start(*first) <= t) & (t <= Traits::window_end(*first))) ? 1 : 0;
+        count += static_cast<int>(Traits::window_start(*first) <= t) &
+                 static_cast<int>(t <= Traits::window_end(*first));  // branch-free
       }
       Traits::weights(active, count, t, weights);
       for (std::ptrdiff_t k = 0; k < count; ++k) sums.add(active[k]->amplitude, weights[k]);

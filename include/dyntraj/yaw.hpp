@@ -9,8 +9,13 @@
 
 namespace dyntraj {
 
+/// Largest |yaw| [rad] a waypoint or a move may give: a double near it still resolves the 1e-9 rad
+/// to which a yaw is met. A heading is an angle; wrap larger ones.
+inline constexpr double kMaxYawMagnitude = 1e6;
+
 /// The turn from heading `from` to heading `to` the short way [rad], in (−π, π]: exactly half a
-/// turn is taken counter-clockwise (+π). Non-finite input gives NaN.
+/// turn is taken counter-clockwise (+π). Exact to rounding for any finite input (each angle is
+/// reduced modulo 2π before the difference). Non-finite input gives NaN.
 [[nodiscard]] double shortest_turn(double from, double to) noexcept;
 
 struct YawPlanningOptions {

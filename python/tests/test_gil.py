@@ -7,12 +7,14 @@ import numpy as np
 
 import dyntraj
 
-MARGIN = 0.02  # [s] around the call: the switch interval and thread start-up
+EDGE = 0.25  # fraction of the call's duration left out at each end: thread start-up, the switch
+# interval and, on a loaded machine, the wait between the call's return and its exit stamp
 
 
 def progress_during(call, min_duration=0.15):
     """Runs `call` on a thread (growing its size until it lasts min_duration) and counts the main
-    thread's loop iterations that fall strictly inside the call. Holding the GIL, the count is 0."""
+    thread's loop iterations that fall strictly inside the middle of the call. Holding the GIL,
+    the count is 0."""
     for size in [1, 4, 16, 64, 256]:
         window = {}
 
@@ -28,7 +30,8 @@ def progress_during(call, min_duration=0.15):
             stamps.append(time.perf_counter())
         th.join()
         if window["exit"] - window["enter"] >= min_duration:
-            lo, hi = window["enter"] + MARGIN, window["exit"] - MARGIN
+            edge = EDGE * (window["exit"] - window["enter"])
+            lo, hi = window["enter"] + edge, window["exit"] - edge
             return sum(lo < s < hi for s in stamps)
     raise AssertionError("the call never lasted long enough to measure")
 

@@ -79,6 +79,15 @@ TEST(Yaw, ShortestTurnTakesTheShortWayAndHalfATurnCounterClockwise) {
   EXPECT_TRUE(std::isnan(shortest_turn(0.0, std::nan(""))));
 }
 
+TEST(Yaw, ShortestTurnStaysExactForAHugeAngle) {
+  // The difference of the raw angles would round 0.3 away next to 1e300; fmod is exact.
+  const double huge = -1e300;
+  const double reduced = std::fmod(huge, 2.0 * kPi);
+  EXPECT_NEAR(shortest_turn(0.3, huge), shortest_turn(0.3, reduced), 1e-12);
+  EXPECT_NEAR(shortest_turn(huge, 0.3), shortest_turn(reduced, 0.3), 1e-12);
+  EXPECT_NEAR(shortest_turn(huge, huge), 0.0, 1e-12);
+}
+
 TEST(Yaw, WrapAroundTurnsTwentyDegreesNotThreeHundredForty) {
   const double deg = kPi / 180.0;
   std::vector<Waypoint> w(2);
@@ -297,6 +306,11 @@ TEST(Yaw, BadInputNamesTheField) {
   bad.waypoints[1].yaw = std::nan("");
   test::expect_invalid_input([&] { (void)plan_yaw(pr.position, bad.waypoints); },
                              "waypoints[1].yaw");
+  bad.waypoints[1].yaw = -1e300;  // finite, but no double there resolves 1e-9 rad
+  test::expect_invalid_input([&] { (void)plan_yaw(pr.position, bad.waypoints); },
+                             "waypoints[1].yaw is beyond");
+  bad.waypoints[1].yaw = kMaxYawMagnitude;  // the largest accepted
+  EXPECT_NO_THROW((void)plan_yaw(pr.position, bad.waypoints));
   test::expect_invalid_input([&] { (void)plan_yaw(pr.position, std::span(pr.waypoints).first(3)); },
                              "waypoints");
   TimeAllocationOptions o;

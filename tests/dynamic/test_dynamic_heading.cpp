@@ -259,6 +259,10 @@ TEST_P(HeadingMoves, ABadOrTooFastYawChangesNothing) {
   EXPECT_FALSE(bad.accepted());
   EXPECT_NE(bad.reason.find("yaw"), std::string::npos) << bad.reason;
   EXPECT_TRUE(dyntraj::test::bitwise_equal(fingerprint(traj), unchanged));
+  const auto huge = traj.modify_waypoint(2, target_of(traj, 2), std::nullopt, std::nullopt, -1e300);
+  EXPECT_FALSE(huge.accepted());
+  EXPECT_NE(huge.reason.find("yaw is beyond"), std::string::npos) << huge.reason;
+  EXPECT_TRUE(dyntraj::test::bitwise_equal(fingerprint(traj), unchanged));
   // Half a turn in 0.3 s needs ψ̇ ≈ 2π/0.3 ≫ 2 rad/s, also with the position moved.
   const auto fast = traj.modify_waypoint(2, target_of(traj, 2) + Vector3d(0, 0.1, 0), std::nullopt,
                                          std::nullopt, yaw_at(traj, 2) + 3.0);
@@ -325,6 +329,8 @@ TEST(DynamicHeading, ABadHeadingInAListIsRejectedNamingTheField) {
   std::vector<Waypoint> bad = list;
   bad[0].yaw = std::numeric_limits<double>::infinity();
   rejects(bad, "waypoints[0].yaw is not finite");
+  bad[0].yaw = 2e6;
+  rejects(bad, "waypoints[0].yaw is beyond");
   bad = list;
   bad[0].yaw.reset();
   bad[0].yaw_rate = 0.1;

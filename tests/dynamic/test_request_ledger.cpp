@@ -201,11 +201,12 @@ void check_flight(const Flight& f, bool within_limits, std::uint64_t seed) {
   if (const char* trace = std::getenv("DYNTRAJ_TRACE_SEED");
       trace != nullptr && std::to_string(seed) == trace)
     for (const DynamicEvent& e : f.events)
-      std::printf("%.4f %s req %llu regen %llu wp %d at %.4f miss %.4f att %d by %llu %s\n", e.time,
-                  std::string(dyntraj::to_string(e.kind)).c_str(),
+      std::printf("%.4f %s req %llu regen %llu wp %lld at %.4f miss %.4f att %d by %llu %s\n",
+                  e.time, std::string(dyntraj::to_string(e.kind)).c_str(),
                   static_cast<unsigned long long>(e.request),
-                  static_cast<unsigned long long>(e.regeneration), e.waypoint, e.at, e.miss,
-                  e.attempt, static_cast<unsigned long long>(e.by), e.reason.c_str());
+                  static_cast<unsigned long long>(e.regeneration),
+                  static_cast<long long>(e.waypoint), e.at, e.miss, e.attempt,
+                  static_cast<unsigned long long>(e.by), e.reason.c_str());
   EXPECT_TRUE(f.failure.empty()) << f.failure;
   std::map<std::uint64_t, int> terminals;
   std::set<std::uint64_t> accepted_events;
