@@ -168,21 +168,26 @@ class PiecewisePolynomial {
   }
 
   /// A caller's own memory of the segment it evaluated last (one per control loop or thread; never
-  /// shared between threads). Any value is safe: a stale hint only costs the table lookup.
+  /// shared between threads). Any value is safe: a hint is checked against this trajectory's own
+  /// breakpoints before use, and a stale one only costs the table lookup.
   struct SegmentHint {
     int segment = 0;
+    double start = 0.0;  ///< [s] that segment's start, so τ needs no breakpoint read
   };
 
   /// evaluate(t), same result, for a caller that samples nearby times in turn: the hinted segment
   /// is tried first and the hint updated, so monotone sampling skips the lookup.
   [[nodiscard]] State evaluate(double t, SegmentHint& hint) const noexcept {
     const int i = hint.segment;
-    if (static_cast<unsigned>(i) < static_cast<unsigned>(segment_count()) && breakpoints_[i] <= t &&
-        t < breakpoints_[i + 1]) [[likely]]
-      return evaluate_segment(i, t - breakpoints_[i]);
+    // τ comes from the hint; the check (predicted true in a control loop) runs beside the Horner
+    // pass instead of before it.
+    if (static_cast<unsigned>(i) < static_cast<unsigned>(segment_count()) &&
+        breakpoints_[i] == hint.start && hint.start <= t && t < breakpoints_[i + 1]) [[likely]]
+      return evaluate_segment(i, t - hint.start);
     if (!(t > 0.0) || t >= duration()) return evaluate(t);  // clamped (also NaN, empty)
     hint.segment = bucketed_index(t);
-    return evaluate_segment(hint.segment, t - breakpoints_[hint.segment]);
+    hint.start = breakpoints_[hint.segment];
+    return evaluate_segment(hint.segment, t - hint.start);
   }
 
   /// Position..snap and ψ … ψ⃛ on a known segment i (0 ≤ i < segment_count()) at local time τ [s],
@@ -249,14 +254,17 @@ class PiecewisePolynomial {
 
   /// The segment holding t ∈ (0, duration). Time is cut into equal buckets, each shorter than the
   /// shortest segment when the table allows, so a bucket holds at most one breakpoint: one table
-  /// read and one branch-free step, then a test that is almost always true (rounding or a bucket
-  /// with several breakpoints falls back to binary search). Same answer as std::upper_bound.
+  /// read and a step past that breakpoint, then a test that is almost always true (rounding or a
+  /// bucket with several breakpoints falls back to binary search). Same answer as std::upper_bound.
   [[nodiscard]] int bucketed_index(double t) const noexcept {
     const std::size_t b =
         std::min(static_cast<std::size_t>(t * bucket_rate_), bucket_first_.size() - 1);
     const double* bp = breakpoints_.data();
     int i = bucket_first_[b];
-    i += static_cast<int>(bp[i + 1] <= t);
+    // A branch, not a data dependency: predicted, the coefficient loads start from the table
+    // entry without waiting for the breakpoint read (docs/benchmarks.md, segment lookup).
+    if (bp[i + 1] <= t) [[unlikely]]
+      ++i;
     if (bp[i] <= t && t < bp[i + 1]) [[likely]]  // bp[n] = duration > t: no end case
       return i;
     const auto it = std::upper_bound(breakpoints_.begin() + 1, breakpoints_.end() - 1, t);

@@ -162,7 +162,11 @@ TEST(PiecewisePolynomial, HintedEvaluationEqualsEvaluateAndTracksTheSegment) {
     times.insert(times.end(), {kNaN, -kInf, kInf, 0.0, p.duration()});
     for (double t : times) {
       PiecewisePolynomial::SegmentHint fresh{any_hint(rng)};  // stale or out of range
-      for (PiecewisePolynomial::SegmentHint* hint : {&carried, &fresh}) {
+      // A start that is not its segment's (another segment's, or another trajectory's): refused.
+      const int j = std::uniform_int_distribution<int>(0, p.segment_count() - 1)(rng);
+      PiecewisePolynomial::SegmentHint wrong_start{j, p.segment_start((j + 1) % p.segment_count())};
+      PiecewisePolynomial::SegmentHint foreign{j, p.segment_start(j) + 1e-9};
+      for (PiecewisePolynomial::SegmentHint* hint : {&carried, &fresh, &wrong_start, &foreign}) {
         expect_state_eq(p.evaluate(t, *hint), p.evaluate(t));
         if (t > 0.0 && t < p.duration()) EXPECT_EQ(hint->segment, p.segment_index(t)) << t;
       }
