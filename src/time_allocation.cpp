@@ -11,6 +11,7 @@
 #include <numeric>
 #include <optional>
 
+#include "aggressive_allocation.hpp"
 #include "dyntraj/detail/minimum_derivative_system.hpp"
 #include "dyntraj/vehicle_limits.hpp"
 #include "time_allocation_vehicle.hpp"
@@ -677,6 +678,9 @@ void validate(std::span<const Waypoint> waypoints, const TimeAllocationOptions& 
     throw InvalidInput("time_weight must be finite and > 0");
   if (options.max_wall_time < 0.0 || !std::isfinite(options.max_wall_time))
     throw InvalidInput("max_wall_time must be finite and >= 0");
+  if (!(options.aggressiveness >= 0.0 && options.aggressiveness <= 1.0))
+    throw InvalidInput("aggressiveness must be in [0, 1], got " +
+                       std::to_string(options.aggressiveness));
   const std::size_t segments = waypoints.size() > 0 ? waypoints.size() - 1 : 0;
   if (!options.fixed_segment_times.empty()) {
     if (options.fixed_segment_times.size() != segments)
@@ -809,6 +813,7 @@ TimeAllocationResult allocate_times(std::span<const Waypoint> waypoints,
       result = allocate<4>(prepared, options);
       break;
   }
+  detail::make_aggressive(result, prepared, options);
   detail::attach_yaw(result, prepared, options);
   detail::attach_vehicle_limits(result, prepared, options);
   return result;

@@ -43,6 +43,10 @@ struct TimeAllocationOptions {
   /// the warm start) repaired to the limits.
   int max_evaluations = 40;
   double max_wall_time = 0.0;  ///< [s] time budget of the optimiser over the whole call, 0 = none
+  /// In [0, 1]: 0 is the minimum-derivative result above; > 0 then also moves the waypoint
+  /// derivatives (C^{s−1} Hermite segments) for a shorter trajectory at the same exact limits, 1 as
+  /// fast as they allow (docs/time-allocation.md, "Aggressiveness").
+  double aggressiveness = 0.0;
 };
 
 enum class AllocationStatus {

@@ -1,0 +1,387 @@
+// The aggressiveness stage of time allocation: segment times and waypoint derivatives optimised
+// together (aggressive_allocation.hpp; method and measurements: docs/time-allocation.md).
+
+#include "aggressive_allocation.hpp"
+
+#include <nlopt.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "dyntraj/detail/minimum_derivative_system.hpp"
+
+namespace dyntraj::detail {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+constexpr int kPoints = 12;             ///< samples per segment, both ends included
+constexpr int kPower = 96;              ///< p of the smooth maximum (Σ q^p)^{1/p} of the ratios q
+constexpr int kEvaluationBudget = 100;  ///< objective evaluations of this stage
+constexpr int kMemory = 5;              ///< L-BFGS vector storage
+
+/// x^e for e ≥ 0 by squaring.
+inline double integer_power(double x, int e) {
+  double r = 1.0;
+  for (; e > 0; e >>= 1, x *= x)
+    if (e & 1) r *= x;
+  return r;
+}
+
+/// d^r/du^r (r = 1..3) of the unit-segment Hermite interpolant at u_k = k/(kPoints − 1), as rows
+/// acting on the scaled end values z̃ (hermite.hpp).
+template <int S>
+struct UnitRows {
+  using Matrix = Eigen::Matrix<double, kPoints, 2 * S>;
+  Matrix at[4];
+  UnitRows() {
+    const auto& map = hermite_tables<S>().coefficient_map;
+    for (int r = 1; r <= 3; ++r) {
+      Matrix monomials = Matrix::Zero();
+      for (int k = 0; k < kPoints; ++k)
+        for (int j = r; j < 2 * S; ++j)
+          monomials(k, j) = kFallingFactorial[j][r] * std::pow(k / (kPoints - 1.0), j - r);
+      at[r] = monomials * map;
+    }
+  }
+  static const UnitRows& get() {
+    static const UnitRows rows;
+    return rows;
+  }
+};
+
+template <int S>
+class Aggressive {
+ public:
+  static constexpr int kCount = 2 * S;
+  using EndValues = Eigen::Matrix<double, kCount, 3>;
+  using Derivatives = Eigen::Matrix<double, S - 1, 3>;  ///< orders 1..s−1 (rows) at a waypoint
+
+  Aggressive(std::span<const Waypoint> waypoints, const TimeAllocationOptions& options,
+             const TimeAllocationResult& start)
+      : waypoints_(waypoints), options_(options), T_(start.segment_times) {
+    const int n = static_cast<int>(waypoints.size());
+    const PiecewisePolynomial& p = start.trajectory;
+    D_.assign(n, Derivatives::Zero());
+    for (int w = 0; w < n; ++w) {
+      const int i = std::min(w, n - 2);
+      const double tau = w < n - 1 ? 0.0 : T_[i];
+      for (int k = 1; k < S; ++k)
+        for (int axis = 0; axis < 3; ++axis)
+          D_[w](k - 1, axis) = horner(p.coefficients(i, axis), kCount, tau, k);
+    }
+    const DynamicLimits& limits = options.limits;
+    for (int k = 1; k < S; ++k)
+      scale_[k] = limits.velocity * std::pow(limits.acceleration / limits.velocity, k - 1);
+    for (int w = 0; w < n; ++w)
+      for (int k = 1; k < S; ++k) {
+        if (waypoints[w].fixed_derivative(k) != nullptr)
+          D_[w].row(k - 1).setZero();  // zero: the caller checked the problem is homogeneous
+        else
+          entries_.push_back({w, k});
+      }
+    limit_[1] = limits.velocity;
+    limit_[2] = limits.acceleration;
+    limit_[3] = limits.jerk.value_or(0.0);
+    top_order_ = limits.jerk ? 3 : 2;
+    for (double t : T_) duration0_ += t;
+    cost_weight_ =
+        (1.0 - options.aggressiveness) / options.time_weight / std::max(start.cost, 1e-300);
+  }
+
+  /// Optimises, makes the limits exact and replaces `result` when that is feasible and shorter.
+  void run(TimeAllocationResult& result, double wall_time_left) {
+    const std::size_t segments = T_.size();
+    const int dimension = static_cast<int>(segments + 3 * entries_.size());
+    std::vector<double> x(dimension), lower(dimension), upper(dimension);
+    for (std::size_t v = 0; v < segments; ++v) {
+      x[v] = std::log(T_[v]);
+      lower[v] = x[v] - std::log(1e3);
+      upper[v] = x[v] + std::log(1e3);
+    }
+    for (std::size_t e = 0; e < entries_.size(); ++e)
+      for (int axis = 0; axis < 3; ++axis) {
+        const std::size_t v = segments + 3 * e + axis;
+        x[v] = D_[entries_[e].waypoint](entries_[e].order - 1, axis) / scale_[entries_[e].order];
+        lower[v] = -1e3;
+        upper[v] = 1e3;
+      }
+    nlopt_opt opt = nlopt_create(NLOPT_LD_LBFGS, static_cast<unsigned>(dimension));
+    opt_ = opt;
+    nlopt_set_min_objective(
+        opt,
+        [](unsigned, const double* x, double* g, void* self) {
+          return static_cast<Aggressive*>(self)->objective(x, g);
+        },
+        this);
+    nlopt_set_lower_bounds(opt, lower.data());
+    nlopt_set_upper_bounds(opt, upper.data());
+    nlopt_set_ftol_rel(opt, 1e-7);
+    nlopt_set_vector_storage(opt, kMemory);
+    nlopt_set_maxeval(opt, kEvaluationBudget);
+    if (wall_time_left > 0.0) nlopt_set_maxtime(opt, wall_time_left);
+    best_T_ = T_;
+    best_D_ = D_;
+    double value = 0.0;
+    nlopt_optimize(opt, x.data(), &value);
+    nlopt_destroy(opt);
+    result.evaluations += evaluations_;
+    T_ = best_T_;
+    D_ = best_D_;
+    finish(result);
+  }
+
+  /// f(x) = ΣT/ΣT₀ · M + (1 − aggressiveness)/ρ · J/J₀ · M^{1−2s}: duration and cost after the
+  /// uniform stretch by M, a smooth maximum of the limit ratios at the samples (scale invariant);
+  /// x = (log T of the segments, free derivatives in units of v·(a/v)^(k−1)).
+  double objective(const double* x, double* gradient) {
+    const std::size_t segments = T_.size(), dimension = segments + 3 * entries_.size();
+    if (evaluations_ >= kEvaluationBudget) {
+      nlopt_force_stop(opt_);
+      if (gradient != nullptr) std::fill(gradient, gradient + dimension, 0.0);
+      return std::numeric_limits<double>::max();
+    }
+    ++evaluations_;
+    for (std::size_t i = 0; i < segments; ++i) T_[i] = std::exp(x[i]);
+    for (std::size_t e = 0; e < entries_.size(); ++e)
+      for (int axis = 0; axis < 3; ++axis)
+        D_[entries_[e].waypoint](entries_[e].order - 1, axis) =
+            scale_[entries_[e].order] * x[segments + 3 * e + axis];
+    const bool with_gradient = gradient != nullptr;
+    if (with_gradient)
+      for (int q = 0; q < 2; ++q) {
+        gradient_T_[q].assign(segments, 0.0);
+        gradient_D_[q].assign(D_.size(), Derivatives::Zero());
+      }
+    double sum[2] = {0.0, 0.0};  // Σ q^p, J
+    double duration = 0.0;
+    for (std::size_t i = 0; i < segments; ++i) {
+      segment(static_cast<int>(i), with_gradient, sum);
+      duration += T_[i];
+    }
+    const double total = std::max(sum[0], 1e-300);
+    const double M = std::pow(total, 1.0 / kPower);
+    const double A = duration / duration0_, B = sum[1];  // B already carries the weight
+    const double stretched_cost = std::pow(M, 1 - 2 * S);
+    const double f = A * M + B * stretched_cost;
+    if (with_gradient) {
+      // ∂f = M ∂A + (A + (1−2s) B M^{−2s}) ∂M + M^{1−2s} ∂B, ∂M = M/(p S) ∂S.
+      const double dM = (A + (1 - 2 * S) * B * stretched_cost / M) * M / (kPower * total);
+      for (std::size_t i = 0; i < segments; ++i)
+        gradient[i] =
+            T_[i] * (M / duration0_ + dM * gradient_T_[0][i] + stretched_cost * gradient_T_[1][i]);
+      for (std::size_t e = 0; e < entries_.size(); ++e)
+        for (int axis = 0; axis < 3; ++axis) {
+          const int w = entries_[e].waypoint, row = entries_[e].order - 1;
+          gradient[segments + 3 * e + axis] =
+              scale_[entries_[e].order] *
+              (dM * gradient_D_[0][w](row, axis) + stretched_cost * gradient_D_[1][w](row, axis));
+        }
+    }
+    if (f < best_value_) {
+      best_value_ = f;
+      best_T_ = T_;
+      best_D_ = D_;
+    }
+    return f;
+  }
+
+ private:
+  struct Entry {
+    int waypoint, order;
+  };
+
+  /// Scaled end values z̃ of segment i (row of order k times T^k); power[k] = T^k.
+  EndValues scaled_end_values(int i, double* power) const {
+    power[0] = 1.0;
+    for (int k = 1; k < S; ++k) power[k] = power[k - 1] * T_[i];
+    EndValues z;
+    z.row(0).setZero();
+    z.row(S) = (waypoints_[i + 1].position - waypoints_[i].position).transpose();
+    for (int k = 1; k < S; ++k) {
+      z.row(k) = power[k] * D_[i].row(k - 1);
+      z.row(S + k) = power[k] * D_[i + 1].row(k - 1);
+    }
+    return z;
+  }
+
+  /// Adds segment i's Σ q^p (q: ‖p^(r)‖/limit_r to the power 1/r at the samples) to sum[0] and its
+  /// weighted J to sum[1]; their slopes to gradient_T_[0, 1], gradient_D_[0, 1] when asked.
+  void segment(int i, bool with_gradient, double* sum) {
+    const double T = T_[i];
+    double power[S];
+    const EndValues z = scaled_end_values(i, power);
+    EndValues slope_z[2] = {EndValues::Zero(), EndValues::Zero()};  // ∂/∂z̃
+    double slope_T[2] = {0.0, 0.0};  // ∂/∂T beyond z̃'s own powers of T
+    if (cost_weight_ > 0.0) {
+      const EndValues y = hermite_tables<S>().cost * z;
+      const double c = cost_weight_ * std::pow(T, 1 - 2 * S);
+      const double energy = c * z.cwiseProduct(y).sum();
+      sum[1] += energy;
+      slope_z[1] = 2.0 * c * y;
+      slope_T[1] = (1 - 2 * S) * energy / T;
+    }
+    const UnitRows<S>& rows = UnitRows<S>::get();
+    double inverse_T_r = 1.0;
+    for (int r = 1; r <= top_order_; ++r) {
+      inverse_T_r /= T;
+      const double inverse_limit_squared = 1.0 / (limit_[r] * limit_[r]);
+      const int exponent = kPower / (2 * r);  // q^p = x^exponent, x = ‖d‖²/limit²
+      const Eigen::Matrix<double, kPoints, 3> d = inverse_T_r * rows.at[r].lazyProduct(z);
+      Eigen::Matrix<double, kPoints, 3> slope;
+      for (int k = 0; k < kPoints; ++k) {
+        const double x = d.row(k).squaredNorm() * inverse_limit_squared;
+        const double lower = integer_power(x, exponent - 1);
+        sum[0] += lower * x;
+        slope.row(k) = (2.0 * exponent * lower * inverse_limit_squared) * d.row(k);
+      }
+      if (!with_gradient) continue;
+      const EndValues g = inverse_T_r * rows.at[r].transpose().lazyProduct(slope);
+      slope_z[0] += g;
+      slope_T[0] -= r * g.cwiseProduct(z).sum() / T;
+    }
+    if (!with_gradient) return;
+    for (int q = 0; q < 2; ++q) {
+      for (int l = 0; l < kCount; ++l) slope_T[q] += (l % S) * slope_z[q].row(l).dot(z.row(l)) / T;
+      gradient_T_[q][i] += slope_T[q];
+      for (int k = 1; k < S; ++k) {
+        gradient_D_[q][i].row(k - 1) += power[k] * slope_z[q].row(k);
+        gradient_D_[q][i + 1].row(k - 1) += power[k] * slope_z[q].row(S + k);
+      }
+    }
+  }
+
+  /// The Hermite trajectory of T_, D_: coefficients a = A z̃ in u = τ/T, c_j = a_j / T^j.
+  [[nodiscard]] PiecewisePolynomial trajectory() const {
+    const auto& map = hermite_tables<S>().coefficient_map;
+    std::vector<double> coefficients(T_.size() * 3 * kCount);
+    for (std::size_t i = 0; i < T_.size(); ++i) {
+      double power[S];
+      const EndValues a = map * scaled_end_values(static_cast<int>(i), power);
+      for (int axis = 0; axis < 3; ++axis) {
+        double* c = coefficients.data() + (i * 3 + axis) * kCount;
+        double inverse = 1.0;
+        c[0] = waypoints_[i].position[axis];
+        for (int j = 1; j < kCount; ++j) c[j] = a(j, axis) * (inverse /= T_[i]);
+      }
+    }
+    return PiecewisePolynomial(T_, kCount, std::move(coefficients));
+  }
+
+  /// J of T_, D_: Σ T^{1−2s} z̃ᵀ Q z̃.
+  [[nodiscard]] double cost() const {
+    double J = 0.0;
+    for (std::size_t i = 0; i < T_.size(); ++i) {
+      double power[S];
+      const EndValues z = scaled_end_values(static_cast<int>(i), power);
+      J += std::max(0.0, z.cwiseProduct(hermite_tables<S>().cost * z).sum()) /
+           std::pow(T_[i], 2 * S - 1);
+    }
+    return J;
+  }
+
+  /// The uniform stretch onto the exact limits (the same path, exactly scaled: v ∝ 1/k, a ∝ 1/k²);
+  /// replaces `result` when the outcome is shorter and meets docs/accuracy.md's tolerance.
+  void finish(TimeAllocationResult& result) {
+    PiecewisePolynomial p = trajectory();
+    double maxima[4] = {0.0};  // exact max ‖p^(r)‖ before the stretch
+    for (int r = 1; r <= 3; ++r) maxima[r] = max_norm(p, r).value;
+    const DynamicLimits& limits = options_.limits;
+    double ratio =
+        std::max(maxima[1] / limits.velocity, std::sqrt(maxima[2] / limits.acceleration));
+    if (limits.jerk) ratio = std::max(ratio, std::cbrt(maxima[3] / *limits.jerk));
+    if (!std::isfinite(ratio) || !(ratio > 0.0)) return;
+    // Past the ratio by 1e-12 so that round-off in the scaled coefficients cannot land above a
+    // limit (as the allocator's own final stretch).
+    const double stretch = ratio * (1.0 + 1e-12);
+    for (double& t : T_) t *= stretch;
+    for (Derivatives& d : D_)
+      for (int order = 1; order < S; ++order) d.row(order - 1) /= std::pow(stretch, order);
+    p = scale_time(p, stretch);
+    if (!(p.duration() < result.duration)) return;
+    std::vector<Eigen::Vector3d> positions(waypoints_.size());
+    for (std::size_t w = 0; w < waypoints_.size(); ++w) positions[w] = waypoints_[w].position;
+    if (!accuracy_problem<S>(p, positions).empty()) return;
+    result.trajectory = std::move(p);
+    result.segment_times = T_;
+    result.duration = result.trajectory.duration();
+    result.cost = cost();
+    result.time_scale = stretch;
+    result.message += "; aggressiveness " + std::to_string(options_.aggressiveness) +
+                      ": times and waypoint derivatives optimised (" +
+                      std::to_string(evaluations_) + " evaluations)";
+    result.max_speed = maxima[1] / stretch;
+    result.max_acceleration = maxima[2] / (stretch * stretch);
+    result.max_jerk = maxima[3] / (stretch * stretch * stretch);
+    result.free_max_speed = result.max_speed;
+    result.free_max_acceleration = result.max_acceleration;
+    result.free_max_jerk = result.max_jerk;
+  }
+
+  std::span<const Waypoint> waypoints_;
+  const TimeAllocationOptions& options_;
+  std::vector<double> T_;
+  std::vector<Derivatives> D_;  ///< per waypoint
+  std::vector<Entry> entries_;  ///< free derivatives (3 variables each)
+  double scale_[S] = {};        ///< unit of the derivative of order k
+  double limit_[4] = {};        ///< v_max, a_max, j_max (0: none) by order
+  int top_order_ = 2;
+  double duration0_ = 0.0;             ///< ΣT₀ [s]
+  double cost_weight_ = 0.0;           ///< (1 − aggressiveness)/(ρ J₀)
+  std::vector<double> gradient_T_[2];  ///< of Σ q^p and of the weighted J
+  std::vector<Derivatives> gradient_D_[2];
+  int evaluations_ = 0;
+  nlopt_opt opt_ = nullptr;
+  double best_value_ = std::numeric_limits<double>::infinity();
+  std::vector<double> best_T_;
+  std::vector<Derivatives> best_D_;
+};
+
+template <int S>
+void run(TimeAllocationResult& result, std::span<const Waypoint> waypoints,
+         const TimeAllocationOptions& options, double wall_time_left) {
+  if (result.trajectory.coefficient_count() != 2 * S) return;
+  Aggressive<S>(waypoints, options, result).run(result, wall_time_left);
+}
+
+}  // namespace
+
+void make_aggressive(TimeAllocationResult& result, std::span<const Waypoint> waypoints,
+                     const TimeAllocationOptions& options) {
+  const DynamicLimits& limits = options.limits;
+  if (!(options.aggressiveness > 0.0) || !result.ok() || result.segment_times.empty() ||
+      limits.yaw_rate || limits.yaw_acceleration || limits.thrust_min || limits.thrust_max ||
+      limits.body_rate)
+    return;
+  // Only a scale-invariant problem has an exact final stretch: every segment free, every fixed
+  // derivative zero.
+  for (double t : options.fixed_segment_times)
+    if (t > 0.0) return;
+  for (const Waypoint& w : waypoints)
+    for (int k = 1; k <= 3; ++k)
+      if (const Eigen::Vector3d* d = w.fixed_derivative(k); d != nullptr && !d->isZero(0.0)) return;
+  double left = 0.0;
+  if (options.max_wall_time > 0.0) {
+    left = options.max_wall_time - result.wall_time;
+    if (!(left > 0.0)) return;
+  }
+  const auto start = Clock::now();
+  switch (options.minimize) {
+    case Minimize::acceleration:
+      run<2>(result, waypoints, options, left);
+      break;
+    case Minimize::jerk:
+      run<3>(result, waypoints, options, left);
+      break;
+    case Minimize::snap:
+      run<4>(result, waypoints, options, left);
+      break;
+  }
+  result.wall_time += std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+}  // namespace dyntraj::detail

@@ -1,0 +1,18 @@
+#pragma once
+// Internal: the aggressiveness stage of allocate_times (aggressive_allocation.cpp).
+
+#include <span>
+
+#include "dyntraj/time_allocation.hpp"
+
+namespace dyntraj::detail {
+
+/// Re-optimises `result` (the allocator's, feasible) over the free segment times and the free
+/// waypoint derivatives of orders 1..s−1 together, each segment the Hermite polynomial of its end
+/// values (C^{s−1} at the waypoints), and replaces it when the outcome is exactly within the
+/// limits and no longer. Keeps `result` when options.aggressiveness is 0, when it is infeasible,
+/// or with yaw, thrust or body-rate limits (their stretches re-solve minimum snap).
+void make_aggressive(TimeAllocationResult& result, std::span<const Waypoint> waypoints,
+                     const TimeAllocationOptions& options);
+
+}  // namespace dyntraj::detail
