@@ -468,6 +468,36 @@ class Allocation(unittest.TestCase):
             self.assertLessEqual(sum(v * v for v in s["velocity"]) ** 0.5, r["max_speed"] * (1 + 1e-9))
         self.assertAlmostEqual(r["duration"], sum(r["segment_times"]), places=9)
 
+    def test_aggressiveness_shortens_within_the_limits(self):
+        walk = [{"id": i, "position": p} for i, p in enumerate(
+            [[0, 0, 1], [3, 1, 1], [5, 4, 2], [2, 6, 2], [-1, 4, 1], [0, 1, 2]])]
+        walk[0]["velocity"] = walk[-1]["velocity"] = [0, 0, 0]
+        base = problem(segment_times=None, waypoints=walk, samples={"per_segment": 41})
+        results = {}
+        for a in (None, 0, 0.5, 1):
+            code, out, err = solve(changed(base, {"aggressiveness": a}))
+            self.assertEqual(code, 0, err)
+            results[a] = r = json.loads(out)
+            self.assertLessEqual(r["max_speed"], 5.0 * (1 + 1e-9))
+            self.assertLessEqual(r["max_acceleration"], 8.0 * (1 + 1e-9))
+            for s in r["samples"]:
+                self.assertLessEqual(math.dist(s["velocity"], [0, 0, 0]), 5.0 * (1 + 1e-9))
+                self.assertLessEqual(math.dist(s["acceleration"], [0, 0, 0]), 8.0 * (1 + 1e-9))
+        self.assertEqual(results[None]["coefficients"], results[0]["coefficients"])
+        self.assertLess(results[1]["duration"], results[0]["duration"])
+        self.assertLessEqual(results[0.5]["duration"], results[0]["duration"])
+
+    def test_bad_aggressiveness_names_the_field(self):
+        allocated = problem(segment_times=None)
+        payloads = [changed(allocated, {"aggressiveness": bad}) for bad in (-0.1, 1.5, "fast")]
+        payloads.append(problem(aggressiveness=1.0))  # with segment_times: nothing to allocate
+        for payload in payloads:
+            bad = payload["aggressiveness"]
+            code, out, err = solve(payload)
+            self.assertEqual(code, 2, f"{bad!r}: exit {code}, stderr {err!r}")
+            self.assertEqual(out, "")
+            self.assertIn("aggressiveness", err)
+
 
 def replay_problem(**changes):
     """REPLAY with top-level keys replaced (changed)."""

@@ -85,6 +85,7 @@ struct SolveRequest {
   std::vector<Waypoint> waypoints;
   std::optional<std::vector<double>> segment_times;  ///< [s]; absent: allocate from limits
   std::optional<Limits> limits;
+  double aggressiveness = 0.0;  ///< TimeAllocationOptions::aggressiveness (allocated times only)
   SampleSpec samples;
 };
 
@@ -150,8 +151,8 @@ SampleSpec parse_samples(const JsonField& field, std::int64_t max_samples) {
 
 SolveRequest parse_solve_request(const Json& document, const SolveBounds& bounds) {
   const JsonField root(document, "");
-  root.expect_object(
-      {"minimize", "yaw_minimize", "waypoints", "segment_times", "limits", "samples"});
+  root.expect_object({"minimize", "yaw_minimize", "waypoints", "segment_times", "limits",
+                      "aggressiveness", "samples"});
   SolveRequest request;
   const auto derivative = [](const JsonField& field) {
     const auto m = minimize_from_string(field.string());
@@ -176,6 +177,11 @@ SolveRequest parse_solve_request(const Json& document, const SolveBounds& bounds
     throw InvalidInput(
         "segment_times is required when limits is not given (give segment_times, or "
         "limits to allocate the times)");
+  if (auto aggressiveness = root.find("aggressiveness")) {
+    if (request.segment_times)
+      aggressiveness->fail("applies to allocated times only (give limits without segment_times)");
+    request.aggressiveness = number_in(*aggressiveness, 0.0, 1.0);
+  }
   if (auto samples = root.find("samples"))
     request.samples = parse_samples(*samples, bounds.max_samples);
   return request;
@@ -197,6 +203,7 @@ Solution solve_with_time_allocation(const SolveRequest& request) {
   options.minimize = request.minimize;
   options.yaw_minimize = request.yaw_minimize;
   options.rest_to_rest = false;
+  options.aggressiveness = request.aggressiveness;
   TimeAllocationResult result = allocate_times(request.waypoints, options);
   if (!result.ok()) throw InvalidInput("limits: " + result.message);
   return {std::move(result.segment_times), std::move(result.trajectory), result.cost};
