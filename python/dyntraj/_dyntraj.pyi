@@ -113,7 +113,8 @@ def allocate_times(waypoints: Sequence[Waypoint], *, velocity: float, accelerati
                    initial_segment_times: Optional[ArrayLike] = None, max_evaluations: int = 40,
                    max_wall_time: float = 0.0, yaw_rate: Optional[float] = None,
                    yaw_acceleration: Optional[float] = None,
-                   yaw_minimize: Minimize = "jerk") -> AllocationResult: ...
+                   yaw_minimize: Minimize = "jerk",
+                   aggressiveness: float = 0.0) -> AllocationResult: ...
 
 FlatRegime = Literal["regular", "heading_fallback", "thrust_degenerate"]
 # 'attitude': (4,) quaternion (w, x, y, z), body → world; 'collective_thrust' [m/s²],

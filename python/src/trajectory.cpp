@@ -126,7 +126,7 @@ Allocation allocate(py::handle waypoints, py::handle velocity, py::handle accele
                     py::handle rest_to_rest, py::handle fixed_segment_times,
                     py::handle initial_segment_times, py::handle max_evaluations,
                     py::handle max_wall_time, py::handle yaw_rate, py::handle yaw_acceleration,
-                    py::handle yaw_minimize) {
+                    py::handle yaw_minimize, py::handle aggressiveness) {
   const std::vector<Waypoint> w = to_waypoints(waypoints, "waypoints");
   TimeAllocationOptions o;
   o.limits.velocity = to_double(velocity, "velocity");
@@ -145,6 +145,7 @@ Allocation allocate(py::handle waypoints, py::handle velocity, py::handle accele
   o.limits.yaw_rate = to_optional_double(yaw_rate, "yaw_rate");
   o.limits.yaw_acceleration = to_optional_double(yaw_acceleration, "yaw_acceleration");
   o.yaw_minimize = to_minimize(yaw_minimize, "yaw_minimize");
+  o.aggressiveness = to_double(aggressiveness, "aggressiveness");
   Allocation a;
   {
     py::gil_scoped_release release;
@@ -438,18 +439,21 @@ void bind_trajectory(py::module_& m) {
       "(one per segment); minimize: 'acceleration' | 'jerk' | 'snap'. Where waypoints give a "
       "yaw, the heading is planned on the same segments (docs/heading.md), minimising "
       "yaw_minimize. Raises InvalidInput (ValueError) naming the field.");
-  m.def("allocate_times", &allocate, py::arg("waypoints"), py::kw_only(), py::arg("velocity"),
-        py::arg("acceleration"), py::arg("jerk") = py::none(), py::arg("minimize") = "snap",
-        py::arg("time_weight") = 30.0, py::arg("rest_to_rest") = true,
-        py::arg("fixed_segment_times") = py::none(), py::arg("initial_segment_times") = py::none(),
-        py::arg("max_evaluations") = 40, py::arg("max_wall_time") = 0.0,
-        py::arg("yaw_rate") = py::none(), py::arg("yaw_acceleration") = py::none(),
-        py::arg("yaw_minimize") = "jerk",
-        "Segment times under speed [m/s], acceleration [m/s²] (and jerk [m/s³], yaw rate [rad/s], "
-        "yaw acceleration [rad/s²]) limits, and the "
-        "trajectory through them. rest_to_rest fixes zero derivatives at both ends where the "
-        "waypoints leave them free. An infeasible problem returns status 'infeasible' and "
-        "trajectory None; malformed input raises InvalidInput (ValueError).");
+  m.def(
+      "allocate_times", &allocate, py::arg("waypoints"), py::kw_only(), py::arg("velocity"),
+      py::arg("acceleration"), py::arg("jerk") = py::none(), py::arg("minimize") = "snap",
+      py::arg("time_weight") = 30.0, py::arg("rest_to_rest") = true,
+      py::arg("fixed_segment_times") = py::none(), py::arg("initial_segment_times") = py::none(),
+      py::arg("max_evaluations") = 40, py::arg("max_wall_time") = 0.0,
+      py::arg("yaw_rate") = py::none(), py::arg("yaw_acceleration") = py::none(),
+      py::arg("yaw_minimize") = "jerk", py::arg("aggressiveness") = 0.0,
+      "Segment times under speed [m/s], acceleration [m/s²] (and jerk [m/s³], yaw rate [rad/s], "
+      "yaw acceleration [rad/s²]) limits, and the "
+      "trajectory through them. rest_to_rest fixes zero derivatives at both ends where the "
+      "waypoints leave them free. aggressiveness in [0, 1]: above 0 the waypoint derivatives "
+      "move too, for a shorter trajectory within the same exact limits (docs/time-allocation.md). "
+      "An infeasible problem returns status 'infeasible' and "
+      "trajectory None; malformed input raises InvalidInput (ValueError).");
   m.def("_sample_loop_seconds", &sample_loop_seconds, py::arg("trajectory"), py::arg("times"),
         py::arg("repeats") = 5, py::arg("fresh_output") = true);
 }

@@ -175,6 +175,22 @@ def test_allocation_respects_the_limits():
         assert res.trajectory is res.trajectory
 
 
+def test_aggressiveness_shortens_within_the_limits_and_zero_is_the_default():
+    rng = np.random.default_rng(7)
+    points = np.cumsum(rng.normal(0.0, 2.0, size=(8, 3)), axis=0)
+    wps = [dyntraj.Waypoint(position=p) for p in points]
+    default = dyntraj.allocate_times(wps, velocity=5.0, acceleration=5.0)
+    zero = dyntraj.allocate_times(wps, velocity=5.0, acceleration=5.0, aggressiveness=0.0)
+    fast = dyntraj.allocate_times(wps, velocity=5.0, acceleration=5.0, aggressiveness=1.0)
+    np.testing.assert_array_equal(zero.segment_times, default.segment_times)
+    assert fast.ok and fast.duration < default.duration
+    assert fast.trajectory.max_norm(1)[0] <= 5.0 * (1 + 1e-9)
+    assert fast.trajectory.max_norm(2)[0] <= 5.0 * (1 + 1e-9)
+    for bad in (-0.5, 1.5, float("nan")):
+        with pytest.raises(ValueError, match="aggressiveness"):
+            dyntraj.allocate_times(wps, velocity=5.0, acceleration=5.0, aggressiveness=bad)
+
+
 def test_an_infeasible_allocation_returns_no_trajectory():
     wps = [dyntraj.Waypoint(position=[0, 0, 0], velocity=[9, 0, 0]), dyntraj.Waypoint(position=[5, 0, 0])]
     res = dyntraj.allocate_times(wps, velocity=5.0, acceleration=5.0)
