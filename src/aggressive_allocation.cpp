@@ -89,8 +89,8 @@ class Aggressive {
     limit_[3] = limits.jerk.value_or(0.0);
     top_order_ = limits.jerk ? 3 : 2;
     for (double t : T_) duration0_ += t;
-    cost_weight_ =
-        (1.0 - options.aggressiveness) / options.time_weight / std::max(start.cost, 1e-300);
+    cost_weight_ = (1.0 - options.aggressiveness) / (options.aggressiveness * options.time_weight) /
+                   std::max(start.cost, 1e-300);
   }
 
   /// Optimises, makes the limits exact and replaces `result` when that is feasible and shorter.
@@ -135,9 +135,9 @@ class Aggressive {
     finish(result);
   }
 
-  /// f(x) = ΣT/ΣT₀ · M + (1 − aggressiveness)/ρ · J/J₀ · M^{1−2s}: duration and cost after the
-  /// uniform stretch by M, a smooth maximum of the limit ratios at the samples (scale invariant);
-  /// x = (log T of the segments, free derivatives in units of v·(a/v)^(k−1)).
+  /// f(x) = ΣT/ΣT₀ · M + (1 − α)/(α ρ) · J/J₀ · M^{1−2s} (α = aggressiveness): duration and cost
+  /// after the uniform stretch by M, a smooth maximum of the limit ratios at the samples (scale
+  /// invariant); x = (log T of the segments, free derivatives in units of v·(a/v)^(k−1)).
   double objective(const double* x, double* gradient) {
     const std::size_t segments = T_.size(), dimension = segments + 3 * entries_.size();
     if (evaluations_ >= kEvaluationBudget) {
@@ -331,7 +331,7 @@ class Aggressive {
   double limit_[4] = {};        ///< v_max, a_max, j_max (0: none) by order
   int top_order_ = 2;
   double duration0_ = 0.0;             ///< ΣT₀ [s]
-  double cost_weight_ = 0.0;           ///< (1 − aggressiveness)/(ρ J₀)
+  double cost_weight_ = 0.0;           ///< (1 − α)/(α ρ J₀)
   std::vector<double> gradient_T_[2];  ///< of Σ q^p and of the weighted J
   std::vector<Derivatives> gradient_D_[2];
   int evaluations_ = 0;
