@@ -40,3 +40,8 @@ target_link_libraries(robustness_sweep PRIVATE dyntraj::dyntraj)
 # rest-to-rest random walks, with the exact maxima and a dense check (docs/benchmarks.md).
 add_executable(allocation_quality allocation_quality.cpp)
 target_link_libraries(allocation_quality PRIVATE dyntraj::dyntraj)
+
+# Not a Google Benchmark: duration and cost against TimeAllocationOptions::aggressiveness on the
+# same walks (docs/time-allocation.md).
+add_executable(aggressiveness_curve aggressiveness_curve.cpp)
+target_link_libraries(aggressiveness_curve PRIVATE dyntraj::dyntraj)

@@ -1,6 +1,7 @@
 // Time allocation quality: duration against the bound L/v_max + v_max/a_max (L = polyline length)
 // on seeded rest-to-rest random walks (steps N(0, 2 m) per axis), 6/14/26/100 waypoints,
-// v = a = 5 and v = 10, a = 20, minimum snap and jerk. Prints a Markdown table.
+// v = a = 5 and v = 10, a = 20, minimum snap and jerk, at the default and at aggressiveness 1.
+// Prints a Markdown table.
 //   allocation_quality [seeds = 5]
 
 #include <algorithm>
@@ -14,28 +15,14 @@
 #include "dyntraj/feasibility.hpp"
 #include "dyntraj/minimum_derivative.hpp"
 #include "dyntraj/time_allocation.hpp"
+#include "support/random_walk.hpp"
 
 namespace {
 
 using dyntraj::Minimize;
 using dyntraj::Waypoint;
 
-std::vector<Waypoint> random_walk(int n, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<double> step(0.0, 2.0);
-  std::vector<Waypoint> w(n);
-  for (int i = 0; i < n; ++i) {
-    w[i].id = i;
-    if (i > 0) w[i].position = w[i - 1].position + Eigen::Vector3d(step(rng), step(rng), step(rng));
-  }
-  return w;
-}
-
-double bound(const std::vector<Waypoint>& w, const dyntraj::DynamicLimits& limits) {
-  double length = 0.0;
-  for (std::size_t i = 1; i < w.size(); ++i) length += (w[i].position - w[i - 1].position).norm();
-  return length / limits.velocity + limits.velocity / limits.acceleration;
-}
+using dyntraj::bench::random_walk;
 
 /// The "final stage" lever, measured: from the default's times, each segment moves by the square
 /// root of its own exact limit ratio (at most ×0.7..1.4 a step), the whole is stretched uniformly
@@ -114,21 +101,22 @@ int main(int argc, char** argv) {
       "waypoint.\n\n",
       seeds);
   std::printf(
-      "| objective | v, a | waypoints | default | converged time-only (ρ = 1000, 400 evals) | "
-      "default + per-segment shrink | max v, a ratio (default) | dense − exact | µs / waypoint "
-      "(default, converged, shrink) |\n");
-  std::printf("|---|---|---:|---:|---:|---:|---:|---:|---:|\n");
+      "| objective | v, a | waypoints | default | aggressiveness 1 | converged time-only (ρ = "
+      "1000, 400 evals) | default + per-segment shrink | max v, a ratio (default) | max v, a "
+      "ratio (aggressiveness 1) | dense − exact | µs / waypoint (default, aggressiveness 1, "
+      "converged, shrink) |\n");
+  std::printf("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
   for (Minimize m : {Minimize::snap, Minimize::jerk})
     for (auto [v, a] : {std::pair{5.0, 5.0}, std::pair{10.0, 20.0}})
       for (int n : {6, 14, 26, 100}) {
-        Column fallback, converged, shrunk;
+        Column fallback, converged, shrunk, aggressive;
         for (int seed = 0; seed < seeds; ++seed) {
           const auto w = random_walk(n, 1000 + seed);
           dyntraj::TimeAllocationOptions o;
           o.limits.velocity = v;
           o.limits.acceleration = a;
           o.minimize = m;
-          const double b = bound(w, o.limits);
+          const double b = dyntraj::bench::duration_bound(w, o.limits);
           auto start = std::chrono::steady_clock::now();
           const auto r = dyntraj::allocate_times(w, o);
           add(fallback, r.trajectory, b, seconds_since(start), n, o.limits, seeds);
@@ -138,16 +126,24 @@ int main(int argc, char** argv) {
           start = std::chrono::steady_clock::now();
           const auto c = dyntraj::allocate_times(w, slow);
           add(converged, c.trajectory, b, seconds_since(start), n, o.limits, seeds);
+          dyntraj::TimeAllocationOptions fast = o;
+          fast.aggressiveness = 1.0;
+          start = std::chrono::steady_clock::now();
+          const auto f = dyntraj::allocate_times(w, fast);
+          add(aggressive, f.trajectory, b, seconds_since(start), n, o.limits, seeds);
           start = std::chrono::steady_clock::now();
           const auto s = shorten(w, r.segment_times, m, o.limits, 20);
           add(shrunk, s, b, seconds_since(start) + r.wall_time, n, o.limits, seeds);
         }
         std::printf(
-            "| %s | %g, %g | %d | %.3f | %.3f | %.3f | %.6f, %.6f | %.1e | %.0f, %.0f, %.0f |\n",
-            m == Minimize::snap ? "snap" : "jerk", v, a, n, fallback.ratio, converged.ratio,
-            shrunk.ratio, fallback.speed, fallback.acceleration,
-            std::max({fallback.dense_gap, converged.dense_gap, shrunk.dense_gap}),
-            1e6 * fallback.seconds_per_waypoint, 1e6 * converged.seconds_per_waypoint,
-            1e6 * shrunk.seconds_per_waypoint);
+            "| %s | %g, %g | %d | %.3f | %.3f | %.3f | %.3f | %.6f, %.6f | %.6f, %.6f | %.1e | "
+            "%.0f, %.0f, %.0f, %.0f |\n",
+            m == Minimize::snap ? "snap" : "jerk", v, a, n, fallback.ratio, aggressive.ratio,
+            converged.ratio, shrunk.ratio, fallback.speed, fallback.acceleration, aggressive.speed,
+            aggressive.acceleration,
+            std::max(
+                {fallback.dense_gap, converged.dense_gap, shrunk.dense_gap, aggressive.dense_gap}),
+            1e6 * fallback.seconds_per_waypoint, 1e6 * aggressive.seconds_per_waypoint,
+            1e6 * converged.seconds_per_waypoint, 1e6 * shrunk.seconds_per_waypoint);
       }
 }
