@@ -353,9 +353,9 @@ void run(TimeAllocationResult& result, std::span<const Waypoint> waypoints,
 void make_aggressive(TimeAllocationResult& result, std::span<const Waypoint> waypoints,
                      const TimeAllocationOptions& options) {
   const DynamicLimits& limits = options.limits;
-  if (!(options.aggressiveness > 0.0) || !result.ok() || result.segment_times.empty() ||
-      limits.yaw_rate || limits.yaw_acceleration || limits.thrust_min || limits.thrust_max ||
-      limits.body_rate)
+  if (!(options.aggressiveness > 0.0) || options.max_evaluations <= 0 || !result.ok() ||
+      result.segment_times.empty() || limits.yaw_rate || limits.yaw_acceleration ||
+      limits.thrust_min || limits.thrust_max || limits.body_rate)
     return;
   // Only a scale-invariant problem has an exact final stretch: every segment free, every fixed
   // derivative zero.

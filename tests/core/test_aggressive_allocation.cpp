@@ -263,6 +263,9 @@ TEST(Aggressiveness, UnsupportedProblemsKeepTheDefault) {
   Problem thrust = c;
   thrust.options.limits.thrust_max = 20.0;
   same(thrust, "thrust limit");
+  Problem guess = c;
+  guess.options.max_evaluations = 0;
+  same(guess, "no evaluations");
   // And a supported problem is shorter.
   EXPECT_LT(allocate(c, 1.0).duration, allocate(c, 0.0).duration);
 }
