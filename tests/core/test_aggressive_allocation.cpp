@@ -266,8 +266,19 @@ TEST(Aggressiveness, UnsupportedProblemsKeepTheDefault) {
   Problem guess = c;
   guess.options.max_evaluations = 0;
   same(guess, "no evaluations");
-  // And a supported problem is shorter.
+  // And a supported problem is shorter, with a heading without limits too (planned on its times).
   EXPECT_LT(allocate(c, 1.0).duration, allocate(c, 0.0).duration);
+  Problem heading = c;
+  heading.waypoints[2].yaw = 1.0;
+  heading.waypoints.back().yaw = -0.5;
+  const TimeAllocationResult fast = allocate(heading, 1.0);
+  ASSERT_TRUE(fast.ok()) << fast.message;
+  EXPECT_TRUE(fast.trajectory.has_yaw());
+  EXPECT_LT(fast.duration, allocate(heading, 0.0).duration);
+  EXPECT_EQ(fast.segment_times, allocate(c, 1.0).segment_times);
+  const std::vector<double> t = fast.trajectory.segment_durations();
+  EXPECT_NEAR(fast.trajectory.evaluate(t[0] + t[1]).yaw, 1.0, 1e-9);
+  EXPECT_NEAR(fast.trajectory.evaluate(fast.duration).yaw, -0.5, 1e-9);
 }
 
 }  // namespace
