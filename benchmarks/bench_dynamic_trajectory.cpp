@@ -116,10 +116,13 @@ BENCHMARK(BM_EvaluateIdleWithHeading)->MinTime(0.5);
 // check (65 evaluations of F), copy-and-publish of the snapshot. The vehicle is 0.5 s before the
 // waypoint it moves; every 8 modifications the trajectory is rebuilt (untimed), so at most 8
 // modifiers overlap, as on one gate of the race.
-void BM_ModifyInsideSecurityZone(benchmark::State& state) {
+/// In-zone moves with the given modifier kind: a bump (the default) checks its limits exactly on
+/// the composed reference, a Gaussian does not.
+void modify_inside_security_zone(benchmark::State& state, dyntraj::ModifierKind kind) {
   dyntraj::State start;
   start.position = course().back().position;
   DynamicTrajectoryOptions o = options(dyntraj::RegenerationMode::simulated_clock);
+  o.modifier_kind = kind;
   o.policy =
       dyntraj::ModificationPolicy::modifiers_only;  // the zone of a 2 ms computation is 10 ms
   std::unique_ptr<DynamicTrajectory> traj;
@@ -145,7 +148,14 @@ void BM_ModifyInsideSecurityZone(benchmark::State& state) {
     }
   }
 }
+void BM_ModifyInsideSecurityZone(benchmark::State& state) {
+  modify_inside_security_zone(state, dyntraj::ModifierKind::bump);
+}
+void BM_ModifyInsideSecurityZoneGaussian(benchmark::State& state) {
+  modify_inside_security_zone(state, dyntraj::ModifierKind::gaussian);
+}
 BENCHMARK(BM_ModifyInsideSecurityZone)->Iterations(4000);
+BENCHMARK(BM_ModifyInsideSecurityZoneGaussian)->Iterations(4000);
 
 // A modification outside the security zone: the request, plus (simulated clock) the regeneration
 // itself, computed inline: what a regeneration costs the writer thread.
