@@ -45,3 +45,8 @@ target_link_libraries(allocation_quality PRIVATE dyntraj::dyntraj)
 # same walks (docs/time-allocation.md).
 add_executable(aggressiveness_curve aggressiveness_curve.cpp)
 target_link_libraries(aggressiveness_curve PRIVATE dyntraj::dyntraj)
+
+# Not a Google Benchmark: allocate_times from a moving state sampled on a fresh plan against a
+# converged optimisation of the same problem (docs/benchmarks.md).
+add_executable(replan_quality replan_quality.cpp)
+target_link_libraries(replan_quality PRIVATE dyntraj::dyntraj)
