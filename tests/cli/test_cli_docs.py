@@ -184,6 +184,23 @@ class ScenarioCommandLine(unittest.TestCase):
             self.assertGreater(angles["constant"], 90)  # the way back is flown facing away
             self.assertLess(angles["next-gate"], angles["constant"] / 2)
 
+    def test_the_minimize_option_sets_the_planner_objective(self):
+        with tempfile.TemporaryDirectory() as out:
+            reported = {}
+            for args in ([], ["--minimize", "snap"], ["--minimize=acceleration"]):
+                code, text, err = run(["race", "--laps", "1", *args, "--no-plots", "--out", out])
+                self.assertEqual(code, 0, err)
+                summary = json.loads(text.strip().splitlines()[-1])
+                reported[tuple(args)] = (summary["minimize"], summary["time_elapsed"])
+            self.assertEqual([m for m, _ in reported.values()], ["jerk", "snap", "acceleration"])
+            # Another objective is another reference: the flights differ.
+            self.assertEqual(len({t for _, t in reported.values()}), 3, reported)
+            code, text, err = run(["race", "--minimize", "crackle", "--no-plots", "--out", out])
+            self.assertEqual((code, text), (2, ""))
+            self.assertEqual(len(err.strip().splitlines()), 1, err)
+            self.assertIn("--minimize", err)
+            self.assertIn("crackle", err)
+
     def test_a_bad_heading_is_one_line_naming_the_option_or_key(self):
         out_dir = tempfile.mkdtemp()
         self.addCleanup(shutil.rmtree, out_dir, True)

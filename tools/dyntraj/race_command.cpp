@@ -16,6 +16,7 @@
 
 #include "commands.hpp"
 #include "dyntraj/error.hpp"
+#include "dyntraj/minimum_derivative.hpp"
 #include "output.hpp"
 #include "race.hpp"
 #include "scenario_input.hpp"
@@ -30,7 +31,8 @@ constexpr std::string_view kUsage =
     "dyntraj race [--scenario FILE] [--speed V] [--acceleration A] [--delay D] "
     "[--computation-time S] [--measured-computation] [--strategy full|regen-only|lgm-only|ideal] "
     "[--modifier gaussian|bump] [--seed N] [--laps N] [--gate-speed V] [--threshold M] "
-    "[--perception-noise M] [--hold-time S] [--heading constant|velocity|next-gate] [--out DIR] "
+    "[--perception-noise M] [--hold-time S] [--heading constant|velocity|next-gate] "
+    "[--minimize snap|jerk|acceleration] [--out DIR] "
     "[--no-plots] [--sweep] [--seeds N] [--speeds V,V] [--delays D,D] [--strategies NAME,NAME] "
     "[--modifiers gaussian,bump] [--gate-speeds V,V] [--noises M,M] "
     "[--headings constant,velocity,next-gate] [--threads N]";
@@ -188,7 +190,14 @@ Options parse(std::span<const std::string_view> args) {
       o.config.perception_threshold = parse_double(name, next());
     else if (name == "--hold-time")
       o.config.hold_time = parse_double(name, next());
-    else if (name == "--speeds")
+    else if (name == "--minimize") {
+      const std::string_view m = next();
+      const auto parsed = minimize_from_string(m);
+      if (!parsed)
+        throw InvalidInput("--minimize: expected snap, jerk or acceleration, got '" +
+                           std::string(m) + "'");
+      o.config.minimize = *parsed;
+    } else if (name == "--speeds")
       o.speeds = parse_list(name, next(), 0.1, 100.0);
     else if (name == "--gate-speeds")
       o.gate_speeds = parse_list(name, next(), 0.0, 10.0);
