@@ -17,10 +17,12 @@ with scripts/test.sh or `cmake --build --preset release`).
 """
 
 import argparse
+import csv
 import json
 import os
 import pathlib
 import re
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -82,6 +84,37 @@ def scenario_sweep(build, scenario):
     return f"{holds}\n\n<details><summary>All tables</summary>\n\n{rest}\n\n</details>"
 
 
+OBJECTIVE_SWEEP = ["--sweep", "--strategies", "full,lgm-only,ideal", "--seeds", "5", "--threads", "2",
+                   "--no-plots"]
+
+
+def objective_sweep(build):
+    """Minimum jerk against minimum snap on the stadium and split-s: success and mean lap time per
+    strategy and speed limit, over the delays and seeds of one sweep each."""
+    rows = ["| scenario | strategy | v_max | success, jerk | success, snap | mean lap, jerk [s] | "
+            "mean lap, snap [s] | snap / jerk |", "|---|---|---:|---:|---:|---:|---:|---:|"]
+    for scenario in ["stadium", "split-s"]:
+        path = ROOT / "sim" / "scenarios" / f"{scenario}.json"
+        cells = {}
+        for minimize in ["jerk", "snap"]:
+            with tempfile.TemporaryDirectory() as out:
+                run([build / "tools/dyntraj/dyntraj", "race", "--scenario", path, "--minimize",
+                     minimize, *OBJECTIVE_SWEEP, "--out", out])
+                with open(pathlib.Path(out, "results.csv"), newline="") as f:
+                    for r in csv.DictReader(f):
+                        cell = cells.setdefault((r["strategy"], float(r["speed_limit"])), {})
+                        cell.setdefault(minimize, []).append(r)
+        for (strategy, speed), cell in sorted(cells.items()):
+            success = {m: sum(float(r["success"]) for r in cell[m]) / len(cell[m]) for m in cell}
+            lap = {m: statistics.mean([float(r["mean_lap_time"]) for r in cell[m]
+                                       if float(r["mean_lap_time"]) > 0] or [float("nan")])
+                   for m in cell}
+            rows.append(f"| {scenario} | {strategy} | {speed:g} | {100 * success['jerk']:.1f} % | "
+                        f"{100 * success['snap']:.1f} % | {lap['jerk']:.2f} | {lap['snap']:.2f} | "
+                        f"{lap['snap'] / lap['jerk']:.3f} |")
+    return "\n".join(rows)
+
+
 SCENARIOS = ["climb-and-dive", "split-s", "slalom", "figure-eight"]
 HEADING_SWEEP = ["--headings", "constant,velocity,next-gate", "--speeds", "5,10", "--delays", "0.5",
                  "--strategies", "full", "--seeds", "5", "--threads", "2", "--no-plots"]
@@ -111,6 +144,9 @@ def race_tables(build):
         "race-heading": ("dyntraj race --sweep --scenario sim/scenarios/S.json "
                          + " ".join(HEADING_SWEEP) + " (S: stadium, climb-and-dive)",
                          lambda: heading_sweep(build)),
+        "race-objective": ("dyntraj race --scenario sim/scenarios/S.json --minimize M "
+                           + " ".join(OBJECTIVE_SWEEP) + " (S: stadium, split-s; M: jerk, snap)",
+                           lambda: objective_sweep(build)),
         "race-gates-0.1": (f"dyntraj race --sweep --modifiers gaussian,bump --gate-speed 0.1",
                            lambda: race_sweep(build, "0.1")),
         "race-gates-0.5": (f"dyntraj race --sweep --modifiers gaussian,bump --gate-speed 0.5",
