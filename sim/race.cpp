@@ -371,8 +371,8 @@ RaceResult run_race(const RaceConfig& config) {
     // The next gate, and the one after it (crossing that one first means this one was missed).
     for (int k = next_gate; k < std::min(next_gate + 2, instances); ++k) {
       const Gate& gate = track.gate_of(k);
-      const CrossingResult c = check_crossing(gate, gate.centre(t_next), state.position,
-                                              next.position, config.body_radius);
+      const CrossingResult c = check_crossing(gate, gate.centre(t), gate.centre(t_next),
+                                              state.position, next.position, config.body_radius);
       if (c.crossing == Crossing::none) continue;
       if (k > next_gate) resolve(next_gate, Crossing::miss, t_next, CrossingResult{});
       resolve(k, c.crossing, t_next, c);

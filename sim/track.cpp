@@ -33,13 +33,19 @@ double Gate::offset(double t) const {
 CrossingResult check_crossing(const Gate& gate, const Eigen::Vector3d& centre,
                               const Eigen::Vector3d& from, const Eigen::Vector3d& to,
                               double body_radius, double near_radius) {
+  return check_crossing(gate, centre, centre, from, to, body_radius, near_radius);
+}
+
+CrossingResult check_crossing(const Gate& gate, const Eigen::Vector3d& centre_from,
+                              const Eigen::Vector3d& centre_to, const Eigen::Vector3d& from,
+                              const Eigen::Vector3d& to, double body_radius, double near_radius) {
   CrossingResult result;
-  const double d0 = gate.normal.dot(from - centre);
-  const double d1 = gate.normal.dot(to - centre);
+  const double d0 = gate.normal.dot(from - centre_from);
+  const double d1 = gate.normal.dot(to - centre_to);
   if (!(d0 < 0.0 && d1 >= 0.0)) return result;
   const double fraction = d0 / (d0 - d1);
   const Eigen::Vector3d point = from + fraction * (to - from);
-  const Eigen::Vector3d in_plane = point - centre;
+  const Eigen::Vector3d in_plane = point - (centre_from + fraction * (centre_to - centre_from));
   result.fraction = fraction;
   result.lateral = gate.lateral().dot(in_plane);
   result.vertical = gate.up().dot(in_plane);

@@ -65,6 +65,13 @@ struct CrossingResult {
 [[nodiscard]] CrossingResult check_crossing(const Gate& gate, const Eigen::Vector3d& centre,
                                             const Eigen::Vector3d& from, const Eigen::Vector3d& to,
                                             double body_radius, double near_radius = 4.0);
+/// The same for a moving gate: its centre is `centre_from` when the step starts and `centre_to`
+/// when it ends, each signed distance taken at its own time (so a gate sliding along its normal
+/// cannot slip past a step boundary), the crossing point against the centre of that instant.
+[[nodiscard]] CrossingResult check_crossing(const Gate& gate, const Eigen::Vector3d& centre_from,
+                                            const Eigen::Vector3d& centre_to,
+                                            const Eigen::Vector3d& from, const Eigen::Vector3d& to,
+                                            double body_radius, double near_radius = 4.0);
 
 /// The race: gates flown in order, `laps` times, then a finish point to stop at.
 struct Track {

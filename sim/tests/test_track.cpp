@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <random>
 #include <vector>
 
 #include "track.hpp"
@@ -134,6 +135,43 @@ TEST(RaceGates, StackedGatesFlownInOppositeDirections) {
   EXPECT_EQ(check_crossing(upper, upper.nominal_centre, c, d, kBody).crossing, Crossing::none);
   // Flying the upper gate's plane forwards through the lower opening is a miss of the upper gate.
   EXPECT_EQ(check_crossing(upper, upper.nominal_centre, d, c, kBody).crossing, Crossing::miss);
+}
+
+// A gate sliding along its own normal, flown through in fixed steps: each step's signed distances
+// are taken at their own instants, so exactly one step crosses, whatever the phase of the steps.
+TEST(RaceGates, AGateSlidingAlongItsNormalIsCrossedExactlyOnce) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> gate_speed(-0.5, 0.5), phase(0.0, 1.0);
+  int missed_by_one_centre = 0;
+  for (int trial = 0; trial < 2000; ++trial) {
+    const Gate g = gate_along_x();
+    const double vehicle_speed = 8.0, s = gate_speed(rng), dt = 0.001;
+    const Eigen::Vector3d start = g.nominal_centre - Eigen::Vector3d(0.5, 0.1, 0.0);
+    const double t0 = phase(rng) * dt;
+    const auto centre = [&](double t) {
+      return Eigen::Vector3d(g.nominal_centre + s * t * g.normal);
+    };
+    const auto position = [&](double t) {
+      return Eigen::Vector3d(start + vehicle_speed * t * g.normal);
+    };
+    int crossings = 0, one_centre_crossings = 0;
+    for (double t = t0; t < 0.2; t += dt) {
+      const CrossingResult r =
+          check_crossing(g, centre(t), centre(t + dt), position(t), position(t + dt), kBody);
+      if (check_crossing(g, centre(t + dt), position(t), position(t + dt), kBody).crossing !=
+          Crossing::none)
+        ++one_centre_crossings;
+      if (r.crossing == Crossing::none) continue;
+      ++crossings;
+      EXPECT_EQ(r.crossing, Crossing::pass);
+      EXPECT_NEAR(r.lateral, -0.1, 1e-9);
+    }
+    ASSERT_EQ(crossings, 1) << "gate speed " << s << ", step phase " << t0;
+    if (one_centre_crossings == 0) ++missed_by_one_centre;
+  }
+  // The case matters: with the end-of-step centre for both ends some of these flights cross no
+  // gate at all (a gate sliding towards the vehicle steps over it at a step boundary).
+  EXPECT_GT(missed_by_one_centre, 0);
 }
 
 TEST(RaceGates, SineMotionHasItsAmplitudePeakSpeedAndPhase) {
