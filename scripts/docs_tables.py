@@ -89,11 +89,11 @@ OBJECTIVE_SWEEP = ["--sweep", "--strategies", "full,lgm-only,ideal", "--seeds", 
 
 
 def objective_sweep(build):
-    """Minimum jerk against minimum snap on the stadium: success and mean lap time per strategy and
-    speed limit, over the delays and seeds of one sweep each."""
+    """Minimum jerk against minimum snap on the stadium and split-s: success and mean lap time per
+    strategy and speed limit, over the delays and seeds of one sweep each."""
     rows = ["| scenario | strategy | v_max | success, jerk | success, snap | mean lap, jerk [s] | "
             "mean lap, snap [s] | snap / jerk |", "|---|---|---:|---:|---:|---:|---:|---:|"]
-    for scenario in ["stadium"]:
+    for scenario in ["stadium", "split-s"]:
         path = ROOT / "sim" / "scenarios" / f"{scenario}.json"
         cells = {}
         for minimize in ["jerk", "snap"]:
@@ -145,7 +145,7 @@ def race_tables(build):
                          + " ".join(HEADING_SWEEP) + " (S: stadium, climb-and-dive)",
                          lambda: heading_sweep(build)),
         "race-objective": ("dyntraj race --scenario sim/scenarios/S.json --minimize M "
-                           + " ".join(OBJECTIVE_SWEEP) + " (S: stadium; M: jerk, snap)",
+                           + " ".join(OBJECTIVE_SWEEP) + " (S: stadium, split-s; M: jerk, snap)",
                            lambda: objective_sweep(build)),
         "race-gates-0.1": (f"dyntraj race --sweep --modifiers gaussian,bump --gate-speed 0.1",
                            lambda: race_sweep(build, "0.1")),
