@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "dyntraj/detail/minimum_derivative_system.hpp"
+#include "hermite_samples.hpp"
 
 namespace dyntraj::detail {
 namespace {
@@ -32,27 +33,8 @@ inline double integer_power(double x, int e) {
   return r;
 }
 
-/// d^r/du^r (r = 1..3) of the unit-segment Hermite interpolant at u_k = k/(kPoints − 1), as rows
-/// acting on the scaled end values z̃ (hermite.hpp).
 template <int S>
-struct UnitRows {
-  using Matrix = Eigen::Matrix<double, kPoints, 2 * S>;
-  Matrix at[4];
-  UnitRows() {
-    const auto& map = hermite_tables<S>().coefficient_map;
-    for (int r = 1; r <= 3; ++r) {
-      Matrix monomials = Matrix::Zero();
-      for (int k = 0; k < kPoints; ++k)
-        for (int j = r; j < 2 * S; ++j)
-          monomials(k, j) = kFallingFactorial[j][r] * std::pow(k / (kPoints - 1.0), j - r);
-      at[r] = monomials * map;
-    }
-  }
-  static const UnitRows& get() {
-    static const UnitRows rows;
-    return rows;
-  }
-};
+using UnitRows = HermiteSampleRows<S, kPoints>;
 
 template <int S>
 class Aggressive {
