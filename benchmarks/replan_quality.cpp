@@ -2,8 +2,9 @@
 // acceleration and, under minimum snap, jerk fixed at the first waypoint) against a converged
 // optimisation of the same problem. Seeded rest-to-rest random walks (steps N(0, 2 m) per axis),
 // 6/14/26 waypoints, v = a = 5, minimum snap and jerk; the default budget cold (built-in guess),
-// cold from two starts (an experiment, see two_starts) and warm (the fresh plan's remaining
-// timing, as a regeneration passes it). Prints a Markdown table.
+// cold from two starts (an experiment, see two_starts), warm (the fresh plan's remaining timing,
+// as a regeneration passes it) and warm at aggressiveness 1 (checked within the limits). Prints a
+// Markdown table.
 //   replan_quality [seeds = 10] [samples per plan = 3]
 
 #include <algorithm>
@@ -130,7 +131,7 @@ int main(int argc, char** argv) {
   std::printf("|---|---:|---|---:|---:|---:|---:|---:|---:|\n");
   for (Minimize m : {Minimize::snap, Minimize::jerk})
     for (int n : {6, 14, 26}) {
-      Column cold, warm, both;
+      Column cold, warm, both, fast;
       double converged_seconds = 0.0;
       for (int seed = 0; seed < seeds; ++seed) {
         const auto w = dyntraj::bench::random_walk(n, 2000 + seed);
@@ -151,6 +152,10 @@ int main(int argc, char** argv) {
           start = std::chrono::steady_clock::now();
           const TimeAllocationResult h = dyntraj::allocate_times(p.waypoints, ow);
           const double warm_seconds = seconds_since(start);
+          ow.aggressiveness = 1.0;
+          start = std::chrono::steady_clock::now();
+          const TimeAllocationResult f = dyntraj::allocate_times(p.waypoints, ow);
+          const double fast_seconds = seconds_since(start);
           start = std::chrono::steady_clock::now();
           const TimeAllocationResult b = two_starts(p.waypoints, o);
           const double both_seconds = seconds_since(start);
@@ -161,7 +166,9 @@ int main(int argc, char** argv) {
           converged_seconds += seconds_since(start);
           oc.initial_segment_times = p.warm;
           const TimeAllocationResult ref_warm = dyntraj::allocate_times(p.waypoints, oc);
-          if (!c.ok() || !h.ok() || !b.ok() || !ref_cold.ok() || !ref_warm.ok()) {
+          if (!c.ok() || !h.ok() || !f.ok() || f.max_speed > o.limits.velocity ||
+              f.max_acceleration > o.limits.acceleration || !b.ok() || !ref_cold.ok() ||
+              !ref_warm.ok()) {
             std::printf("| %s | %d | seed %d: allocation failed |\n",
                         m == Minimize::snap ? "snap" : "jerk", n, seed);
             continue;
@@ -174,10 +181,12 @@ int main(int argc, char** argv) {
           cold.add(c, ref, cold_seconds);
           warm.add(h, ref, warm_seconds);
           both.add(b, ref, both_seconds);
+          fast.add(f, ref, fast_seconds);
         }
       }
-      for (auto [column, name] : {std::pair{&cold, "cold"}, std::pair{&both, "cold, two starts"},
-                                  std::pair{&warm, "warm"}}) {
+      for (auto [column, name] :
+           {std::pair{&cold, "cold"}, std::pair{&both, "cold, two starts"},
+            std::pair{&warm, "warm"}, std::pair{&fast, "warm, aggressiveness 1"}}) {
         std::printf("| %s | %d | %s | %.3f | %.3f | %d / %d | %.2f | %.2f | %.0f, %.0f |\n",
                     m == Minimize::snap ? "snap" : "jerk", n, name,
                     column->ratio_sum / column->count, column->ratio_max, column->within,

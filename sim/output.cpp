@@ -86,6 +86,7 @@ std::string summary_json(const RaceResult& r) {
       << ", \"crashed\": " << (r.crashed ? "true" : "false")
       << ", \"heading\": " << json_string(heading_name(c.heading))
       << ", \"minimize\": " << json_string(to_string(c.minimize))
+      << ", \"aggressiveness\": " << format_number(c.aggressiveness)
       << ", \"worst_camera_angle_deg\": " << format_number(degrees(r.worst_camera_angle))
       << ", \"mean_camera_angle_deg\": " << format_number(degrees(r.mean_camera_angle)) << "}";
   return out.str();

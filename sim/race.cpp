@@ -81,6 +81,8 @@ void check_config(const RaceConfig& c) {
   require(non_negative(c.perception_threshold), "perception_threshold", "must be >= 0");
   require(non_negative(c.perception_noise), "perception_noise", "must be >= 0");
   require(non_negative(c.hold_time), "hold_time", "must be >= 0");
+  require(c.aggressiveness >= 0.0 && c.aggressiveness <= 1.0, "aggressiveness",
+          "must be in [0, 1]");
   require(non_negative(c.state_noise_position), "state_noise_position", "must be >= 0");
   require(non_negative(c.state_noise_velocity), "state_noise_velocity", "must be >= 0");
   require(positive(c.physics_rate) && c.physics_rate >= 500.0, "physics_rate", "must be >= 500 Hz");
@@ -118,6 +120,7 @@ DynamicTrajectoryOptions planner_options(const RaceConfig& config) {
   o.limits.velocity = config.speed_limit;
   o.limits.acceleration = config.acceleration_limit;
   o.minimize = config.minimize;
+  o.aggressiveness = config.aggressiveness;
   o.mode = RegenerationMode::simulated_clock;
   o.modifier_kind = config.modifier;
   o.policy = config.ideal ? ModificationPolicy::regenerate_only : config.policy;

@@ -39,7 +39,8 @@ struct RaceConfig {
   /// several times the natural duration, so the reference overshoots the next gate and comes back
   /// (docs/race.md).
   Minimize minimize = Minimize::jerk;
-  double delay = 0.5;  ///< options.added_delay [s] (ideal: forced to 0)
+  double aggressiveness = 0.0;  ///< options.aggressiveness, in [0, 1]
+  double delay = 0.5;           ///< options.added_delay [s] (ideal: forced to 0)
   ModificationPolicy policy = ModificationPolicy::full;  ///< options.policy (see strategy_name)
   bool ideal = false;  ///< the `ideal` strategy: policy regenerate_only, no delay, instant planning
   /// options.modifier_kind: the paper's Gaussian or the compact, limit-aware bump.

@@ -24,6 +24,7 @@ constexpr int kPoints = 12;             ///< samples per segment, both ends incl
 constexpr int kPower = 96;              ///< p of the smooth maximum (Σ q^p)^{1/p} of the ratios q
 constexpr int kEvaluationBudget = 100;  ///< objective evaluations of this stage
 constexpr int kMemory = 5;              ///< L-BFGS vector storage
+constexpr int kStretchSteps = 8;        ///< growth and bisection steps of the final stretch search
 
 /// x^e for e ≥ 0 by squaring.
 inline double integer_power(double x, int e) {
@@ -47,6 +48,10 @@ class Aggressive {
              const TimeAllocationResult& start)
       : waypoints_(waypoints), options_(options), T_(start.segment_times) {
     const int n = static_cast<int>(waypoints.size());
+    for (int i = 0; i + 1 < n; ++i)
+      if (options.fixed_segment_times.empty() || !(options.fixed_segment_times[i] > 0.0))
+        free_.push_back(i);
+    homogeneous_ = static_cast<int>(free_.size()) == n - 1;
     const PiecewisePolynomial& p = start.trajectory;
     D_.assign(n, Derivatives::Zero());
     for (int w = 0; w < n; ++w) {
@@ -61,27 +66,29 @@ class Aggressive {
       scale_[k] = limits.velocity * std::pow(limits.acceleration / limits.velocity, k - 1);
     for (int w = 0; w < n; ++w)
       for (int k = 1; k < S; ++k) {
-        if (waypoints[w].fixed_derivative(k) != nullptr)
-          D_[w].row(k - 1).setZero();  // zero: the caller checked the problem is homogeneous
-        else
+        if (const Eigen::Vector3d* fixed = waypoints[w].fixed_derivative(k); fixed != nullptr) {
+          D_[w].row(k - 1) = fixed->transpose();
+          if (!fixed->isZero(0.0)) homogeneous_ = false;
+        } else {
           entries_.push_back({w, k});
+        }
       }
     limit_[1] = limits.velocity;
     limit_[2] = limits.acceleration;
     limit_[3] = limits.jerk.value_or(0.0);
     top_order_ = limits.jerk ? 3 : 2;
-    for (double t : T_) duration0_ += t;
+    for (int i : free_) duration0_ += T_[i];
     cost_weight_ = (1.0 - options.aggressiveness) / (options.aggressiveness * options.time_weight) /
                    std::max(start.cost, 1e-300);
   }
 
   /// Optimises, makes the limits exact and replaces `result` when that is feasible and shorter.
   void run(TimeAllocationResult& result, double wall_time_left) {
-    const std::size_t segments = T_.size();
+    const std::size_t segments = free_.size();
     const int dimension = static_cast<int>(segments + 3 * entries_.size());
     std::vector<double> x(dimension), lower(dimension), upper(dimension);
     for (std::size_t v = 0; v < segments; ++v) {
-      x[v] = std::log(T_[v]);
+      x[v] = std::log(T_[free_[v]]);
       lower[v] = x[v] - std::log(1e3);
       upper[v] = x[v] + std::log(1e3);
     }
@@ -117,18 +124,20 @@ class Aggressive {
     finish(result);
   }
 
-  /// f(x) = ΣT/ΣT₀ · M + (1 − α)/(α ρ) · J/J₀ · M^{1−2s} (α = aggressiveness): duration and cost
-  /// after the uniform stretch by M, a smooth maximum of the limit ratios at the samples (scale
-  /// invariant); x = (log T of the segments, free derivatives in units of v·(a/v)^(k−1)).
+  /// f(x) = ΣT/ΣT₀ · M + (1 − α)/(α ρ) · J/J₀ · M^{1−2s} (α = aggressiveness; ΣT over the free
+  /// segments): duration and cost after the uniform stretch by M, a smooth maximum of the limit
+  /// ratios at the samples (scale invariant); with a fixed nonzero derivative or a fixed segment no
+  /// stretch keeps the path, and M also counts 1 (M ≥ 1: ΣT is minimised within the limits);
+  /// x = (log T of the free segments, free derivatives in units of v·(a/v)^(k−1)).
   double objective(const double* x, double* gradient) {
-    const std::size_t segments = T_.size(), dimension = segments + 3 * entries_.size();
+    const std::size_t segments = free_.size(), dimension = segments + 3 * entries_.size();
     if (evaluations_ >= kEvaluationBudget) {
       nlopt_force_stop(opt_);
       if (gradient != nullptr) std::fill(gradient, gradient + dimension, 0.0);
       return std::numeric_limits<double>::max();
     }
     ++evaluations_;
-    for (std::size_t i = 0; i < segments; ++i) T_[i] = std::exp(x[i]);
+    for (std::size_t v = 0; v < segments; ++v) T_[free_[v]] = std::exp(x[v]);
     for (std::size_t e = 0; e < entries_.size(); ++e)
       for (int axis = 0; axis < 3; ++axis)
         D_[entries_[e].waypoint](entries_[e].order - 1, axis) =
@@ -136,16 +145,14 @@ class Aggressive {
     const bool with_gradient = gradient != nullptr;
     if (with_gradient)
       for (int q = 0; q < 2; ++q) {
-        gradient_T_[q].assign(segments, 0.0);
+        gradient_T_[q].assign(T_.size(), 0.0);
         gradient_D_[q].assign(D_.size(), Derivatives::Zero());
       }
     double sum[2] = {0.0, 0.0};  // Σ q^p, J
     double duration = 0.0;
-    for (std::size_t i = 0; i < segments; ++i) {
-      segment(static_cast<int>(i), with_gradient, sum);
-      duration += T_[i];
-    }
-    const double total = std::max(sum[0], 1e-300);
+    for (std::size_t i = 0; i < T_.size(); ++i) segment(static_cast<int>(i), with_gradient, sum);
+    for (int i : free_) duration += T_[i];
+    const double total = std::max(sum[0] + (homogeneous_ ? 0.0 : 1.0), 1e-300);
     const double M = std::pow(total, 1.0 / kPower);
     const double A = duration / duration0_, B = sum[1];  // B already carries the weight
     const double stretched_cost = std::pow(M, 1 - 2 * S);
@@ -153,9 +160,11 @@ class Aggressive {
     if (with_gradient) {
       // ∂f = M ∂A + (A + (1−2s) B M^{−2s}) ∂M + M^{1−2s} ∂B, ∂M = M/(p S) ∂S.
       const double dM = (A + (1 - 2 * S) * B * stretched_cost / M) * M / (kPower * total);
-      for (std::size_t i = 0; i < segments; ++i)
-        gradient[i] =
+      for (std::size_t v = 0; v < segments; ++v) {
+        const int i = free_[v];
+        gradient[v] =
             T_[i] * (M / duration0_ + dM * gradient_T_[0][i] + stretched_cost * gradient_T_[1][i]);
+      }
       for (std::size_t e = 0; e < entries_.size(); ++e)
         for (int axis = 0; axis < 3; ++axis) {
           const int w = entries_[e].waypoint, row = entries_[e].order - 1;
@@ -266,24 +275,26 @@ class Aggressive {
     return J;
   }
 
-  /// The uniform stretch onto the exact limits (the same path, exactly scaled: v ∝ 1/k, a ∝ 1/k²);
-  /// replaces `result` when the outcome is shorter and meets docs/accuracy.md's tolerance.
+  /// Onto the exact limits: a uniform stretch (the same path, exactly scaled: v ∝ 1/k, a ∝ 1/k²)
+  /// when the problem is homogeneous, otherwise the smallest stretch found by search (free
+  /// segments and free derivatives scaled, fixed ones kept); replaces `result` when the outcome is
+  /// shorter, within the limits on the free segments and meets docs/accuracy.md's tolerance.
   void finish(TimeAllocationResult& result) {
     PiecewisePolynomial p = trajectory();
-    double maxima[4] = {0.0};  // exact max ‖p^(r)‖ before the stretch
-    for (int r = 1; r <= 3; ++r) maxima[r] = max_norm(p, r).value;
-    const DynamicLimits& limits = options_.limits;
-    double ratio =
-        std::max(maxima[1] / limits.velocity, std::sqrt(maxima[2] / limits.acceleration));
-    if (limits.jerk) ratio = std::max(ratio, std::cbrt(maxima[3] / *limits.jerk));
-    if (!std::isfinite(ratio) || !(ratio > 0.0)) return;
-    // Past the ratio by 1e-12 so that round-off in the scaled coefficients cannot land above a
-    // limit (as the allocator's own final stretch).
-    const double stretch = ratio * (1.0 + 1e-12);
-    for (double& t : T_) t *= stretch;
-    for (Derivatives& d : D_)
-      for (int order = 1; order < S; ++order) d.row(order - 1) /= std::pow(stretch, order);
-    p = scale_time(p, stretch);
+    double stretch = 1.0;
+    if (homogeneous_) {
+      for (int r = 1; r <= 3; ++r) maxima_[r] = max_norm(p, r).value;  // before the stretch
+      const double ratio = limit_ratio(maxima_);
+      if (!std::isfinite(ratio) || !(ratio > 0.0)) return;
+      // Past the ratio by 1e-12 so that round-off in the scaled coefficients cannot land above a
+      // limit (as the allocator's own final stretch).
+      stretch = ratio * (1.0 + 1e-12);
+      set_stretch(T_, D_, stretch);
+      p = scale_time(p, stretch);
+      for (int r = 1; r <= 3; ++r) maxima_[r] /= std::pow(stretch, r);
+    } else {
+      if (!search_stretch(p, stretch)) return;
+    }
     if (!(p.duration() < result.duration)) return;
     std::vector<Eigen::Vector3d> positions(waypoints_.size());
     for (std::size_t w = 0; w < waypoints_.size(); ++w) positions[w] = waypoints_[w].position;
@@ -296,12 +307,90 @@ class Aggressive {
     result.message += "; aggressiveness " + std::to_string(options_.aggressiveness) +
                       ": times and waypoint derivatives optimised (" +
                       std::to_string(evaluations_) + " evaluations)";
-    result.max_speed = maxima[1] / stretch;
-    result.max_acceleration = maxima[2] / (stretch * stretch);
-    result.max_jerk = maxima[3] / (stretch * stretch * stretch);
-    result.free_max_speed = result.max_speed;
-    result.free_max_acceleration = result.max_acceleration;
-    result.free_max_jerk = result.max_jerk;
+    if (homogeneous_) {
+      result.max_speed = maxima_[1];
+      result.max_acceleration = maxima_[2];
+      result.max_jerk = maxima_[3];
+    } else {
+      result.max_speed = max_norm(result.trajectory, 1).value;
+      result.max_acceleration = max_norm(result.trajectory, 2).value;
+      result.max_jerk = max_norm(result.trajectory, 3).value;
+    }
+    result.free_max_speed = maxima_[1];
+    result.free_max_acceleration = maxima_[2];
+    result.free_max_jerk = maxima_[3];
+  }
+
+  /// max(v/v_max, √(a/a_max), ∛(j/j_max)) of maxima by order.
+  [[nodiscard]] double limit_ratio(const double* maxima) const {
+    const DynamicLimits& limits = options_.limits;
+    double ratio =
+        std::max(maxima[1] / limits.velocity, std::sqrt(maxima[2] / limits.acceleration));
+    if (limits.jerk) ratio = std::max(ratio, std::cbrt(maxima[3] / *limits.jerk));
+    return ratio;
+  }
+
+  /// Free segment times × k and free derivatives of order r ÷ k^r, from the optimised base values.
+  void set_stretch(std::vector<double>& T, std::vector<Derivatives>& D, double k) const {
+    for (int i : free_) T[i] *= k;
+    for (const Entry& e : entries_) D[e.waypoint].row(e.order - 1) /= std::pow(k, e.order);
+  }
+
+  /// The limit ratio (as limit_ratio) over the free segments of the base stretched by k; fills
+  /// maxima_ and leaves T_, D_ and `p` at that stretch.
+  double stretched_ratio(const std::vector<double>& T, const std::vector<Derivatives>& D, double k,
+                         PiecewisePolynomial& p) {
+    T_ = T;
+    D_ = D;
+    set_stretch(T_, D_, k);
+    p = trajectory();
+    std::fill(std::begin(maxima_), std::end(maxima_), 0.0);
+    for (int i : free_) {
+      const double t0 = p.segment_start(i), t1 = t0 + p.segment_duration(i);
+      for (int r = 1; r <= 3; ++r) maxima_[r] = std::max(maxima_[r], max_norm(p, r, t0, t1).value);
+    }
+    const double ratio = limit_ratio(maxima_);
+    return std::isfinite(ratio) ? ratio : std::numeric_limits<double>::infinity();
+  }
+
+  /// Without scale invariance the limit ratio is not 1/k in the stretch k: grow k by the ratio
+  /// until the limits hold, then bisect (geometrically) towards the smallest such k found. Leaves
+  /// T_, D_, `p` and `stretch` at the result; false when no stretch up to 1e3 meets the limits.
+  bool search_stretch(PiecewisePolynomial& p, double& stretch) {
+    const std::vector<double> T = T_;
+    const std::vector<Derivatives> D = D_;
+    double ratio = stretched_ratio(T, D, 1.0, p);
+    double low = 0.0, high = 0.0;  // infeasible, feasible (0: none yet)
+    if (ratio <= 1.0) {
+      high = 1.0;
+      const double k = std::max(ratio, 0.5);  // the homogeneous answer as a first try
+      if (k < 1.0) {
+        if (stretched_ratio(T, D, k, p) <= 1.0)
+          high = k;
+        else
+          low = k;
+      }
+    } else {
+      double k = 1.0;
+      for (int grow = 0; grow < kStretchSteps && high == 0.0; ++grow) {
+        low = k;
+        k *= std::max(ratio, 1.0 + 1e-3) * (1.0 + 1e-9);
+        if (!(k < 1e3)) break;
+        ratio = stretched_ratio(T, D, k, p);
+        if (ratio <= 1.0) high = k;
+      }
+      if (high == 0.0) return false;
+    }
+    for (int step = 0; step < kStretchSteps && low > 0.0 && high > low * (1.0 + 1e-3); ++step) {
+      const double k = std::sqrt(low * high);
+      if (stretched_ratio(T, D, k, p) <= 1.0)
+        high = k;
+      else
+        low = k;
+    }
+    stretched_ratio(T, D, high, p);
+    stretch = high;
+    return true;
   }
 
   std::span<const Waypoint> waypoints_;
@@ -309,6 +398,9 @@ class Aggressive {
   std::vector<double> T_;
   std::vector<Derivatives> D_;  ///< per waypoint
   std::vector<Entry> entries_;  ///< free derivatives (3 variables each)
+  std::vector<int> free_;       ///< segments whose time is a variable
+  bool homogeneous_ = true;     ///< every segment free, every fixed derivative zero
+  double maxima_[4] = {};       ///< exact maxima by order over the free segments (search_stretch)
   double scale_[S] = {};        ///< unit of the derivative of order k
   double limit_[4] = {};        ///< v_max, a_max, j_max (0: none) by order
   int top_order_ = 2;
@@ -339,13 +431,10 @@ void make_aggressive(TimeAllocationResult& result, std::span<const Waypoint> way
       result.segment_times.empty() || limits.yaw_rate || limits.yaw_acceleration ||
       limits.thrust_min || limits.thrust_max || limits.body_rate)
     return;
-  // Only a scale-invariant problem has an exact final stretch: every segment free, every fixed
-  // derivative zero.
-  for (double t : options.fixed_segment_times)
-    if (t > 0.0) return;
-  for (const Waypoint& w : waypoints)
-    for (int k = 1; k <= 3; ++k)
-      if (const Eigen::Vector3d* d = w.fixed_derivative(k); d != nullptr && !d->isZero(0.0)) return;
+  if (!options.fixed_segment_times.empty() &&
+      std::all_of(options.fixed_segment_times.begin(), options.fixed_segment_times.end(),
+                  [](double t) { return t > 0.0; }))
+    return;  // nothing to optimise
   double left = 0.0;
   if (options.max_wall_time > 0.0) {
     left = options.max_wall_time - result.wall_time;

@@ -10,9 +10,10 @@ namespace dyntraj::detail {
 /// Re-optimises `result` (the allocator's, feasible) over the free segment times and the free
 /// waypoint derivatives of orders 1..s−1 together, each segment the Hermite polynomial of its end
 /// values (C^{s−1} at the waypoints), and replaces it when the outcome is exactly within the
-/// limits and no longer. Keeps `result` when options.aggressiveness or max_evaluations is 0, when
-/// it is infeasible, when no uniform stretch is exact (fixed segment times, a fixed nonzero
-/// derivative), or with yaw, thrust or body-rate limits (their stretches re-solve minimum snap).
+/// limits on the free segments and shorter. Fixed segment times and fixed derivatives are kept.
+/// Keeps `result` when options.aggressiveness or max_evaluations is 0, when it is infeasible, when
+/// every segment time is fixed, or with yaw, thrust or body-rate limits (their stretches re-solve
+/// minimum snap).
 void make_aggressive(TimeAllocationResult& result, std::span<const Waypoint> waypoints,
                      const TimeAllocationOptions& options);
 

@@ -119,6 +119,7 @@ TimeAllocationOptions allocation_options(const DynamicTrajectoryOptions& options
   TimeAllocationOptions a;
   a.limits = options.limits;
   a.minimize = options.minimize;
+  a.aggressiveness = options.aggressiveness;
   a.yaw_minimize = options.yaw_minimize.value_or(options.minimize);
   a.time_weight = options.tuning.time_weight;
   a.max_evaluations = options.tuning.max_evaluations;
@@ -137,6 +138,8 @@ void validate(const DynamicTrajectoryOptions& o) {
   require(
       std::isfinite(o.limits.velocity) && o.limits.velocity > 0.0,
       "options.limits.velocity must be finite and > 0, got " + format_number(o.limits.velocity));
+  require(o.aggressiveness >= 0.0 && o.aggressiveness <= 1.0,
+          "options.aggressiveness must be in [0, 1], got " + format_number(o.aggressiveness));
   require(std::isfinite(o.limits.acceleration) && o.limits.acceleration > 0.0,
           "options.limits.acceleration must be finite and > 0, got " +
               format_number(o.limits.acceleration));

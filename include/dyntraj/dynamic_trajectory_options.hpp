@@ -40,6 +40,9 @@ using BaseGenerator = std::function<TimeAllocationResult(std::span<const Waypoin
 struct DynamicTrajectoryOptions {
   DynamicLimits limits;                ///< v_max, a_max (required, > 0), optional j_max
   Minimize minimize = Minimize::snap;  ///< the derivative every (re)generation minimises
+  /// TimeAllocationOptions::aggressiveness of every (re)generation, in [0, 1]: 0 the default
+  /// trade-off, 1 as fast as the limits allow (also from a moving state).
+  double aggressiveness = 0.0;
   /// The derivative of the heading ψ minimised where waypoints give a yaw; empty = `minimize`,
   /// so that the swaps keep ψ continuous to the same order as the position (C³ under snap).
   std::optional<Minimize> yaw_minimize;

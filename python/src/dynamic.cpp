@@ -101,6 +101,8 @@ DynamicTrajectoryOptions dynamic_options(const py::kwargs& kwargs) {
       if (!value.is_none()) o.simulated_computation_time = to_double(value, "computation_time");
     } else if (name == "minimize") {
       o.minimize = to_minimize(value);
+    } else if (name == "aggressiveness") {
+      o.aggressiveness = to_double(value, "aggressiveness");
     } else if (name == "time_weight") {
       o.tuning.time_weight = to_double(value, "time_weight");
     } else if (name == "max_evaluations") {

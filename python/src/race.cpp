@@ -62,6 +62,8 @@ RaceConfig race_config(const py::dict& options) {
       c.laps = static_cast<int>(to_integer(value, name, 1, 100));
     else if (name == "minimize")
       c.minimize = to_minimize(value, name);
+    else if (name == "aggressiveness")
+      c.aggressiveness = to_double(value, name);
     else if (name == "computation_time")
       c.nominal_computation_time = to_double(value, name);
     else if (name == "measured_computation")
@@ -98,6 +100,7 @@ py::dict config_dict(const RaceConfig& c) {
   d["seed"] = c.seed;
   d["laps"] = c.laps;
   d["minimize"] = std::string(to_string(c.minimize));
+  d["aggressiveness"] = c.aggressiveness;
   d["computation_time"] = c.nominal_computation_time;
   d["measured_computation"] = c.measured_computation;
   d["gate_speed"] = c.gate_speed;

@@ -201,3 +201,16 @@ def test_vehicle_limits_are_taken_and_bad_ones_name_the_field():
     for key, value in (("thrust_max", 9.0), ("thrust_min", 10.0), ("body_rate", -1.0)):
         with pytest.raises(dyntraj.InvalidInput, match=key):
             dyntraj.DynamicTrajectory(limits=dict(limits, **{key: value}), computation_time=0.05)
+
+
+def test_aggressiveness_flies_the_course_sooner_and_a_bad_value_names_the_field():
+    slow, fast = flying(), flying(aggressiveness=1.0)
+    assert fast.waypoint_times()[-1][1] < slow.waypoint_times()[-1][1]
+    fast.set_time(0.5)
+    r = fast.modify_waypoint(2, [12, 1.5, 2])
+    assert r.outcome == "regenerate"
+    fast.set_time(0.7)
+    np.testing.assert_allclose(fast.preview(reach_time(fast, 2)).position, [12, 1.5, 2], atol=1e-9)
+    for bad in (-0.5, 2.0):
+        with pytest.raises(dyntraj.InvalidInput, match="aggressiveness"):
+            flying(aggressiveness=bad)

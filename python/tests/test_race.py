@@ -53,9 +53,11 @@ def test_a_race_is_deterministic(rows):
 
 
 def test_race_config_round_trips():
-    config = dyntraj.race_config(speed=7, delay=0.25, strategy="lgm-only", modifier="bump", laps=2)
+    config = dyntraj.race_config(speed=7, delay=0.25, strategy="lgm-only", modifier="bump", laps=2,
+                                 aggressiveness=0.5)
     assert dyntraj.race_config(**config) == config
     assert config["strategy"] == "lgm-only" and config["speed"] == 7.0
+    assert config["aggressiveness"] == 0.5
 
 
 def test_sweep_on_a_process_pool_gives_the_same_rows(rows):

@@ -201,6 +201,24 @@ class ScenarioCommandLine(unittest.TestCase):
             self.assertIn("--minimize", err)
             self.assertIn("crackle", err)
 
+    def test_the_aggressiveness_option_sets_the_planner_and_is_reported(self):
+        with tempfile.TemporaryDirectory() as out:
+            reported = {}
+            for a in ("0", "1"):
+                code, text, err = run(["race", "--laps", "1", "--minimize", "snap",
+                                       "--aggressiveness", a, "--no-plots", "--out", out])
+                self.assertEqual(code, 0, err)
+                summary = json.loads(text.strip().splitlines()[-1])
+                reported[a] = (summary["aggressiveness"], summary["time_elapsed"])
+            self.assertEqual([r[0] for r in reported.values()], [0, 1])
+            # As fast as the limits allow: the lap is shorter than at the default trade-off.
+            self.assertLess(reported["1"][1], reported["0"][1], reported)
+            for bad in ("1.5", "-0.1", "fast"):
+                code, text, err = run(["race", "--aggressiveness", bad, "--no-plots", "--out", out])
+                self.assertEqual((code, text), (2, ""), bad)
+                self.assertEqual(len(err.strip().splitlines()), 1, err)
+                self.assertIn("aggressiveness", err)
+
     def test_a_bad_heading_is_one_line_naming_the_option_or_key(self):
         out_dir = tempfile.mkdtemp()
         self.addCleanup(shutil.rmtree, out_dir, True)

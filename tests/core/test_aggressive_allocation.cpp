@@ -234,8 +234,8 @@ TEST(Aggressiveness, DurationShrinksAsTheLimitsGrow) {
   }
 }
 
-// Where no uniform stretch is exact (fixed segment times, a fixed nonzero derivative) or a later
-// stage re-solves minimum snap (yaw, thrust, body-rate limits) the result is aggressiveness 0's.
+// Where a later stage re-solves minimum snap (yaw, thrust, body-rate limits) or nothing is free
+// the result is aggressiveness 0's.
 TEST(Aggressiveness, UnsupportedProblemsKeepTheDefault) {
   Problem c;
   for (int i = 0; i < 6; ++i) {
@@ -250,12 +250,9 @@ TEST(Aggressiveness, UnsupportedProblemsKeepTheDefault) {
     EXPECT_EQ(base.segment_times, fast.segment_times) << label;
     EXPECT_EQ(base.trajectory.coefficients(), fast.trajectory.coefficients()) << label;
   };
-  Problem fixed_time = c;
-  fixed_time.options.fixed_segment_times = {0.0, 0.0, 2.0, 0.0, 0.0};
-  same(fixed_time, "fixed segment time");
-  Problem moving = c;
-  moving.waypoints.front().velocity = Eigen::Vector3d(1.0, 0.0, 0.0);
-  same(moving, "fixed start velocity");
+  Problem fixed_times = c;
+  fixed_times.options.fixed_segment_times = {1.0, 2.0, 2.0, 1.5, 3.0};
+  same(fixed_times, "every segment time fixed");
   Problem yaw = c;
   yaw.waypoints.back().yaw = 1.0;
   yaw.options.limits.yaw_rate = 1.0;
@@ -279,6 +276,106 @@ TEST(Aggressiveness, UnsupportedProblemsKeepTheDefault) {
   const std::vector<double> t = fast.trajectory.segment_durations();
   EXPECT_NEAR(fast.trajectory.evaluate(t[0] + t[1]).yaw, 1.0, 1e-9);
   EXPECT_NEAR(fast.trajectory.evaluate(fast.duration).yaw, -0.5, 1e-9);
+}
+
+/// The state of a fresh default plan of `c` at a random time as the first waypoint (its velocity,
+/// acceleration and, under snap, jerk fixed), then the waypoints still ahead: a regeneration.
+Problem from_moving_state(const Problem& c, std::mt19937& rng) {
+  const TimeAllocationResult plan = allocate(c, 0.0);
+  const double t = std::uniform_real_distribution<double>(0.05, 0.8)(rng) * plan.duration;
+  const State x = plan.trajectory.evaluate(t);
+  Problem m;
+  m.options = c.options;
+  m.options.rest_to_rest = false;
+  Waypoint start;
+  start.position = x.position;
+  const int s = order_of(c.options.minimize);
+  if (s > 1) start.velocity = x.velocity;
+  if (s > 2) start.acceleration = x.acceleration;
+  if (s > 3) start.jerk = x.jerk;
+  m.waypoints.push_back(start);
+  double arrival = 0.0;
+  for (std::size_t i = 1; i < c.waypoints.size(); ++i) {
+    arrival += plan.segment_times[i - 1];
+    if (arrival > t + 0.05) m.waypoints.push_back(c.waypoints[i]);
+  }
+  Waypoint& end = m.waypoints.back();
+  if (s > 1) end.velocity = Eigen::Vector3d::Zero();
+  if (s > 2) end.acceleration = Eigen::Vector3d::Zero();
+  if (s > 3) end.jerk = Eigen::Vector3d::Zero();
+  return m;
+}
+
+// A regeneration's problem: no uniform stretch keeps a fixed nonzero start state, so the stage's
+// own stretch search must still land exactly within the limits, and never be longer.
+TEST(Aggressiveness, FromAMovingStateKeepsTheLimitsExactlyAndIsNeverLonger) {
+  std::mt19937 rng(59);
+  int tried = 0, shorter = 0;
+  for (int k = 0; k < 80; ++k) {
+    const Problem c = random_problem(rng);
+    if (!c.options.rest_to_rest || c.options.minimize == Minimize::acceleration) continue;
+    const Problem m = from_moving_state(c, rng);
+    if (m.waypoints.size() < 3) continue;
+    const std::string label = "problem " + std::to_string(k);
+    const TimeAllocationResult fast = allocate(m, 1.0), base = allocate(m, 0.0);
+    ASSERT_TRUE(base.ok()) << label << ": " << base.message;
+    expect_aggressive_valid(m, fast, label);
+    if (HasFatalFailure()) return;
+    EXPECT_LE(fast.duration, base.duration) << label;
+    ++tried;
+    if (fast.duration < 0.97 * base.duration) ++shorter;
+  }
+  ASSERT_GE(tried, 20);
+  EXPECT_GE(shorter, tried / 2) << "of " << tried;
+}
+
+// Fixed segment times (a stitching window) stay exactly as given, the limits hold exactly on the
+// free segments, and the rest is shorter than at aggressiveness 0.
+TEST(Aggressiveness, FixedSegmentTimesAreKeptAndTheFreeOnesMeetTheLimits) {
+  std::mt19937 rng(61);
+  int tried = 0, shorter = 0;
+  for (int k = 0; k < 80; ++k) {
+    const Problem c = random_problem(rng);
+    if (!c.options.rest_to_rest || c.options.minimize == Minimize::acceleration) continue;
+    Problem m = from_moving_state(c, rng);
+    if (m.waypoints.size() < 4) continue;
+    const TimeAllocationResult plan = allocate(m, 0.0);
+    ASSERT_TRUE(plan.ok()) << plan.message;
+    m.options.fixed_segment_times.assign(m.waypoints.size() - 1, 0.0);
+    m.options.fixed_segment_times[0] = plan.segment_times[0];
+    const std::string label = "problem " + std::to_string(k);
+    const TimeAllocationResult fast = allocate(m, 1.0), base = allocate(m, 0.0);
+    ASSERT_TRUE(fast.ok() && base.ok()) << label << ": " << fast.message;
+    EXPECT_EQ(fast.segment_times[0], plan.segment_times[0]) << label;
+    const PiecewisePolynomial& p = fast.trajectory;
+    const DynamicLimits& limits = m.options.limits;
+    double v = 0.0, a = 0.0, j = 0.0;
+    for (int i = 1; i < p.segment_count(); ++i) {
+      const double t0 = p.segment_start(i), t1 = t0 + p.segment_duration(i);
+      v = std::max(v, max_norm(p, 1, t0, t1).value);
+      a = std::max(a, max_norm(p, 2, t0, t1).value);
+      j = std::max(j, max_norm(p, 3, t0, t1).value);
+    }
+    EXPECT_LE(v, limits.velocity * (1.0 + 1e-9)) << label;
+    EXPECT_LE(a, limits.acceleration * (1.0 + 1e-9)) << label;
+    if (limits.jerk) EXPECT_LE(j, *limits.jerk * (1.0 + 1e-9)) << label;
+    EXPECT_NEAR(fast.free_max_speed, v, 1e-12 * v) << label;
+    EXPECT_NEAR(fast.free_max_acceleration, a, 1e-12 * a) << label;
+    for (std::size_t w = 0; w < m.waypoints.size(); ++w) {
+      const double at = w == 0 ? 0.0
+                               : p.segment_start(static_cast<int>(w) - 1) +
+                                     p.segment_duration(static_cast<int>(w) - 1);
+      EXPECT_LE((p.evaluate(at).position - m.waypoints[w].position).norm(),
+                1e-9 * std::max(1.0, m.waypoints[w].position.norm()))
+          << label;
+    }
+    EXPECT_LE((p.evaluate(0.0).velocity - *m.waypoints[0].velocity).norm(), 1e-8) << label;
+    EXPECT_LE(fast.duration, base.duration) << label;
+    ++tried;
+    if (fast.duration < 0.97 * base.duration) ++shorter;
+  }
+  ASSERT_GE(tried, 15);
+  EXPECT_GE(shorter, tried / 2) << "of " << tried;
 }
 
 }  // namespace

@@ -337,6 +337,50 @@ INSTANTIATE_TEST_SUITE_P(Orders, Stitching,
                                   std::to_string(info.param.n_smooth);
                          });
 
+// options.aggressiveness = 1: the first plan and every regeneration (from a moving state, with
+// the stitching window's fixed times) fly faster than at 0, stay within the limits, swap
+// continuously to the objective's order and pass the moved waypoint.
+TEST(DynamicTrajectory, AggressiveRegenerationsAreFasterWithinTheLimitsAndContinuous) {
+  for (const Minimize minimize : {Minimize::snap, Minimize::jerk}) {
+    SCOPED_TRACE(std::string(dyntraj::to_string(minimize)));
+    std::mt19937 rng(17);
+    int faster = 0, trials = 0;
+    for (int trial = 0; trial < 6; ++trial) {
+      DynamicTrajectoryOptions o = simulated(0.1);
+      o.minimize = minimize;
+      o.policy = ModificationPolicy::regenerate_only;
+      o.tuning.regeneration_hold = 0.0;
+      DynamicTrajectoryOptions slow = o;
+      o.aggressiveness = 1.0;
+      DynamicTrajectory fast(start_state(), o), twin(start_state(), o), base(start_state(), slow);
+      for (DynamicTrajectory* t : {&fast, &twin, &base}) t->set_waypoints(course());
+      EXPECT_LT(fast.waypoint_times().back().time, base.waypoint_times().back().time);
+      const double t0 = std::uniform_real_distribution<double>(0.5, 2.0)(rng);
+      for (DynamicTrajectory* t : {&fast, &twin, &base}) fly_to(*t, t0);
+      const Vector3d target = target_of(fast, 5) + Vector3d(0.0, 0.8, -0.3);
+      const auto r = fast.modify_waypoint(5, target);
+      ASSERT_EQ(r.outcome, ModificationOutcome::regenerate) << r.reason;
+      ASSERT_EQ(base.modify_waypoint(5, target).outcome, ModificationOutcome::regenerate);
+      for (DynamicTrajectory* t : {&fast, &twin, &base}) fly_to(*t, t0 + 2.0);
+      const auto swap = fast.swap_time(r.regeneration);
+      ASSERT_TRUE(swap.has_value()) << "trial " << trial << ": " << fast.stats().last_failure;
+      expect_continuous_at(fast, twin, *swap, dyntraj::order_of(minimize));
+      expect_near(fast.preview(time_of(fast, 5)).position, target, 1e-9, "moved waypoint");
+      double v = 0.0, a = 0.0;
+      for (double t = t0; t <= fast.waypoint_times().back().time; t += 1e-3) {
+        const State s = fast.preview(t);
+        v = std::max(v, s.velocity.norm());
+        a = std::max(a, s.acceleration.norm());
+      }
+      EXPECT_LE(v, o.limits.velocity * (1.0 + 1e-6)) << "trial " << trial;
+      EXPECT_LE(a, o.limits.acceleration * (1.0 + 1e-6)) << "trial " << trial;
+      ++trials;
+      if (fast.waypoint_times().back().time < base.waypoint_times().back().time) ++faster;
+    }
+    EXPECT_EQ(faster, trials);
+  }
+}
+
 // From a moving state: a waypoint moved sideways by up to 1 m 0.6–1.2 s before it is reached,
 // beyond the security zone. The regeneration may arrive later, but must stay within the limits.
 // Measured: 30 of 32 flown so with g++ Release, 28 with clang RelWithDebInfo + sanitizers (the
@@ -674,6 +718,11 @@ TEST(DynamicTrajectory, BadOptionsThrowNamingTheField) {
   o = simulated();
   o.limits.body_rate = -1.0;
   throws_naming(o, "options.limits.body_rate");
+  for (double bad_aggressiveness : {-0.1, 1.5, kNaN}) {
+    o = simulated();
+    o.aggressiveness = bad_aggressiveness;
+    throws_naming(o, "options.aggressiveness");
+  }
   State bad = start_state();
   bad.position.x() = kNaN;
   EXPECT_THROW(DynamicTrajectory(bad, simulated()), InvalidInput);

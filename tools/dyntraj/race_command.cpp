@@ -32,7 +32,7 @@ constexpr std::string_view kUsage =
     "[--computation-time S] [--measured-computation] [--strategy full|regen-only|lgm-only|ideal] "
     "[--modifier gaussian|bump] [--seed N] [--laps N] [--gate-speed V] [--threshold M] "
     "[--perception-noise M] [--hold-time S] [--heading constant|velocity|next-gate] "
-    "[--minimize snap|jerk|acceleration] [--out DIR] "
+    "[--minimize snap|jerk|acceleration] [--aggressiveness A] [--out DIR] "
     "[--no-plots] [--sweep] [--seeds N] [--speeds V,V] [--delays D,D] [--strategies NAME,NAME] "
     "[--modifiers gaussian,bump] [--gate-speeds V,V] [--noises M,M] "
     "[--headings constant,velocity,next-gate] [--threads N]";
@@ -197,7 +197,9 @@ Options parse(std::span<const std::string_view> args) {
         throw InvalidInput("--minimize: expected snap, jerk or acceleration, got '" +
                            std::string(m) + "'");
       o.config.minimize = *parsed;
-    } else if (name == "--speeds")
+    } else if (name == "--aggressiveness")
+      o.config.aggressiveness = parse_double(name, next());
+    else if (name == "--speeds")
       o.speeds = parse_list(name, next(), 0.1, 100.0);
     else if (name == "--gate-speeds")
       o.gate_speeds = parse_list(name, next(), 0.0, 10.0);

@@ -106,7 +106,8 @@ struct ReplayRequest {
 
 void parse_parameters(const JsonField& field, DynamicTrajectoryOptions& o) {
   field.expect_object({"minimize", "limits", "security_factor", "n_smooth", "alpha", "policy",
-                       "modifier", "time_weight", "added_delay", "modifier_limit_factor"});
+                       "modifier", "time_weight", "added_delay", "modifier_limit_factor",
+                       "aggressiveness"});
   if (auto m = field.find("minimize")) {
     const auto parsed = minimize_from_string(m->string());
     if (!parsed)
@@ -128,6 +129,7 @@ void parse_parameters(const JsonField& field, DynamicTrajectoryOptions& o) {
     o.n_smooth = static_cast<int>(value);
   }
   if (auto a = field.find("alpha")) o.alpha = number_within(*a, 1e-3, 1e3);
+  if (auto a = field.find("aggressiveness")) o.aggressiveness = number_within(*a, 0.0, 1.0);
   if (auto p = field.find("policy")) {
     const std::string name = p->string();
     if (name == "full")
