@@ -336,61 +336,77 @@ class Aggressive {
     for (const Entry& e : entries_) D[e.waypoint].row(e.order - 1) /= std::pow(k, e.order);
   }
 
-  /// The limit ratio (as limit_ratio) over the free segments of the base stretched by k; fills
-  /// maxima_ and leaves T_, D_ and `p` at that stretch.
+  /// The limit ratio (as limit_ratio) over the free segments of the base stretched by k, from the
+  /// exact maxima (fills maxima_, sets `p`) or, cheaper, from the samples; leaves T_, D_ there.
   double stretched_ratio(const std::vector<double>& T, const std::vector<Derivatives>& D, double k,
-                         PiecewisePolynomial& p) {
+                         PiecewisePolynomial* p) {
     T_ = T;
     D_ = D;
     set_stretch(T_, D_, k);
-    p = trajectory();
-    std::fill(std::begin(maxima_), std::end(maxima_), 0.0);
-    for (int i : free_) {
-      const double t0 = p.segment_start(i), t1 = t0 + p.segment_duration(i);
-      for (int r = 1; r <= 3; ++r) maxima_[r] = std::max(maxima_[r], max_norm(p, r, t0, t1).value);
+    double maxima[4] = {0.0};
+    if (p != nullptr) {
+      *p = trajectory();
+      for (int i : free_) {
+        const double t0 = p->segment_start(i), t1 = t0 + p->segment_duration(i);
+        for (int r = 1; r <= 3; ++r) maxima[r] = std::max(maxima[r], max_norm(*p, r, t0, t1).value);
+      }
+      std::copy(std::begin(maxima), std::end(maxima), std::begin(maxima_));
+    } else {
+      const UnitRows<S>& rows = UnitRows<S>::get();
+      for (int i : free_) {
+        double power[S];
+        const EndValues z = scaled_end_values(i, power);
+        double inverse_T_r = 1.0;
+        for (int r = 1; r <= top_order_; ++r) {
+          inverse_T_r /= T_[i];
+          const Eigen::Matrix<double, kPoints, 3> d = rows.at[r].lazyProduct(z);
+          maxima[r] = std::max(maxima[r], inverse_T_r * d.rowwise().norm().maxCoeff());
+        }
+      }
     }
-    const double ratio = limit_ratio(maxima_);
+    const double ratio = limit_ratio(maxima);
     return std::isfinite(ratio) ? ratio : std::numeric_limits<double>::infinity();
   }
 
-  /// Without scale invariance the limit ratio is not 1/k in the stretch k: grow k by the ratio
-  /// until the limits hold, then bisect (geometrically) towards the smallest such k found. Leaves
-  /// T_, D_, `p` and `stretch` at the result; false when no stretch up to 1e3 meets the limits.
+  /// Without scale invariance the limit ratio is not 1/k in the stretch k. On the samples: grow k
+  /// by the ratio until they meet the limits, then bisect (geometrically) towards the smallest such
+  /// k; then exactly: grow by the exact ratio until the exact maxima meet the limits. Leaves T_,
+  /// D_, `p` and `stretch` at the result; false when no stretch up to 1e3 meets the limits.
   bool search_stretch(PiecewisePolynomial& p, double& stretch) {
     const std::vector<double> T = T_;
     const std::vector<Derivatives> D = D_;
-    double ratio = stretched_ratio(T, D, 1.0, p);
-    double low = 0.0, high = 0.0;  // infeasible, feasible (0: none yet)
+    double ratio = stretched_ratio(T, D, 1.0, nullptr);
+    double low = 0.0, high = 0.0;  // infeasible, feasible on the samples (0: none yet)
     if (ratio <= 1.0) {
       high = 1.0;
       const double k = std::max(ratio, 0.5);  // the homogeneous answer as a first try
-      if (k < 1.0) {
-        if (stretched_ratio(T, D, k, p) <= 1.0)
-          high = k;
-        else
-          low = k;
-      }
+      if (k < 1.0) (stretched_ratio(T, D, k, nullptr) <= 1.0 ? high : low) = k;
     } else {
       double k = 1.0;
       for (int grow = 0; grow < kStretchSteps && high == 0.0; ++grow) {
         low = k;
         k *= std::max(ratio, 1.0 + 1e-3) * (1.0 + 1e-9);
         if (!(k < 1e3)) break;
-        ratio = stretched_ratio(T, D, k, p);
+        ratio = stretched_ratio(T, D, k, nullptr);
         if (ratio <= 1.0) high = k;
       }
       if (high == 0.0) return false;
     }
     for (int step = 0; step < kStretchSteps && low > 0.0 && high > low * (1.0 + 1e-3); ++step) {
       const double k = std::sqrt(low * high);
-      if (stretched_ratio(T, D, k, p) <= 1.0)
-        high = k;
-      else
-        low = k;
+      (stretched_ratio(T, D, k, nullptr) <= 1.0 ? high : low) = k;
     }
-    stretched_ratio(T, D, high, p);
-    stretch = high;
-    return true;
+    double k = high;
+    for (int grow = 0; grow < kStretchSteps; ++grow) {
+      ratio = stretched_ratio(T, D, k, &p);
+      if (ratio <= 1.0) {
+        stretch = k;
+        return true;
+      }
+      k *= std::max(ratio, 1.0 + 1e-9) * (1.0 + 1e-9);
+      if (!(k < 1e3)) break;
+    }
+    return false;
   }
 
   std::span<const Waypoint> waypoints_;
@@ -400,7 +416,7 @@ class Aggressive {
   std::vector<Entry> entries_;  ///< free derivatives (3 variables each)
   std::vector<int> free_;       ///< segments whose time is a variable
   bool homogeneous_ = true;     ///< every segment free, every fixed derivative zero
-  double maxima_[4] = {};       ///< exact maxima by order over the free segments (search_stretch)
+  double maxima_[4] = {};       ///< exact maxima by order over the free segments (finish)
   double scale_[S] = {};        ///< unit of the derivative of order k
   double limit_[4] = {};        ///< v_max, a_max, j_max (0: none) by order
   int top_order_ = 2;
