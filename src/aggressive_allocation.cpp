@@ -323,11 +323,7 @@ class Aggressive {
 
   /// max(v/v_max, √(a/a_max), ∛(j/j_max)) of maxima by order.
   [[nodiscard]] double limit_ratio(const double* maxima) const {
-    const DynamicLimits& limits = options_.limits;
-    double ratio =
-        std::max(maxima[1] / limits.velocity, std::sqrt(maxima[2] / limits.acceleration));
-    if (limits.jerk) ratio = std::max(ratio, std::cbrt(maxima[3] / *limits.jerk));
-    return ratio;
+    return detail::limit_ratio(options_.limits, maxima[1], maxima[2], maxima[3]);
   }
 
   /// Free segment times × k and free derivatives of order r ÷ k^r, from the optimised base values.

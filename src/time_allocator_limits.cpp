@@ -16,9 +16,8 @@ double free_limit_ratio(const PiecewisePolynomial& p, const DynamicLimits& limit
     if (per_segment != nullptr) (*per_segment)[i] = 0.0;
     if (!is_free[i]) continue;
     const double t0 = p.segment_start(i), t1 = t0 + p.segment_duration(i);
-    double r = std::max(max_norm(p, 1, t0, t1).value / limits.velocity,
-                        std::sqrt(max_norm(p, 2, t0, t1).value / limits.acceleration));
-    if (limits.jerk) r = std::max(r, std::cbrt(max_norm(p, 3, t0, t1).value / *limits.jerk));
+    const double r = limit_ratio(limits, max_norm(p, 1, t0, t1).value, max_norm(p, 2, t0, t1).value,
+                                 limits.jerk ? max_norm(p, 3, t0, t1).value : 0.0);
     if (per_segment != nullptr) (*per_segment)[i] = r;
     worst = std::max(worst, r);
   }

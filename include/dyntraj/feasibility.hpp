@@ -205,6 +205,17 @@ static_assert(kSquaredNormSize - 2 <= kMaxRootDegree, "h' must fit the root find
   return scaled.with_yaw(yaw_count, std::move(yaw));
 }
 
+namespace detail {
+/// max(v/v_max, √(a/a_max), ∛(j/j_max)) for maxima v, a, j of ‖v‖, ‖a‖, ‖j‖ (j only counts when a
+/// jerk limit is given): the time scale that brings those maxima onto the limits.
+[[nodiscard]] inline double limit_ratio(const DynamicLimits& limits, double speed,
+                                        double acceleration, double jerk) noexcept {
+  double ratio = std::max(speed / limits.velocity, std::sqrt(acceleration / limits.acceleration));
+  if (limits.jerk) ratio = std::max(ratio, std::cbrt(jerk / *limits.jerk));
+  return ratio;
+}
+}  // namespace detail
+
 /// The factor k for scale_time that makes the trajectory just respect the limits:
 /// k = max(v/v_max, √(a/a_max), ∛(j/j_max)) with v, a, j the exact maxima of ‖v‖, ‖a‖, ‖j‖ (the
 /// last only when a jerk limit is given). Since the maxima scale as k^(−1), k^(−2), k^(−3), the
@@ -221,11 +232,8 @@ static_assert(kSquaredNormSize - 2 <= kMaxRootDegree, "h' must fit the root find
   check(limits.velocity, "velocity");
   check(limits.acceleration, "acceleration");
   if (limits.jerk) check(*limits.jerk, "jerk");
-  double factor = std::max(max_norm(trajectory, 1).value / limits.velocity,
-                           std::sqrt(max_norm(trajectory, 2).value / limits.acceleration));
-  if (limits.jerk)
-    factor = std::max(factor, std::cbrt(max_norm(trajectory, 3).value / *limits.jerk));
-  return factor;
+  return detail::limit_ratio(limits, max_norm(trajectory, 1).value, max_norm(trajectory, 2).value,
+                             limits.jerk ? max_norm(trajectory, 3).value : 0.0);
 }
 
 }  // namespace dyntraj
