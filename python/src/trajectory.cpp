@@ -126,7 +126,8 @@ Allocation allocate(py::handle waypoints, py::handle velocity, py::handle accele
                     py::handle rest_to_rest, py::handle fixed_segment_times,
                     py::handle initial_segment_times, py::handle max_evaluations,
                     py::handle max_wall_time, py::handle yaw_rate, py::handle yaw_acceleration,
-                    py::handle yaw_minimize, py::handle aggressiveness) {
+                    py::handle yaw_minimize, py::handle aggressiveness, py::handle thrust_min,
+                    py::handle thrust_max, py::handle body_rate, py::handle gravity) {
   const std::vector<Waypoint> w = to_waypoints(waypoints, "waypoints");
   TimeAllocationOptions o;
   o.limits.velocity = to_double(velocity, "velocity");
@@ -146,6 +147,10 @@ Allocation allocate(py::handle waypoints, py::handle velocity, py::handle accele
   o.limits.yaw_acceleration = to_optional_double(yaw_acceleration, "yaw_acceleration");
   o.yaw_minimize = to_minimize(yaw_minimize, "yaw_minimize");
   o.aggressiveness = to_double(aggressiveness, "aggressiveness");
+  o.limits.thrust_min = to_optional_double(thrust_min, "thrust_min");
+  o.limits.thrust_max = to_optional_double(thrust_max, "thrust_max");
+  o.limits.body_rate = to_optional_double(body_rate, "body_rate");
+  o.limits.gravity = to_double(gravity, "gravity");
   Allocation a;
   {
     py::gil_scoped_release release;
@@ -415,6 +420,15 @@ void bind_trajectory(py::module_& m) {
           "max_yaw_acceleration", [](const Allocation& a) { return a.result.max_yaw_acceleration; },
           "[rad/s²], exact")
       .def_property_readonly(
+          "min_thrust", [](const Allocation& a) { return a.result.min_thrust; },
+          "[m/s²], exact min of the collective thrust ‖a + g e3‖")
+      .def_property_readonly(
+          "max_thrust", [](const Allocation& a) { return a.result.max_thrust; },
+          "[m/s²], exact max of the collective thrust")
+      .def_property_readonly(
+          "max_body_rate", [](const Allocation& a) { return a.result.max_body_rate; },
+          "[rad/s], proven upper bound on ‖Ω‖; 0 unless body_rate is given")
+      .def_property_readonly(
           "evaluations", [](const Allocation& a) { return a.result.evaluations; },
           "Objective evaluations used")
       .def_property_readonly(
@@ -447,8 +461,11 @@ void bind_trajectory(py::module_& m) {
       py::arg("max_evaluations") = 40, py::arg("max_wall_time") = 0.0,
       py::arg("yaw_rate") = py::none(), py::arg("yaw_acceleration") = py::none(),
       py::arg("yaw_minimize") = "jerk", py::arg("aggressiveness") = 0.0,
+      py::arg("thrust_min") = py::none(), py::arg("thrust_max") = py::none(),
+      py::arg("body_rate") = py::none(), py::arg("gravity") = 9.81,
       "Segment times under speed [m/s], acceleration [m/s²] (and jerk [m/s³], yaw rate [rad/s], "
-      "yaw acceleration [rad/s²]) limits, and the "
+      "yaw acceleration [rad/s²], collective thrust range [m/s²] under gravity [m/s²], body rate "
+      "[rad/s]) limits, and the "
       "trajectory through them. rest_to_rest fixes zero derivatives at both ends where the "
       "waypoints leave them free. aggressiveness in [0, 1]: above 0 the waypoint derivatives "
       "move too, for a shorter trajectory within the same exact limits (docs/time-allocation.md). "

@@ -1,5 +1,6 @@
 """solve / allocate_times / Trajectory: equal to the C++ program's answers, exact analytic cases,
 properties of every solution, shapes and dtypes."""
+import math
 import pickle
 
 import numpy as np
@@ -189,6 +190,30 @@ def test_aggressiveness_shortens_within_the_limits_and_zero_is_the_default():
     for bad in (-0.5, 1.5, float("nan")):
         with pytest.raises(ValueError, match="aggressiveness"):
             dyntraj.allocate_times(wps, velocity=5.0, acceleration=5.0, aggressiveness=bad)
+
+
+def test_thrust_and_body_rate_limits_hold_on_dense_samples():
+    rng = np.random.default_rng(11)
+    points = np.cumsum(rng.normal(0.0, 2.0, size=(7, 3)), axis=0)
+    wps = [dyntraj.Waypoint(position=p) for p in points]
+    free = dyntraj.allocate_times(wps, velocity=5.0, acceleration=8.0, body_rate=1e6)
+    thrust_max, thrust_min = 0.9 * free.max_thrust, 0.5 * (free.min_thrust + 9.81)
+    body_rate = 0.7 * free.max_body_rate
+    res = dyntraj.allocate_times(wps, velocity=5.0, acceleration=8.0, thrust_min=thrust_min,
+                                 thrust_max=thrust_max, body_rate=body_rate)
+    assert res.ok and res.duration > free.duration
+    assert thrust_min * (1 - 1e-9) <= res.min_thrust and res.max_thrust <= thrust_max * (1 + 1e-9)
+    assert 0.0 < res.max_body_rate <= body_rate * (1 + 1e-9)
+    times = np.linspace(0.0, res.duration, 4001)
+    thrust = np.linalg.norm(res.trajectory.sample(times)["acceleration"] + [0.0, 0.0, 9.81], axis=1)
+    assert thrust_min * (1 - 1e-9) <= thrust.min() and thrust.max() <= thrust_max * (1 + 1e-9)
+    rates = [np.linalg.norm(dyntraj.flat_outputs(res.trajectory.evaluate(t))["body_rate"])
+             for t in times[::10]]
+    assert max(rates) <= body_rate * (1 + 1e-9)
+    for field, bad in [("thrust_max", dict(thrust_max=5.0)), ("thrust_min", dict(thrust_min=-1.0)),
+                       ("body_rate", dict(body_rate=0.0)), ("gravity", dict(gravity=math.nan))]:
+        with pytest.raises(ValueError, match=field):
+            dyntraj.allocate_times(wps, velocity=5.0, acceleration=8.0, **bad)
 
 
 def test_an_infeasible_allocation_returns_no_trajectory():
