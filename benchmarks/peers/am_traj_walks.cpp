@@ -79,7 +79,8 @@ int main(int argc, char** argv) {
       "allocation_quality); worst exact max‖v‖/v_max, max‖a‖/a_max over the seeds; wall time per "
       "waypoint.\n\n",
       seeds);
-  std::printf("| v, a | waypoints | method | duration / bound | max v, a ratio | µs / waypoint |\n");
+  std::printf(
+      "| v, a | waypoints | method | duration / bound | max v, a ratio | µs / waypoint |\n");
   std::printf("|---|---:|---|---:|---:|---:|\n");
   for (auto [v, a] : {std::pair{5.0, 5.0}, std::pair{10.0, 20.0}})
     for (int n : {6, 14, 26, 100})
@@ -93,7 +94,8 @@ int main(int argc, char** argv) {
           const double bound = dyntraj::bench::duration_bound(w, limits);
           const auto start = std::chrono::steady_clock::now();
           const Outcome o = method.run(w, v, a);
-          c.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+          c.seconds +=
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
           if (!(o.duration > 0.0)) {
             ++c.failed;
             continue;
@@ -104,8 +106,7 @@ int main(int argc, char** argv) {
         }
         const int solved = seeds - c.failed;
         std::printf("| %g, %g | %d | %s | %.3f%s | %.4f, %.4f | %.0f |\n", v, a, n, method.name,
-                    solved > 0 ? c.ratio / solved : 0.0,
-                    c.failed > 0 ? " (some failed)" : "", c.worst_speed, c.worst_acceleration,
-                    1e6 * c.seconds / (seeds * n));
+                    solved > 0 ? c.ratio / solved : 0.0, c.failed > 0 ? " (some failed)" : "",
+                    c.worst_speed, c.worst_acceleration, 1e6 * c.seconds / (seeds * n));
       }
 }
