@@ -1,12 +1,13 @@
 // Segment lookup: PiecewisePolynomial::evaluate(t) against an evaluation on a known segment
 // (evaluate_segment(i, τ), i and τ precomputed), and DynamicTrajectory::preview(t) against its own
-// base trajectory on a known segment, in the same run. Random times (a planner's queries) and
-// monotone 1 kHz sampling (a control loop), at 25 and 10 000 segments. Hint is evaluate(t, hint)
-// with one hint carried across the loop (a control loop's own). BinarySearch is the lookup
-// before the bucket table (std::upper_bound over the breakpoints), for reference.
+// known-segment twin (preview(t, hint) with each query's exact hint precomputed), in the same run.
+// Random times (a planner's queries) and monotone 1 kHz sampling (a control loop), at 25 and 10 000
+// segments. Hint is evaluate(t, hint) with one hint carried across the loop (a control loop's own).
+// BinarySearch is the lookup before the bucket table (std::upper_bound over the breakpoints), for
+// reference.
 //
 // Every variant reads its inputs from the same kind of precomputed array, so the difference
-// between a variant and its Known* twin is the lookup (and, for DynamicTrajectory, the snapshot).
+// between a variant and its Known* twin is the lookup.
 // Items: evaluations.
 
 #include <benchmark/benchmark.h>
@@ -65,6 +66,7 @@ struct Queries {
   std::vector<double> t;
   std::vector<int> segment;
   std::vector<double> tau;
+  std::vector<PiecewisePolynomial::SegmentHint> exact;  ///< DynamicTrajectory's segment of t
 };
 
 std::vector<double> breakpoints(const PiecewisePolynomial& p) {
@@ -80,7 +82,8 @@ int binary_search(const std::vector<double>& b, double t) {
 
 /// Random times over the whole base, or monotone times 1 ms apart from a random start; segments
 /// and local times by binary search.
-Queries queries(const PiecewisePolynomial& p, bool monotone) {
+Queries queries(const Setup& s, bool monotone) {
+  const PiecewisePolynomial& p = s.base;
   const std::vector<double> b = breakpoints(p);
   Queries q;
   std::mt19937 rng(7);
@@ -92,11 +95,14 @@ Queries queries(const PiecewisePolynomial& p, bool monotone) {
     q.t.push_back(t);
     q.segment.push_back(i);
     q.tau.push_back(t - b[i]);
+    PiecewisePolynomial::SegmentHint exact;  // preview sets it to the live base's segment of t
+    (void)s.dynamic->preview(t, exact);
+    q.exact.push_back(exact);
   }
   return q;
 }
 
-enum class Variant { known, lookup, hint, binary_search, dynamic };
+enum class Variant { known, lookup, hint, binary_search, dynamic_known, dynamic, dynamic_hint };
 
 /// One loop per variant (a template, so no variant's code shares the loop of another).
 template <Variant variant>
@@ -104,7 +110,7 @@ void run(benchmark::State& state, bool monotone) {
   const int segments = static_cast<int>(state.range(0));
   const Setup& s = setup(segments);
   const PiecewisePolynomial& p = s.base;
-  const Queries q = queries(p, monotone);
+  const Queries q = queries(s, monotone);
   const std::vector<double> b = breakpoints(p);
   PiecewisePolynomial::SegmentHint hint;
   std::size_t k = 0;
@@ -119,8 +125,13 @@ void run(benchmark::State& state, bool monotone) {
     } else if constexpr (variant == Variant::binary_search) {
       const int i = binary_search(b, q.t[k]);
       r = p.evaluate_segment(i, q.t[k] - b[i]);
-    } else {
+    } else if constexpr (variant == Variant::dynamic_known) {
+      PiecewisePolynomial::SegmentHint exact = q.exact[k];
+      r = s.dynamic->preview(q.t[k], exact);
+    } else if constexpr (variant == Variant::dynamic) {
       r = s.dynamic->preview(q.t[k]);
+    } else {
+      r = s.dynamic->preview(q.t[k], hint);
     }
     benchmark::DoNotOptimize(r);
     k = (k + 1) & (kSamples - 1);
@@ -133,12 +144,16 @@ void BM_KnownSegmentRandom(benchmark::State& s) { run<Variant::known>(s, false);
 void BM_EvaluateRandom(benchmark::State& s) { run<Variant::lookup>(s, false); }
 void BM_HintRandom(benchmark::State& s) { run<Variant::hint>(s, false); }
 void BM_BinarySearchRandom(benchmark::State& s) { run<Variant::binary_search>(s, false); }
+void BM_DynamicKnownSegmentRandom(benchmark::State& s) { run<Variant::dynamic_known>(s, false); }
 void BM_DynamicPreviewRandom(benchmark::State& s) { run<Variant::dynamic>(s, false); }
+void BM_DynamicHintRandom(benchmark::State& s) { run<Variant::dynamic_hint>(s, false); }
 void BM_KnownSegmentMonotone(benchmark::State& s) { run<Variant::known>(s, true); }
 void BM_EvaluateMonotone(benchmark::State& s) { run<Variant::lookup>(s, true); }
 void BM_HintMonotone(benchmark::State& s) { run<Variant::hint>(s, true); }
 void BM_BinarySearchMonotone(benchmark::State& s) { run<Variant::binary_search>(s, true); }
+void BM_DynamicKnownSegmentMonotone(benchmark::State& s) { run<Variant::dynamic_known>(s, true); }
 void BM_DynamicPreviewMonotone(benchmark::State& s) { run<Variant::dynamic>(s, true); }
+void BM_DynamicHintMonotone(benchmark::State& s) { run<Variant::dynamic_hint>(s, true); }
 
 #define DYNTRAJ_LOOKUP_BENCHMARK(name) \
   BENCHMARK(name)->ArgName("segments")->Arg(25)->Arg(10000)->Unit(benchmark::kNanosecond)
@@ -146,11 +161,15 @@ DYNTRAJ_LOOKUP_BENCHMARK(BM_KnownSegmentRandom);
 DYNTRAJ_LOOKUP_BENCHMARK(BM_EvaluateRandom);
 DYNTRAJ_LOOKUP_BENCHMARK(BM_HintRandom);
 DYNTRAJ_LOOKUP_BENCHMARK(BM_BinarySearchRandom);
+DYNTRAJ_LOOKUP_BENCHMARK(BM_DynamicKnownSegmentRandom);
 DYNTRAJ_LOOKUP_BENCHMARK(BM_DynamicPreviewRandom);
+DYNTRAJ_LOOKUP_BENCHMARK(BM_DynamicHintRandom);
 DYNTRAJ_LOOKUP_BENCHMARK(BM_KnownSegmentMonotone);
 DYNTRAJ_LOOKUP_BENCHMARK(BM_EvaluateMonotone);
 DYNTRAJ_LOOKUP_BENCHMARK(BM_HintMonotone);
 DYNTRAJ_LOOKUP_BENCHMARK(BM_BinarySearchMonotone);
+DYNTRAJ_LOOKUP_BENCHMARK(BM_DynamicKnownSegmentMonotone);
 DYNTRAJ_LOOKUP_BENCHMARK(BM_DynamicPreviewMonotone);
+DYNTRAJ_LOOKUP_BENCHMARK(BM_DynamicHintMonotone);
 
 }  // namespace

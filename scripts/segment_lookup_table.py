@@ -6,7 +6,7 @@ Usage: segment_lookup_table.py BENCH_SEGMENT_LOOKUP [--repetitions N]
 Runs the Google Benchmark with N interleaved repetitions (default 7) and prints, per sampling
 pattern and segment count, the minimum CPU time per evaluation of each variant over the
 repetitions (the figure least disturbed by other load) and its ratio to the known-segment
-evaluation of the same run.
+evaluation of the same run (PiecewisePolynomial's, or DynamicTrajectory's for its columns).
 """
 
 import argparse
@@ -15,12 +15,15 @@ import json
 import os
 import subprocess
 
+# (benchmark name, column, the baseline its ratio is to)
 VARIANTS = [
-    ("KnownSegment", "known segment (baseline)"),
-    ("Evaluate", "evaluate(t)"),
-    ("Hint", "evaluate(t, hint)"),
-    ("BinarySearch", "binary search (before)"),
-    ("DynamicPreview", "DynamicTrajectory::preview(t)"),
+    ("KnownSegment", "known segment (baseline)", "KnownSegment"),
+    ("Evaluate", "evaluate(t)", "KnownSegment"),
+    ("Hint", "evaluate(t, hint)", "KnownSegment"),
+    ("BinarySearch", "binary search (before)", "KnownSegment"),
+    ("DynamicKnownSegment", "DynamicTrajectory, known segment (baseline)", "DynamicKnownSegment"),
+    ("DynamicPreview", "DynamicTrajectory::preview(t)", "DynamicKnownSegment"),
+    ("DynamicHint", "DynamicTrajectory::preview(t, hint)", "DynamicKnownSegment"),
 ]
 
 
@@ -43,11 +46,12 @@ def main():
     print("|---|---:|" + "---:|" * len(VARIANTS))
     for pattern in ("Random", "Monotone"):
         for segments in (25, 10000):
-            base = min(times[f"BM_KnownSegment{pattern}/segments:{segments}"])
+            def best(name):
+                return min(times[f"BM_{name}{pattern}/segments:{segments}"])
             cells = []
-            for name, _ in VARIANTS:
-                t = min(times[f"BM_{name}{pattern}/segments:{segments}"])
-                cells.append(f"{t:.1f} ns ({t / base:.2f}×)")
+            for name, _, baseline in VARIANTS:
+                t = best(name)
+                cells.append(f"{t:.1f} ns ({t / best(baseline):.2f}×)")
             print(f"| {pattern.lower()} | {segments} | " + " | ".join(cells) + " |")
 
 

@@ -8,14 +8,16 @@ namespace dyntraj {
 
 using detail::all_finite;
 
-State detail::Composition::evaluate(double t) const noexcept {
+State detail::Composition::evaluate(double t,
+                                    PiecewisePolynomial::SegmentHint* hint) const noexcept {
   if (t >= end_time) {  // after the last waypoint and its modifiers: hold F(end), at rest
     State s;
     s.position = end_position;
     s.yaw = end_yaw;
     return s;
   }
-  State s = base->evaluate(t - base_start);  // before base_start: the base's start state
+  // Before base_start: the base's start state.
+  State s = hint ? base->evaluate(t - base_start, *hint) : base->evaluate(t - base_start);
   add_to(s, modifiers.evaluate(t));
   add_to(s, bumps.evaluate(t));
   if (!yaw_modifiers.empty()) add_yaw(s, yaw_modifiers.evaluate(t));
@@ -40,7 +42,7 @@ void detail::Composition::refresh_end() {
             yaw_bumps.evaluate(end_time).position.x();
 }
 
-State detail::Snapshot::evaluate(double t) const noexcept {
+State detail::Snapshot::evaluate(double t, PiecewisePolynomial::SegmentHint* hint) const noexcept {
   if (compositions.empty()) return hold;
   std::size_t live = 0;
   for (std::size_t i = compositions.size(); i-- > 1;) {
@@ -49,7 +51,7 @@ State detail::Snapshot::evaluate(double t) const noexcept {
       break;
     }
   }
-  State s = compositions[live].evaluate(t);
+  State s = compositions[live].evaluate(t, hint);
   return all_finite(s) ? s : hold;  // backstop: a controller is never handed a NaN
 }
 

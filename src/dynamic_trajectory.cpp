@@ -64,6 +64,17 @@ State DynamicTrajectory::preview(double t) const noexcept {
   return published_.read([t](const detail::Snapshot& s) noexcept { return s.evaluate(t); });
 }
 
+State DynamicTrajectory::evaluate(double t, PiecewisePolynomial::SegmentHint& hint) noexcept {
+  if (std::isfinite(t)) advance_time(t);
+  return preview(t, hint);
+}
+
+State DynamicTrajectory::preview(double t, PiecewisePolynomial::SegmentHint& hint) const noexcept {
+  if (std::isnan(t)) t = now();
+  return published_.read(
+      [t, &hint](const detail::Snapshot& s) noexcept { return s.evaluate(t, &hint); });
+}
+
 // ---- helpers (writer lock held) --------------------------------------------------------------
 
 ModificationResult DynamicTrajectory::make_result(ModificationOutcome outcome,

@@ -66,6 +66,12 @@ class DynamicTrajectory {
   [[nodiscard]] State evaluate(double t) noexcept;
   /// F(t) without advancing the time (e.g. a controller's look-ahead).
   [[nodiscard]] State preview(double t) const noexcept;
+  /// evaluate(t) and preview(t), same results, for a caller that samples nearby times in turn: the
+  /// live base tries the hinted segment first (PiecewisePolynomial::evaluate(t, hint)). One hint
+  /// per control loop, never shared between threads; any value is safe, a regeneration only costs
+  /// the lookup once.
+  [[nodiscard]] State evaluate(double t, PiecewisePolynomial::SegmentHint& hint) noexcept;
+  [[nodiscard]] State preview(double t, PiecewisePolynomial::SegmentHint& hint) const noexcept;
 
   // ---- writers ----
 

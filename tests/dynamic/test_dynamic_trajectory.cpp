@@ -731,6 +731,58 @@ TEST(DynamicTrajectory, BadOptionsThrowNamingTheField) {
 // ---- the control loop's call
 // ---------------------------------------------------------------------
 
+/// Exactly the same state, field by field.
+void expect_same(const State& a, const State& b, double t) {
+  for (int order = 0; order < 5; ++order)
+    for (int axis = 0; axis < 3; ++axis)
+      ASSERT_EQ(a.derivative(order)[axis], b.derivative(order)[axis])
+          << "order " << order << " axis " << axis << " at t = " << t;
+  ASSERT_EQ(a.yaw, b.yaw) << t;
+  ASSERT_EQ(a.yaw_rate, b.yaw_rate) << t;
+  ASSERT_EQ(a.yaw_acceleration, b.yaw_acceleration) << t;
+  ASSERT_EQ(a.yaw_jerk, b.yaw_jerk) << t;
+}
+
+// A control loop carrying one hint through regenerations (the base changes under it) and
+// modifiers gets exactly what evaluate(t) gives, and so does any hint at a random time; the
+// hinted call advances the time like the plain one.
+TEST(DynamicTrajectory, HintedEvaluationEqualsThePlainOneThroughRegenerationsAndModifiers) {
+  DynamicTrajectory traj(start_state(), simulated(0.1));
+  traj.set_waypoints(course());
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> side(-0.5, 0.5), anywhen(-1.0, 25.0);
+  std::uniform_int_distribution<int> anysegment(-3, 40);
+  dyntraj::PiecewisePolynomial::SegmentHint carried;
+  int regenerations = 0, modifiers = 0;
+  for (int k = 0; k <= 16000; ++k) {
+    const double t = k * 1e-3;
+    traj.set_time(t);
+    const State hinted = traj.evaluate(t, carried);
+    ASSERT_EQ(traj.now(), t);
+    expect_same(hinted, traj.preview(t), t);
+    if (k % 500 == 250) {  // every 0.5 s a move: far ahead regenerates, the next one modifies
+      for (const WaypointTime& w : traj.waypoint_times()) {
+        if (w.time <= t + 0.2) continue;
+        const auto r = traj.modify_waypoint(
+            w.id, target_of(traj, w.id) + Vector3d(0.0, side(rng), 0.2 * side(rng)));
+        regenerations += r.outcome == ModificationOutcome::regenerate;
+        modifiers += r.outcome == ModificationOutcome::modifier;
+        break;
+      }
+    }
+    if (k % 97 == 0) {
+      const double when = anywhen(rng);
+      dyntraj::PiecewisePolynomial::SegmentHint any{anysegment(rng), anywhen(rng)};
+      expect_same(traj.preview(when, any), traj.preview(when), when);
+      expect_same(traj.preview(when, carried), traj.preview(when), when);
+    }
+  }
+  expect_same(traj.preview(kNaN, carried), traj.preview(kNaN), kNaN);
+  EXPECT_GE(regenerations, 3);
+  EXPECT_GE(modifiers, 3);
+  EXPECT_GE(traj.stats().swaps, 3u) << "the base changed under the hint";
+}
+
 TEST(DynamicTrajectory, EvaluateDoesNotAllocate) {
   DynamicTrajectoryOptions o = simulated(0.2);
   DynamicTrajectory traj(start_state(), o);
@@ -741,7 +793,11 @@ TEST(DynamicTrajectory, EvaluateDoesNotAllocate) {
   const long allocations = dyntraj_test::g_allocations.load();
   const long deallocations = dyntraj_test::g_deallocations.load();
   double sum = 0.0;
-  for (int k = 0; k < 20000; ++k) sum += traj.evaluate(1.0 + k * 1e-3).position.x();
+  dyntraj::PiecewisePolynomial::SegmentHint hint;
+  for (int k = 0; k < 20000; ++k) {
+    sum += traj.evaluate(1.0 + k * 1e-3).position.x();
+    sum += traj.evaluate(1.0 + k * 1e-3, hint).position.x();
+  }
   EXPECT_EQ(dyntraj_test::g_allocations.load(), allocations);
   EXPECT_EQ(dyntraj_test::g_deallocations.load(), deallocations);
   EXPECT_TRUE(std::isfinite(sum));

@@ -27,7 +27,9 @@ struct Composition {
   BumpModifierSet yaw_bumps;
   Eigen::Vector3d end_position = Eigen::Vector3d::Zero();
   double end_yaw = 0.0;  ///< [rad] F's heading at end_time, held after it
-  [[nodiscard]] State evaluate(double t) const noexcept;
+  /// F(t); with a hint the base tries the hinted segment first (same result).
+  [[nodiscard]] State evaluate(double t,
+                               PiecewisePolynomial::SegmentHint* hint = nullptr) const noexcept;
   void refresh_end();  ///< after the base or its modifiers changed: end_time, end_position, end_yaw
 };
 
@@ -35,7 +37,8 @@ struct Composition {
 struct Snapshot {
   State hold;                             ///< before any trajectory, and the finite fallback
   std::vector<Composition> compositions;  ///< ascending switch_time
-  [[nodiscard]] State evaluate(double t) const noexcept;
+  [[nodiscard]] State evaluate(double t,
+                               PiecewisePolynomial::SegmentHint* hint = nullptr) const noexcept;
 };
 
 }  // namespace dyntraj::detail
