@@ -290,6 +290,7 @@ RaceResult run_race(const RaceConfig& config) {
     }
   };
 
+  PiecewisePolynomial::SegmentHint hint;  // the control loop's own
   for (std::int64_t i = 0;; ++i) {
     const double t = static_cast<double>(i) * dt;
     if (i % control_every == 0) {
@@ -326,7 +327,7 @@ RaceResult run_race(const RaceConfig& config) {
         }
       }
       for (DynamicEvent& e : trajectory.drain_events()) result.events.push_back(std::move(e));
-      reference = trajectory.evaluate(t);
+      reference = trajectory.evaluate(t, hint);
       history.emplace_back(t, reference.position);
       result.max_reference_acceleration =
           std::max(result.max_reference_acceleration, reference.acceleration.norm());

@@ -331,7 +331,9 @@ void bind_dynamic(py::module_& m) {
       .def(
           "sample",
           [](const DynamicTrajectory& d, py::handle times, py::handle out) {
-            return sample_states(times, out, [&d](double t) noexcept { return d.preview(t); });
+            PiecewisePolynomial::SegmentHint hint;  // sorted times skip the segment lookup
+            return sample_states(times, out,
+                                 [&d, &hint](double t) noexcept { return d.preview(t, hint); });
           },
           py::arg("times"), py::kw_only(), py::arg("out") = py::none(),
           "preview() at every time [s] of a 1-D array in one C++ loop without the GIL (does not "

@@ -353,7 +353,9 @@ void bind_trajectory(py::module_& m) {
       .def(
           "sample",
           [](const PiecewisePolynomial& p, py::handle times, py::handle out) {
-            return sample_states(times, out, [&p](double t) noexcept { return p.evaluate(t); });
+            PiecewisePolynomial::SegmentHint hint;  // sorted times skip the segment lookup
+            return sample_states(times, out,
+                                 [&p, &hint](double t) noexcept { return p.evaluate(t, hint); });
           },
           py::arg("times"), py::kw_only(), py::arg("out") = py::none(),
           "States at every time [s] of a 1-D array, in one C++ loop without the GIL: dict of "

@@ -44,6 +44,10 @@ def test_sample_is_preview_and_does_not_advance_the_clock():
     assert dt.now == 0.0
     for k, t in enumerate(times):
         np.testing.assert_array_equal(S["acceleration"][k], dt.preview(t).acceleration)
+    shuffled = np.random.default_rng(3).permutation(times)
+    unsorted = dt.sample(shuffled)  # same states: the loop's segment hint only speeds it up
+    for k, t in enumerate(shuffled):
+        np.testing.assert_array_equal(unsorted["position"][k], dt.preview(t).position)
     dt.evaluate(1.25)
     assert dt.now == 1.25
     dt.set_time(1.5)

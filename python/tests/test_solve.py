@@ -137,6 +137,10 @@ def test_sample_is_the_evaluate_loop_with_numpy_shapes():
     np.testing.assert_array_equal(traj.sample([0, 1, 2])["position"], traj.sample(np.array([0.0, 1.0, 2.0]))["position"])
     np.testing.assert_array_equal(traj.sample(times[::2])["velocity"], S["velocity"][::2])
     assert traj.sample([])["position"].shape == (0, 3)
+    # Unsorted times give the same states as sorted ones (the loop's segment hint only speeds up).
+    order = np.random.default_rng(3).permutation(len(times))
+    for name in ["position", "velocity", "acceleration", "jerk", "snap"]:
+        np.testing.assert_array_equal(traj.sample(times[order])[name], S[name][order])
 
 
 def test_state_and_waypoint_values():

@@ -310,12 +310,13 @@ int replay_document(const Json& document, std::ostream& out) {
     remember_times();
   };
   constexpr double kTimeTolerance = 1e-9;  // docs/cli.md: k·dt ≤ until + 1e-9
+  PiecewisePolynomial::SegmentHint hint;   // the sampling loop's own, as a control loop's
   for (std::int64_t k = 0;; ++k) {
     const double t = static_cast<double>(k) * request.dt;
     if (t > request.until + kTimeTolerance) break;
     while (next_event < request.events.size() && request.events[next_event].t <= t) run_event();
     traj.set_time(t);
-    const State s = traj.evaluate(t);
+    const State s = traj.evaluate(t, hint);
     const OrderedJson sample = {{"t", t},
                                 {"position", vector_json(s.position)},
                                 {"velocity", vector_json(s.velocity)},
