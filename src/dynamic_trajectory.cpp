@@ -181,12 +181,17 @@ ModificationResult DynamicTrajectory::append_waypoints(std::span<const Waypoint>
       const double now = this->now();
       process(now);
       check_new_waypoints(waypoints, true);
-      // A passed id appended again is a new waypoint: the old plans' time for it is stale.
-      for (Plan& plan : plans_)
-        std::erase_if(plan.times, [&](const WaypointTime& wt) {
-          return std::any_of(waypoints.begin(), waypoints.end(),
-                             [&](const Waypoint& w) { return w.id == wt.id; });
-        });
+      // A passed id appended again is a new waypoint: the old plans' time for it is stale, also
+      // where a stitching window dropped it (else the next regeneration drops the new one too).
+      const auto appended = [&](const WaypointTime& wt) {
+        return std::any_of(waypoints.begin(), waypoints.end(),
+                           [&](const Waypoint& w) { return w.id == wt.id; });
+      };
+      for (Plan& plan : plans_) {
+        std::erase_if(plan.times, appended);
+        std::erase_if(plan.dropped, appended);
+      }
+      if (job_) std::erase_if(job_->dropped, appended);  // read only under the lock
       active_.insert(active_.end(), waypoints.begin(), waypoints.end());
       ModificationResult r = make_result(ModificationOutcome::regenerate, now);
       r.request_id = open_request(RequestKind::append, waypoints.size() == 1 ? waypoints[0].id : -1,

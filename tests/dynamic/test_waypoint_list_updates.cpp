@@ -81,4 +81,34 @@ TEST(WaypointListUpdates, ReappendedPassedIdIsFlownTo) {
   expect_increasing_and_ahead(traj, "after the swap");
 }
 
+// fuzz_dynamic: the same when the stitching window of a regeneration dropped the old waypoint
+// (passed on the swap): that plan kept the old passing time among its dropped ones, so the next
+// regeneration dropped the re-appended waypoint too and passed it at its old time.
+TEST(WaypointListUpdates, ReappendedIdOnceDroppedByAStitchingWindowIsFlownTo) {
+  DynamicTrajectory traj(State{}, simulated());
+  traj.set_waypoints(std::vector<Waypoint>{{1, Vector3d(3, 0, 0)}, {2, Vector3d(6, 2, 0)}});
+  double t = 0.0;
+  const double t1 = traj.waypoint_times().front().time;
+  while (t < t1 - 0.1) traj.set_time(t += 0.01);
+  const auto extended = traj.append_waypoint({3, Vector3d(9, 0, 0)});  // its window covers 1
+  ASSERT_EQ(extended.outcome, ModificationOutcome::regenerate);
+  while (traj.passed_waypoints().size() < 3 && t < 30.0) traj.set_time(t += 0.01);
+  const auto r = traj.append_waypoint({1, Vector3d(12, 2, 0)});
+  ASSERT_EQ(r.outcome, ModificationOutcome::regenerate);
+  const auto live = [&] {
+    const auto swap = traj.swap_time(r.regeneration);
+    return swap && *swap <= traj.now();
+  };
+  for (const double end = t + 3.0; t < end && !live();) traj.set_time(t += 0.01);
+  ASSERT_TRUE(live()) << "the regeneration flying the appended waypoint never went live";
+  const auto times = traj.waypoint_times();
+  const auto it = std::find_if(times.begin(), times.end(), [](const auto& w) { return w.id == 1; });
+  ASSERT_NE(it, times.end()) << "the appended waypoint 1 is not in the live plan";
+  EXPECT_LE((traj.preview(it->time).position - Vector3d(12, 2, 0)).norm(), 1e-6);
+  while (traj.passed_waypoints().size() < 4 && t < 30.0) traj.set_time(t += 0.01);
+  const auto passed = traj.passed_waypoints();
+  for (std::size_t i = 1; i < passed.size(); ++i)
+    EXPECT_GE(passed[i].time, passed[i - 1].time) << "passing times decrease at " << passed[i].id;
+}
+
 }  // namespace
