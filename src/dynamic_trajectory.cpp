@@ -165,6 +165,13 @@ ModificationResult DynamicTrajectory::set_waypoints(std::span<const Waypoint> wa
       return false;
     });
   }
+  // A stitching window's dropped waypoints were passed on its swap: an id no longer active that
+  // comes back is a new waypoint (else the next regeneration would drop it again).
+  for (Plan& plan : plans_)
+    std::erase_if(plan.dropped, [&](const WaypointTime& wt) {
+      return std::none_of(active_.begin(), active_.end(),
+                          [&](const Waypoint& w) { return w.id == wt.id; });
+    });
   active_.assign(waypoints.begin(), waypoints.end());
   ++epoch_;
   discard_pending(now);

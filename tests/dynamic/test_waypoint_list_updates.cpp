@@ -83,8 +83,9 @@ TEST(WaypointListUpdates, ReappendedPassedIdIsFlownTo) {
 
 // fuzz_dynamic: the same when the stitching window of a regeneration dropped the old waypoint
 // (passed on the swap): that plan kept the old passing time among its dropped ones, so the next
-// regeneration dropped the re-appended waypoint too and passed it at its old time.
-TEST(WaypointListUpdates, ReappendedIdOnceDroppedByAStitchingWindowIsFlownTo) {
+// regeneration, after an append or a new list with that id, dropped the new waypoint too and
+// passed it at its old time.
+void fly_again_to_an_id_once_dropped_by_a_stitching_window(bool append) {
   DynamicTrajectory traj(State{}, simulated());
   traj.set_waypoints(std::vector<Waypoint>{{1, Vector3d(3, 0, 0)}, {2, Vector3d(6, 2, 0)}});
   double t = 0.0;
@@ -93,7 +94,8 @@ TEST(WaypointListUpdates, ReappendedIdOnceDroppedByAStitchingWindowIsFlownTo) {
   const auto extended = traj.append_waypoint({3, Vector3d(9, 0, 0)});  // its window covers 1
   ASSERT_EQ(extended.outcome, ModificationOutcome::regenerate);
   while (traj.passed_waypoints().size() < 3 && t < 30.0) traj.set_time(t += 0.01);
-  const auto r = traj.append_waypoint({1, Vector3d(12, 2, 0)});
+  const std::vector<Waypoint> again{{1, Vector3d(12, 2, 0)}};
+  const auto r = append ? traj.append_waypoints(again) : traj.set_waypoints(again);
   ASSERT_EQ(r.outcome, ModificationOutcome::regenerate);
   const auto live = [&] {
     const auto swap = traj.swap_time(r.regeneration);
@@ -109,6 +111,14 @@ TEST(WaypointListUpdates, ReappendedIdOnceDroppedByAStitchingWindowIsFlownTo) {
   const auto passed = traj.passed_waypoints();
   for (std::size_t i = 1; i < passed.size(); ++i)
     EXPECT_GE(passed[i].time, passed[i - 1].time) << "passing times decrease at " << passed[i].id;
+}
+
+TEST(WaypointListUpdates, ReappendedIdOnceDroppedByAStitchingWindowIsFlownTo) {
+  fly_again_to_an_id_once_dropped_by_a_stitching_window(true);
+}
+
+TEST(WaypointListUpdates, ResetListWithAnIdOnceDroppedByAStitchingWindowIsFlownTo) {
+  fly_again_to_an_id_once_dropped_by_a_stitching_window(false);
 }
 
 }  // namespace
