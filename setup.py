@@ -14,6 +14,19 @@ from setuptools.command.build_ext import build_ext
 
 ROOT = Path(__file__).resolve().parent
 
+# pip's metadata and wheel steps (setuptools runs bdist_wheel for dist_info too) need the `wheel`
+# package, which --no-build-isolation does not install: say so, rather than setuptools' "invalid
+# command 'bdist_wheel'".
+if {"bdist_wheel", "dist_info", "editable_wheel"} & set(sys.argv[1:]):
+    try:
+        import wheel  # noqa: F401
+    except ImportError:
+        sys.exit(f"setup.py: building dyntraj with pip needs the `wheel` package, which "
+                 f"{sys.executable} (Python {sys.version.split()[0]}) does not have. Use Debian's "
+                 f"/usr/bin/python3, which has it (python3-wheel), by its full path: "
+                 f"/usr/bin/python3 -m venv --system-site-packages .venv; "
+                 f".venv/bin/pip install --no-build-isolation . (docs/python.md, Install)")
+
 
 def project_version():
     text = (ROOT / "CMakeLists.txt").read_text()

@@ -14,6 +14,6 @@ build/release/tools/dyntraj/dyntraj race --speed 10 --delay 0.5 --strategy full 
   --out "$out" "$@"
 echo "summary:  $out/summary.json (printed above), details in $out/details.json"
 echo "logs:     $out/trajectory.csv, $out/events.csv, $out/gates.csv, $out/gate_motion.csv"
-for plot in track_top_view references; do
+for plot in track_top_view track_side_view references; do
   if [[ -f "$out/$plot.png" ]]; then echo "plot:     $out/$plot.png"; fi
 done

@@ -27,4 +27,20 @@ if(DYNTRAJ_BUILD_TESTS)
     target_link_libraries(${name} PRIVATE dyntraj_sim GTest::gtest GTest::gtest_main)
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS sim TIMEOUT 120)
   endforeach()
+  # The plots (plot_race.py) on short races of the built `dyntraj`, with the interpreter the program
+  # runs them with (output.cpp, make_plots); skipped (exit code 77) without matplotlib.
+  if(DYNTRAJ_BUILD_TOOLS)
+    if(EXISTS /usr/bin/python3)
+      set(sim_plot_python /usr/bin/python3)
+    else()
+      find_package(Python3 COMPONENTS Interpreter REQUIRED)
+      set(sim_plot_python ${Python3_EXECUTABLE})
+    endif()
+    add_test(NAME sim_plot_race
+             COMMAND ${sim_plot_python} ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_plot_race.py
+                     $<TARGET_FILE:dyntraj_cli>)
+    set_tests_properties(sim_plot_race PROPERTIES
+                         LABELS sim TIMEOUT 300 SKIP_RETURN_CODE 77
+                         ENVIRONMENT "MPLBACKEND=Agg;PYTHONDONTWRITEBYTECODE=1")
+  endif()
 endif()

@@ -19,7 +19,9 @@ double degrees(double radians) noexcept { return radians * 180.0 / std::numbers:
 
 std::string format_number(double x) {
   if (!std::isfinite(x)) return "null";
-  double rounded = std::round(x * 1e6) / 1e6;
+  // Micro-units where that rounding is exact enough to matter; above 1e15 x is kept as it is (x·1e6
+  // would overflow to inf for x near the largest double).
+  double rounded = std::abs(x) < 1e15 ? std::round(x * 1e6) / 1e6 : x;
   if (rounded == 0.0) rounded = 0.0;  // no "-0"
   char buffer[64];
   const auto [end, ec] = std::to_chars(buffer, buffer + sizeof buffer, rounded);
@@ -221,14 +223,15 @@ void write_run(const RaceResult& r, const std::filesystem::path& dir, bool logs)
   write_text(dir / "swaps.csv", swaps.str());
 
   std::ostringstream motion;
-  motion << "t,gate,dynamic,x,y,z,normal_x,normal_y\n";
+  motion << "t,gate,dynamic,x,y,z,normal_x,normal_y,normal_z,size\n";
   const double end = std::max(r.time_elapsed, 0.1);
   for (int i = 0; i * 0.1 <= end + 1e-9; ++i)
     for (std::size_t g = 0; g < r.track.gates.size(); ++g) {
       const Gate& gate = r.track.gates[g];
       motion << format_number(i * 0.1) << ',' << g << ',' << (gate.dynamic ? 1 : 0) << ','
              << vector_csv(gate.centre(i * 0.1)) << ',' << format_number(gate.normal.x()) << ','
-             << format_number(gate.normal.y()) << '\n';
+             << format_number(gate.normal.y()) << ',' << format_number(gate.normal.z()) << ','
+             << format_number(gate.opening) << '\n';
     }
   write_text(dir / "gate_motion.csv", motion.str());
 }

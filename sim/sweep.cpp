@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <exception>
 #include <mutex>
@@ -36,7 +37,8 @@ std::vector<RaceConfig> sweep_runs(const SweepConfig& sweep) {
                   RaceConfig c = planner;
                   c.heading = heading;
                   c.modifier = modifier;
-                  set_gate_speed(c, gate_speed);
+                  // Only a --gate-speeds grid overrides the track's own per-gate speeds.
+                  if (!sweep.gate_speeds.empty()) set_gate_speed(c, gate_speed);
                   c.perception_noise = noise;
                   c.speed_limit = speed;
                   c.delay = planner.ideal ? 0.0 : sweep.delays[d];
@@ -58,20 +60,52 @@ std::string run_name(const RaceConfig& c) {
   return name.str();
 }
 
+std::string format_duration(double seconds) {
+  if (!(seconds > 0.0) || !std::isfinite(seconds)) seconds = 0.0;
+  char text[64];
+  if (seconds < 9.95) {
+    std::snprintf(text, sizeof text, "%.1f s", seconds);
+    return text;
+  }
+  const long long whole = std::llround(seconds);
+  if (whole < 60)
+    std::snprintf(text, sizeof text, "%lld s", whole);
+  else if (whole < 3600)
+    std::snprintf(text, sizeof text, "%lld min %02lld s", whole / 60, whole % 60);
+  else {
+    const long long minutes = std::llround(seconds / 60.0);
+    std::snprintf(text, sizeof text, "%lld h %02lld min", minutes / 60, minutes % 60);
+  }
+  return text;
+}
+
+std::string progress_line(std::size_t done, std::size_t total, double seconds) {
+  constexpr std::size_t width = 40;
+  const std::size_t filled = total == 0 ? width : width * std::min(done, total) / total;
+  std::string line = "race sweep [" + std::string(filled, '#') + std::string(width - filled, '.') +
+                     "] " + std::to_string(done) + "/" + std::to_string(total) + " runs, " +
+                     format_duration(seconds) + " elapsed";
+  // Runs take about the same time, so the mean so far (wall clock, all threads together) times the
+  // runs left estimates the rest.
+  if (done > 0 && done < total)
+    line +=
+        ", ~" +
+        format_duration(seconds / static_cast<double>(done) * static_cast<double>(total - done)) +
+        " left";
+  return line;
+}
+
 namespace {
 
-void draw(std::ostream& out, std::size_t done, std::size_t total, double seconds,
-          bool interactive) {
-  constexpr int width = 40;
-  const int filled = total == 0 ? width : static_cast<int>(width * done / total);
-  char line[160];
-  std::snprintf(line, sizeof line, "race sweep [%s%s] %zu/%zu runs, %.0f s",
-                std::string(static_cast<std::size_t>(filled), '#').c_str(),
-                std::string(static_cast<std::size_t>(width - filled), '.').c_str(), done, total,
-                seconds);
-  if (interactive)
-    out << '\r' << line << (done == total ? "\n" : "") << std::flush;
-  else
+// Redrawn in place (padded over a longer previous line) when interactive, one line each otherwise.
+void draw(std::ostream& out, std::size_t done, std::size_t total, double seconds, bool interactive,
+          std::size_t& drawn_width) {
+  const std::string line = progress_line(done, total, seconds);
+  if (interactive) {
+    const std::size_t pad = drawn_width > line.size() ? drawn_width - line.size() : 0;
+    drawn_width = line.size();
+    out << '\r' << line << std::string(pad, ' ') << (done == total ? "\n" : "") << std::flush;
+  } else
     out << line << '\n' << std::flush;
 }
 
@@ -84,7 +118,7 @@ std::vector<RaceResult> run_all(const std::vector<RaceConfig>& runs, unsigned th
       std::min<unsigned>(threads, static_cast<unsigned>(std::max<std::size_t>(runs.size(), 1)));
   std::vector<RaceResult> results(runs.size());
   std::atomic<std::size_t> next{0};
-  std::size_t done = 0, last_decile = 0;
+  std::size_t done = 0, last_decile = 0, drawn_width = 0;
   std::mutex mutex;
   std::exception_ptr failure;
   const auto start = std::chrono::steady_clock::now();
@@ -112,12 +146,13 @@ std::vector<RaceResult> run_all(const std::vector<RaceConfig>& runs, unsigned th
       if (progress != nullptr) {
         const std::size_t decile = 10 * done / std::max<std::size_t>(runs.size(), 1);
         if (interactive || decile != last_decile)
-          draw(*progress, done, runs.size(), elapsed(), interactive);
+          draw(*progress, done, runs.size(), elapsed(), interactive, drawn_width);
         last_decile = decile;
       }
     }
   };
-  if (progress != nullptr && interactive) draw(*progress, 0, runs.size(), 0.0, interactive);
+  if (progress != nullptr && interactive)
+    draw(*progress, 0, runs.size(), 0.0, interactive, drawn_width);
   std::vector<std::thread> pool;
   for (unsigned t = 1; t < threads; ++t) pool.emplace_back(worker);
   worker();

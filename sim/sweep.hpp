@@ -40,6 +40,16 @@ struct SweepConfig {
 [[nodiscard]] std::vector<RaceResult> run_all(const std::vector<RaceConfig>& runs, unsigned threads,
                                               std::ostream* progress, bool interactive);
 
+/// A duration for a person to read: "3.2 s" under 10 s, "18 s" under a minute, then "2 min 05 s"
+/// and "1 h 04 min" (negative or not finite: "0.0 s").
+[[nodiscard]] std::string format_duration(double seconds);
+
+/// One line of run_all's progress bar after `done` of `total` runs and `seconds` of wall-clock
+/// time: "race sweep [####....] 12/80 runs, 3.2 s elapsed, ~18 s left". The estimate of the time
+/// left (the mean wall-clock time per finished run × the runs left) is shown once a run finished
+/// and until the last one did.
+[[nodiscard]] std::string progress_line(std::size_t done, std::size_t total, double seconds);
+
 /// Folder name of one run inside a sweep's output: v10_d0.5_full_s1 (Gaussian modifiers, the
 /// paper's), v10_d0.5_full_s1_bump (bumps); _g0.5 / _n0.05 when the gate speed is not 0.1 m/s or
 /// the perception noise not 0; _velocity / _next-gate for those heading policies.

@@ -14,6 +14,7 @@
 
 #include "dyntraj/detail/minimum_derivative_system.hpp"
 #include "hermite_samples.hpp"
+#include "time_allocator.hpp"
 
 namespace dyntraj::detail {
 namespace {
@@ -79,7 +80,7 @@ class Aggressive {
     top_order_ = limits.jerk ? 3 : 2;
     for (int i : free_) duration0_ += T_[i];
     cost_weight_ = (1.0 - options.aggressiveness) / (options.aggressiveness * options.time_weight) /
-                   std::max(start.cost, 1e-300);
+                   std::max(start.cost, kZeroCost * reference_cost(waypoints, T_, 2 * S - 1));
   }
 
   /// Optimises, makes the limits exact and replaces `result` when that is feasible and shorter.

@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "dynamic_trajectory_internal.hpp"
+#include "dyntraj/input_domain.hpp"
 #include "dyntraj/vehicle_limits.hpp"
 
 namespace dyntraj {
@@ -135,16 +136,13 @@ void validate(const DynamicTrajectoryOptions& o) {
   const auto in_unit = [](double x, bool closed_top) {
     return x >= 0.0 && (closed_top ? x <= 1.0 : x < 1.0);
   };
-  require(
-      std::isfinite(o.limits.velocity) && o.limits.velocity > 0.0,
-      "options.limits.velocity must be finite and > 0, got " + format_number(o.limits.velocity));
+  detail::expect_within(o.limits.velocity, kMinLimit, kMaxMagnitude, "options.limits.velocity");
+  detail::expect_within(o.limits.acceleration, kMinLimit, kMaxMagnitude,
+                        "options.limits.acceleration");
+  if (o.limits.jerk)
+    detail::expect_within(*o.limits.jerk, kMinLimit, kMaxMagnitude, "options.limits.jerk");
   require(o.aggressiveness >= 0.0 && o.aggressiveness <= 1.0,
           "options.aggressiveness must be in [0, 1], got " + format_number(o.aggressiveness));
-  require(std::isfinite(o.limits.acceleration) && o.limits.acceleration > 0.0,
-          "options.limits.acceleration must be finite and > 0, got " +
-              format_number(o.limits.acceleration));
-  require(!o.limits.jerk || (std::isfinite(*o.limits.jerk) && *o.limits.jerk > 0.0),
-          "options.limits.jerk must be finite and > 0 when given");
   require(!o.limits.yaw_rate || (std::isfinite(*o.limits.yaw_rate) && *o.limits.yaw_rate > 0.0),
           "options.limits.yaw_rate must be finite and > 0 when given");
   require(!o.limits.yaw_acceleration ||

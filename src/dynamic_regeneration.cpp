@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "dynamic_trajectory_internal.hpp"
+#include "dyntraj/input_domain.hpp"
 #include "dyntraj/yaw.hpp"
 
 namespace dyntraj {
@@ -224,9 +225,13 @@ void DynamicTrajectory::run_job(Job& job) const {
   }
   TimeAllocationOptions aimed = job.allocation;
   const double keep = 1.0 - options_.tuning.limit_margin;
-  aimed.limits.velocity *= keep;
-  aimed.limits.acceleration *= keep;
-  if (aimed.limits.jerk) *aimed.limits.jerk *= keep;
+  // Never below the input domain's smallest limit (a limit at kMinLimit keeps no margin).
+  const auto inside = [&](double limit) {
+    return std::max(limit * keep, std::min(limit, kMinLimit));
+  };
+  aimed.limits.velocity = inside(aimed.limits.velocity);
+  aimed.limits.acceleration = inside(aimed.limits.acceleration);
+  if (aimed.limits.jerk) *aimed.limits.jerk = inside(*aimed.limits.jerk);
   const auto attempt = [&](const TimeAllocationOptions& o) {
     try {
       job.result =

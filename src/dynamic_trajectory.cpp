@@ -6,6 +6,7 @@
 #include <utility>
 
 #include "dynamic_trajectory_internal.hpp"
+#include "dyntraj/input_domain.hpp"
 #include "dyntraj/yaw.hpp"
 
 namespace dyntraj {
@@ -25,9 +26,9 @@ DynamicTrajectory::DynamicTrajectory(const State& start, DynamicTrajectoryOption
       start_(start),
       published_(detail::Snapshot{}),
       estimator_(options_.tuning.initial_computation_time) {
-  detail::check_finite(start.position, "start.position");
-  detail::check_finite(start.velocity, "start.velocity");
-  detail::check_finite(start.acceleration, "start.acceleration");
+  detail::expect_coordinates(start.position, "start.position");
+  detail::expect_coordinates(start.velocity, "start.velocity");
+  detail::expect_coordinates(start.acceleration, "start.acceleration");
   start_.jerk.setZero();
   start_.snap.setZero();
   detail::Snapshot initial;
@@ -104,12 +105,12 @@ void DynamicTrajectory::check_new_waypoints(std::span<const Waypoint> waypoints,
     const Waypoint& w = waypoints[i];
     if (!seen.insert(w.id).second)
       throw InvalidInput(waypoint_field(i, "id") + " " + std::to_string(w.id) + " is used twice");
-    detail::check_finite(w.position, waypoint_field(i, "position"));
+    detail::expect_coordinates(w.position, waypoint_field(i, "position"));
     static constexpr const char* kNames[] = {"", "velocity", "acceleration", "jerk"};
     for (int k = 1; k <= 3; ++k) {
       const Eigen::Vector3d* d = w.fixed_derivative(k);
       if (d == nullptr) continue;
-      detail::check_finite(*d, waypoint_field(i, kNames[k]));
+      detail::expect_coordinates(*d, waypoint_field(i, kNames[k]));
       if (k >= order)
         throw InvalidInput(waypoint_field(i, kNames[k]) + " cannot be fixed while minimising " +
                            std::string(to_string(options_.minimize)));
@@ -219,6 +220,12 @@ ModificationResult DynamicTrajectory::modify_waypoint(
   if (!position.allFinite()) return reject("position is not finite", now);
   if (velocity && !velocity->allFinite()) return reject("velocity is not finite", now);
   if (acceleration && !acceleration->allFinite()) return reject("acceleration is not finite", now);
+  for (const auto& [value, name] :
+       {std::pair{&position, "position"}, std::pair{velocity ? &*velocity : nullptr, "velocity"},
+        std::pair{acceleration ? &*acceleration : nullptr, "acceleration"}})
+    if (value != nullptr)
+      if (std::string problem = detail::coordinates_problem(*value, name); !problem.empty())
+        return reject(problem, now);
   if (yaw && !std::isfinite(*yaw)) return reject("yaw is not finite", now);
   if (yaw && !(std::abs(*yaw) <= kMaxYawMagnitude)) return reject("yaw is beyond ±1e6 rad", now);
   const int order = order_of(options_.minimize);
@@ -304,7 +311,9 @@ ModificationResult DynamicTrajectory::remove_waypoint(WaypointId id) {
 }
 
 void DynamicTrajectory::set_time(double t) {
-  if (std::isfinite(t)) advance_time(t);
+  if (!std::isfinite(t))
+    throw InvalidInput("set_time: t must be finite, got " + detail::describe_number(t));
+  advance_time(t);
   std::lock_guard lock(mutex_);
   process(now());
 }

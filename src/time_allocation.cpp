@@ -11,6 +11,7 @@
 
 #include "aggressive_allocation.hpp"
 #include "dyntraj/detail/minimum_derivative_system.hpp"
+#include "dyntraj/input_domain.hpp"
 #include "dyntraj/vehicle_limits.hpp"
 #include "time_allocation_vehicle.hpp"
 #include "time_allocation_yaw.hpp"
@@ -43,9 +44,7 @@ using detail::report_maxima;
 
 void validate(std::span<const Waypoint> waypoints, const TimeAllocationOptions& options) {
   const auto positive = [](double value, const char* name) {
-    if (!std::isfinite(value) || value <= 0.0)
-      throw InvalidInput(std::string("limits.") + name + " must be finite and > 0, got " +
-                         std::to_string(value));
+    detail::expect_within(value, kMinLimit, kMaxMagnitude, std::string("limits.") + name);
   };
   positive(options.limits.velocity, "velocity");
   positive(options.limits.acceleration, "acceleration");
@@ -79,6 +78,27 @@ void validate(std::span<const Waypoint> waypoints, const TimeAllocationOptions& 
   }
   validate_minimum_derivative_input(waypoints, std::vector<double>(segments, 1.0),
                                     options.minimize);
+  // A free segment between two waypoints at one place, neither of which fixes a nonzero
+  // derivative, is a hover the optimiser shrinks to nothing (a segment time of 1e-16 s).
+  for (std::size_t i = 0; i < segments; ++i) {
+    if (!options.fixed_segment_times.empty() && options.fixed_segment_times[i] > 0.0) continue;
+    const Waypoint& a = waypoints[i];
+    const Waypoint& b = waypoints[i + 1];
+    const double scale =
+        std::max({1.0, a.position.cwiseAbs().maxCoeff(), b.position.cwiseAbs().maxCoeff()});
+    if ((b.position - a.position).norm() > 1e-12 * scale) continue;
+    bool moving = false;
+    for (int k = 1; k <= 3; ++k)
+      for (const Waypoint* w : {&a, &b})
+        if (const Eigen::Vector3d* d = w->fixed_derivative(k); d != nullptr && !d->isZero(0.0))
+          moving = true;
+    if (!moving)
+      throw InvalidInput("waypoints[" + std::to_string(i) + "] (id " + std::to_string(a.id) +
+                         ") and waypoints[" + std::to_string(i + 1) + "] (id " +
+                         std::to_string(b.id) +
+                         ") are at the same position: a segment between them has no length to "
+                         "allocate time to (remove one, or fix its segment time)");
+  }
 }
 
 /// A fixed derivative above its limit on a free segment can never be met: say so before optimising.
@@ -109,8 +129,12 @@ TimeAllocationResult allocate(std::span<const Waypoint> waypoints,
                               const TimeAllocationOptions& options) {
   // Few conditions (c < s) leave a zero-cost family that the banded system cannot factor;
   // rest-to-rest ends always give enough, and without them the low-degree solution only needs its
-  // times stretched.
-  if (detail::condition_count<S>(waypoints) >= S) return Allocator<S>(waypoints, options).run();
+  // times stretched. With c = s on one segment the optimum is the degree s − 1 polynomial, of zero
+  // cost at every T, so the shortest T within the limits is the answer: the same stretch finds it
+  // exactly (the optimiser would only see its time term and the penalty).
+  const int conditions = detail::condition_count<S>(waypoints);
+  if (conditions > S || (conditions == S && waypoints.size() > 2))
+    return Allocator<S>(waypoints, options).run();
   const auto start = Clock::now();
   TimeAllocationResult result;
   const int segments = static_cast<int>(waypoints.size()) - 1;
@@ -149,7 +173,8 @@ TimeAllocationResult allocate(std::span<const Waypoint> waypoints,
   }
   result.status = AllocationStatus::converged;
   result.message =
-      "fewer conditions than s: the lowest-degree interpolant, stretched to the limits";
+      "no more conditions than s: the lowest-degree interpolant (zero cost at every time), "
+      "stretched to the limits";
   result.trajectory = solved.trajectory;
   result.segment_times = T;
   result.duration = solved.trajectory.duration();

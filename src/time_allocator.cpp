@@ -9,6 +9,15 @@
 
 namespace dyntraj::detail {
 
+double reference_cost(std::span<const Waypoint> waypoints, std::span<const double> T, int power) {
+  double sum = 0.0;
+  for (std::size_t i = 0; i + 1 < waypoints.size() && i < T.size(); ++i) {
+    const double length = (waypoints[i + 1].position - waypoints[i].position).norm();
+    sum += length * length / std::pow(T[i], power);
+  }
+  return std::max(sum, 1e-300);
+}
+
 template <int S>
 Allocator<S>::Allocator(std::span<const Waypoint> waypoints, const TimeAllocationOptions& options)
     : waypoints_(waypoints), options_(options) {
@@ -102,7 +111,7 @@ TimeAllocationResult Allocator<S>::run() {
   for (int pass = 0; pass < 4 && evaluations_ < options_.max_evaluations; ++pass) {
     system_.solve(T_);
     const double before = free_duration();
-    cost_scale_ = std::max(system_.cost(), 1e-300);
+    cost_scale_ = std::max(system_.cost(), kZeroCost * reference_cost());
     time_scale_ = std::max(before, 1e-300);
     result.time_scale = 1.0;  // only the stretch after the last pass is reported
     optimise(result);
@@ -139,7 +148,7 @@ TimeAllocationResult Allocator<S>::run() {
     // Compare J/J_w + ρ·ΣT/ΣT_w (the objective normalised at the repaired warm start; both are
     // exactly feasible, so no penalty): keep whichever is lower.
     system_.solve(T_);
-    const double optimised = system_.cost() / std::max(warm->cost, 1e-300) +
+    const double optimised = system_.cost() / std::max(warm->cost, kZeroCost * reference_cost()) +
                              time_weight_ * free_duration() / std::max(warm->duration, 1e-300);
     if (!have_feasible || optimised > 1.0 + time_weight_) {
       T_ = warm->times;
@@ -241,8 +250,15 @@ void Allocator<S>::optimise(TimeAllocationResult& result) {
     default:
       result.status = code > 0 ? AllocationStatus::converged : AllocationStatus::optimizer_failed;
   }
-  if (stopped_) result.status = *stopped_;
   result.message = "NLopt L-BFGS returned " + std::string(nlopt_result_to_string(code));
+  if (stopped_) {  // a budget the objective enforced: NLopt only saw a forced stop
+    result.status = *stopped_;
+    result.message = *stopped_ == AllocationStatus::evaluation_limit
+                         ? "stopped at max_evaluations (" +
+                               std::to_string(options_.max_evaluations) +
+                               " objective evaluations); the best times found"
+                         : "stopped at max_wall_time; the best times found";
+  }
   // The best point evaluated (the start if none was better): after a failure or a forced stop
   // NLopt's x may be a rejected trial point.
   T_ = best_times_;

@@ -29,6 +29,15 @@ double free_limit_ratio(const PiecewisePolynomial& p, const DynamicLimits& limit
 /// segments (the same values when no segment is fixed).
 void report_maxima(TimeAllocationResult& result, std::span<const char> is_free);
 
+/// Σ ℓ_i² / T_i^{power} (ℓ_i a segment's chord, power = 2s − 1): the size of J for paths of these
+/// lengths at these times, never below 1e-300.
+double reference_cost(std::span<const Waypoint> waypoints, std::span<const double> T, int power);
+
+/// J is normalised by max(J₀, kZeroCost · reference_cost): a problem whose optimum costs nothing
+/// for every T (a cubic meets both ends of a minimum-snap segment) would otherwise divide roundoff
+/// by roundoff, and the time term and the limits are left to decide.
+inline constexpr double kZeroCost = 1e-9;
+
 template <int S>
 class Allocator {
  public:
@@ -65,6 +74,10 @@ class Allocator {
     EndValues scaled = system_.end_values(i);
     for (int l = 0; l < kCount; ++l) scaled.row(l) *= power[l % S];
     return scaled;
+  }
+
+  [[nodiscard]] double reference_cost() const {
+    return detail::reference_cost(waypoints_, T_, 2 * S - 1);
   }
 
   /// Two cheap shapes for the relative times, each scaled so the limits just bind; the faster one

@@ -35,6 +35,9 @@ foreach(listfile ${DYNTRAJ_TEST_LISTFILES})
   include(${listfile})
 endforeach()
 
+# The documentation's examples, compiled and run.
+add_subdirectory(docs)
+
 # The command-line program's tests.
 if(TARGET dyntraj_cli)
   add_subdirectory(cli)

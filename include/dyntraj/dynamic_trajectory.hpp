@@ -62,7 +62,9 @@ class DynamicTrajectory {
   // ---- the control loop ----
 
   /// F(t) with derivatives up to snap; also advances the trajectory's time to t (if later).
-  /// Lock-free, allocation-free, noexcept; always finite (a NaN t evaluates at the current time).
+  /// Lock-free, allocation-free, noexcept; always finite. A non-finite t leaves the time unchanged:
+  /// NaN evaluates at the current time, ±inf at the reference's end or start (no exception on the
+  /// control loop's call: a caller that may pass non-finite times checks them first).
   [[nodiscard]] State evaluate(double t) noexcept;
   /// F(t) without advancing the time (e.g. a controller's look-ahead).
   [[nodiscard]] State preview(double t) const noexcept;
@@ -101,7 +103,7 @@ class DynamicTrajectory {
   ModificationResult remove_waypoint(WaypointId id);
   /// Advances the trajectory's time to t (if later) and processes what became due: passed
   /// waypoints, swaps, deferred regenerations, fallbacks, and in simulated mode finished
-  /// regenerations and retries. Non-finite t: ignored.
+  /// regenerations and retries. Throws InvalidInput for a non-finite t, changing nothing.
   void set_time(double t);
   /// Worker mode: blocks until no regeneration is running or wanted (simulated mode: returns).
   void wait_idle();

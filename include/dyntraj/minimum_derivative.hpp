@@ -5,15 +5,18 @@
 #include <Eigen/Core>
 #include <Eigen/LU>
 #include <cmath>
+#include <initializer_list>
 #include <optional>
 #include <span>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "dyntraj/detail/hermite.hpp"
 #include "dyntraj/detail/minimum_derivative_system.hpp"
 #include "dyntraj/error.hpp"
+#include "dyntraj/input_domain.hpp"
 #include "dyntraj/piecewise_polynomial.hpp"
 #include "dyntraj/waypoint.hpp"
 
@@ -48,8 +51,9 @@ struct MinimumDerivativeResult {
   std::vector<double> cost_gradient;  ///< ∂J/∂T_i at the optimum, one per segment
 };
 
-/// Throws InvalidInput naming the field unless: at least two waypoints, one finite positive time
-/// per segment, every value finite, and no fixed derivative of order ≥ s.
+/// Throws InvalidInput naming the field unless: at least two waypoints, one time per segment in
+/// (0, kMaxMagnitude], every coordinate of a position or fixed derivative within ±kMaxMagnitude
+/// (input_domain.hpp), and no fixed derivative of order ≥ s.
 inline void validate_minimum_derivative_input(std::span<const Waypoint> waypoints,
                                               std::span<const double> segment_times,
                                               Minimize minimize) {
@@ -62,13 +66,16 @@ inline void validate_minimum_derivative_input(std::span<const Waypoint> waypoint
     throw InvalidInput("segment_times: need " + std::to_string(waypoints.size() - 1) +
                        " (one per segment), got " + std::to_string(segment_times.size()));
   for (std::size_t i = 0; i < segment_times.size(); ++i)
-    if (!std::isfinite(segment_times[i]) || segment_times[i] <= 0.0)
-      throw InvalidInput("segment_times[" + std::to_string(i) + "] must be finite and > 0, got " +
-                         std::to_string(segment_times[i]));
+    if (!(segment_times[i] > 0.0 && segment_times[i] <= kMaxMagnitude))
+      throw InvalidInput("segment_times[" + std::to_string(i) +
+                         "] must be > 0 and <= " + detail::describe_number(kMaxMagnitude) +
+                         ", got " + detail::describe_number(segment_times[i]));
   static constexpr const char* kNames[] = {"position", "velocity", "acceleration", "jerk"};
+  const auto coordinates = [&](const Eigen::Vector3d& v, std::size_t i, int k) {
+    detail::expect_coordinates(v, field(i, kNames[k]));
+  };
   for (std::size_t i = 0; i < waypoints.size(); ++i) {
-    if (!waypoints[i].position.allFinite())
-      throw InvalidInput(field(i, "position") + " is not finite");
+    coordinates(waypoints[i].position, i, 0);
     for (int k = 1; k <= 3; ++k) {
       const Eigen::Vector3d* d = waypoints[i].fixed_derivative(k);
       if (d == nullptr) continue;
@@ -77,7 +84,7 @@ inline void validate_minimum_derivative_input(std::span<const Waypoint> waypoint
                            std::string(to_string(minimize)) +
                            " allows fixing derivatives of order < " +
                            std::to_string(order_of(minimize)) + " only");
-      if (!d->allFinite()) throw InvalidInput(field(i, kNames[k]) + " is not finite");
+      coordinates(*d, i, k);
     }
   }
 }
@@ -106,16 +113,31 @@ MinimumDerivativeResult solve_low_degree(std::span<const Waypoint> waypoints,
   std::vector<double> t(n, 0.0);
   for (int i = 1; i < n; ++i) t[i] = t[i - 1] + T[i - 1];
   const double total = t.back();
-  const int c = condition_count<S>(waypoints);
+  // A fixed zero derivative of an order the polynomial does not reach holds by itself (a jerk of
+  // 0 on a quadratic): drop such conditions until every order left is below their count.
+  std::vector<std::pair<int, int>> conditions;  // (waypoint, order)
+  for (int i = 0; i < n; ++i)
+    for (int k = 0; k < S; ++k)
+      if (k == 0 || waypoints[i].fixed_derivative(k) != nullptr) conditions.emplace_back(i, k);
+  for (bool dropped = true; dropped;) {
+    dropped = false;
+    const int count = static_cast<int>(conditions.size());
+    for (auto it = conditions.begin(); it != conditions.end(); ++it)
+      if (it->second >= count && waypoints[it->first].fixed_derivative(it->second)->isZero(0.0)) {
+        conditions.erase(it);
+        dropped = true;
+        break;
+      }
+  }
+  const int c = static_cast<int>(conditions.size());
   // Conditions on g (coefficients in u = t/total, positions relative to the first waypoint).
   Eigen::MatrixXd m = Eigen::MatrixXd::Zero(c, c);
   Eigen::MatrixXd rhs(c, 3);
   int row = 0;
-  for (int i = 0; i < n; ++i) {
+  for (const auto& [i, k] : conditions) {
     const double u = t[i] / total;
-    for (int k = 0; k < S; ++k) {
+    {
       const Eigen::Vector3d* d = k == 0 ? &waypoints[i].position : waypoints[i].fixed_derivative(k);
-      if (d == nullptr) continue;
       for (int j = k; j < c; ++j) m(row, j) = kFallingFactorial[j][k] * std::pow(u, j - k);
       rhs.row(row) = k == 0 ? (*d - waypoints[0].position).transpose().eval()
                             : (*d * std::pow(total, k)).transpose().eval();
@@ -221,6 +243,15 @@ class MinimumDerivativeSolver {
     std::span<const Waypoint> waypoints, std::span<const double> segment_times,
     Minimize minimize = Minimize::snap) {
   return MinimumDerivativeSolver(minimize).solve(waypoints, segment_times);
+}
+
+/// The same with the times as a braced list: `solve_minimum_derivative(waypoints, {2.0, 1.5})`
+/// (a braced list does not convert to std::span before C++26).
+[[nodiscard]] inline MinimumDerivativeResult solve_minimum_derivative(
+    std::span<const Waypoint> waypoints, std::initializer_list<double> segment_times,
+    Minimize minimize = Minimize::snap) {
+  return solve_minimum_derivative(
+      waypoints, std::span<const double>(segment_times.begin(), segment_times.size()), minimize);
 }
 
 }  // namespace dyntraj

@@ -1,6 +1,7 @@
 #pragma once
-/// Python ↔ C++ conversions of the bindings: every malformed Python value becomes an InvalidInput
-/// (raised as dyntraj.InvalidInput, a ValueError) naming the field, never a crash.
+/// Python ↔ C++ conversions of the bindings, never a crash: a value of the wrong type raises
+/// TypeError, a value of the right type that is out of range or of the wrong shape InvalidInput
+/// (dyntraj.InvalidInput, a ValueError); each message names the field ("position: ...").
 
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
@@ -33,7 +34,13 @@ struct PyWaypoint {
 /// Short description of a Python value for messages: its repr, cut to 60 characters.
 std::string describe(py::handle value);
 
-/// `value` as a float64 array, or InvalidInput "`field`: expected numbers, got …".
+/// TypeError "`field`: `what`".
+[[noreturn]] void wrong_type(std::string_view field, const std::string& what);
+
+/// `value` as a float64 array of one or more dimensions: a sequence (list, tuple, array) of ints
+/// and floats (numpy's included; None is NaN, numpy's rule). TypeError for anything else (a str,
+/// bools, a scalar, None), naming the item of a list where one is to blame ("speeds[1]: ...");
+/// InvalidInput for a ragged nesting.
 DoubleArray to_double_array(py::handle value, std::string_view field);
 
 /// Three numbers (list, tuple or array of shape (3,)); non-finite values pass (the C++ checks name
@@ -42,21 +49,25 @@ Eigen::Vector3d to_vec3(py::handle value, std::string_view field);
 /// None → empty, else to_vec3.
 std::optional<Eigen::Vector3d> to_optional_vec3(py::handle value, std::string_view field);
 
-/// A 1-D array of finite times [s] (shape (N,), N ≥ 0).
+/// A 1-D array of finite times [s] (shape (N,), N ≥ 0); InvalidInput "times[i] is not finite".
 DoubleArray to_times(py::handle value, std::string_view field);
 /// A 1-D sequence of numbers as a vector (non-finite values pass: the C++ checks name them).
 std::vector<double> to_doubles(py::handle value, std::string_view field);
 
-/// A number (int or float, numpy scalars included); InvalidInput naming `field` otherwise.
+/// A number: int or float, numpy scalars and 0-d arrays included, not a bool, a str or an array.
 double to_double(py::handle value, std::string_view field);
+/// to_double of a finite time [s]; InvalidInput "t must be finite, got nan" otherwise.
+double to_time(py::handle value, std::string_view field);
 /// None → empty, else to_double (non-finite values pass: the C++ checks name them).
 std::optional<double> to_optional_double(py::handle value, std::string_view field);
-/// A boolean.
+/// True or False (numpy's bool too).
 bool to_bool(py::handle value, std::string_view field);
-/// A whole number in [low, high].
+/// A whole number (an int, numpy's too, not a bool); InvalidInput outside [low, high].
 long long to_integer(py::handle value, std::string_view field, long long low, long long high);
 /// A str.
 std::string to_text(py::handle value, std::string_view field);
+/// A list or tuple of str (not a str itself); TypeError naming the item otherwise.
+std::vector<std::string> to_strings(py::handle value, std::string_view field);
 
 /// The optional heading fields of a Waypoint, by their Python (and C++) names.
 struct HeadingField {
@@ -70,8 +81,9 @@ inline constexpr HeadingField kHeadingFields[3] = {
     {"yaw_acceleration", &Waypoint::yaw_acceleration,
      "ψ̈ [rad/s²], only with a yaw, or None (free)"}};
 
-/// A sequence of dyntraj.Waypoint; a waypoint without id gets `first_id + its index`. A non-finite
-/// yaw, yaw_rate or yaw_acceleration is refused here, naming it ("waypoints[1].yaw is not finite").
+/// A sequence of dyntraj.Waypoint (TypeError otherwise); a waypoint without id gets `first_id + its
+/// index`. A non-finite yaw, yaw_rate or yaw_acceleration is refused here (InvalidInput), naming it
+/// ("waypoints[1].yaw is not finite").
 std::vector<Waypoint> to_waypoints(py::handle value, std::string_view field,
                                    WaypointId first_id = 0);
 
@@ -88,7 +100,8 @@ inline constexpr const char* kSampleNames[kSampleCount] = {
     "position", "velocity", "acceleration", "jerk", "snap", "yaw", "yaw_rate", "yaw_acceleration"};
 
 /// The output arrays of sample(): new ones, or those of `out` (a dict from an earlier sample call:
-/// each a writable, C-contiguous float64 array of shape (n, 3) or (n,), else InvalidInput).
+/// each a writable, C-contiguous float64 array of shape (n, 3) or (n,); TypeError for what is not a
+/// dict of arrays, InvalidInput for a missing key or an array of the wrong kind).
 void sample_outputs(py::handle out, py::ssize_t n, py::array_t<double> (&arrays)[kSampleCount]);
 
 /// Evaluates `evaluate(t)` at every time in `times` (GIL released for the loop) into a dict of

@@ -4,14 +4,17 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <limits>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <utility>
 
 #include "bindings.hpp"
 #include "convert.hpp"
 #include "dyntraj/dynamic_trajectory.hpp"
+#include "signature.hpp"
 
 namespace dyntraj::python {
 
@@ -19,8 +22,8 @@ namespace {
 
 DynamicLimits to_limits(py::handle value) {
   if (!py::isinstance<py::dict>(value))
-    throw InvalidInput("limits: expected a dict(velocity=..., acceleration=..., jerk=...), got " +
-                       describe(value));
+    wrong_type("limits",
+               "expected a dict(velocity=..., acceleration=..., jerk=...), got " + describe(value));
   DynamicLimits limits;
   bool velocity = false, acceleration = false;
   for (const auto& [key, item] : py::reinterpret_borrow<py::dict>(value)) {
@@ -78,28 +81,57 @@ ModifierKind to_modifier(py::handle value) {
   throw InvalidInput("modifier: unknown modifier \"" + name + "\" (expected gaussian or bump)");
 }
 
-/// The one place Python keywords become DynamicTrajectoryOptions (docs/python.md lists them).
-/// Unknown keywords raise InvalidInput naming them; the C++ constructor checks the values.
-DynamicTrajectoryOptions dynamic_options(const py::kwargs& kwargs) {
+/// The keywords DynamicTrajectory takes besides start, limits, clock and computation_time.
+const char* const kDynamicOptions[] = {
+    "minimize",
+    "aggressiveness",
+    "policy",
+    "modifier",
+    "security_factor",
+    "n_smooth",
+    "alpha",
+    "added_delay",
+    "time_weight",
+    "max_evaluations",
+    "max_wall_time",
+    "initial_computation_time",
+    "limit_margin",
+    "modifier_limit_factor",
+    "modifier_neighbour_leak",
+    "warm_start",
+    "max_regeneration_attempts",
+    "regeneration_hold",
+    "bump_rescue",
+    "bump_start_back",
+};
+
+Signature dynamic_signature() {
+  return Signature("DynamicTrajectory", "__init__", "None")
+      .arg("start", "Optional[State]", py::none())
+      .keyword_only()
+      .arg("limits", "dict[str, float]")
+      .arg("clock", "Literal['simulated', 'steady']", py::str("simulated"))
+      .arg("computation_time", "Optional[float]", py::none())
+      .options("options", {std::begin(kDynamicOptions), std::end(kDynamicOptions)});
+}
+
+/// The one place Python keywords become DynamicTrajectoryOptions (docs/python.md lists them); the
+/// signature has refused unknown ones, the C++ constructor checks the values.
+DynamicTrajectoryOptions dynamic_options(const Arguments& a) {
   DynamicTrajectoryOptions o;
-  o.mode = RegenerationMode::simulated_clock;
-  bool has_limits = false;
-  for (const auto& [key, value] : kwargs) {
+  o.limits = to_limits(a["limits"]);
+  const std::string clock = to_text(a["clock"], "clock");
+  if (clock == "simulated")
+    o.mode = RegenerationMode::simulated_clock;
+  else if (clock == "steady")
+    o.mode = RegenerationMode::worker_thread;
+  else
+    throw InvalidInput("clock: expected \"simulated\" or \"steady\", got \"" + clock + "\"");
+  if (!a["computation_time"].is_none())
+    o.simulated_computation_time = to_double(a["computation_time"], "computation_time");
+  for (const auto& [key, value] : a.options()) {
     const std::string name = py::str(key);
-    if (name == "limits") {
-      o.limits = to_limits(value);
-      has_limits = true;
-    } else if (name == "clock") {
-      const std::string clock = to_text(value, "clock");
-      if (clock == "simulated")
-        o.mode = RegenerationMode::simulated_clock;
-      else if (clock == "steady")
-        o.mode = RegenerationMode::worker_thread;
-      else
-        throw InvalidInput("clock: expected \"simulated\" or \"steady\", got \"" + clock + "\"");
-    } else if (name == "computation_time") {
-      if (!value.is_none()) o.simulated_computation_time = to_double(value, "computation_time");
-    } else if (name == "minimize") {
+    if (name == "minimize") {
       o.minimize = to_minimize(value);
     } else if (name == "aggressiveness") {
       o.aggressiveness = to_double(value, "aggressiveness");
@@ -143,10 +175,9 @@ DynamicTrajectoryOptions dynamic_options(const py::kwargs& kwargs) {
       o.tuning.bump.start_back =
           static_cast<int>(to_integer(value, "bump_start_back", -1000, 1000));
     } else {
-      throw InvalidInput("DynamicTrajectory: unknown option \"" + name + "\" (docs/python.md)");
+      throw std::logic_error("DynamicTrajectory: option " + name + " is accepted but not read");
     }
   }
-  if (!has_limits) throw InvalidInput("limits: required, e.g. dict(velocity=5, acceleration=5)");
   return o;
 }
 
@@ -257,132 +288,171 @@ void bind_dynamic(py::module_& m) {
                (r.reason.empty() ? "" : ", reason='" + r.reason + "'") + ")";
       });
 
-  py::class_<DynamicTrajectory>(
+  py::class_<DynamicTrajectory> cls(
       m, "DynamicTrajectory",
       "The reference F(t) a controller samples while waypoints keep moving. Time is seconds on "
       "the trajectory's clock (the largest t given to evaluate or set_time). Keywords: see "
-      "docs/python.md (limits=dict(velocity=, acceleration=[, jerk=]) is required).")
-      .def(py::init([](py::handle start, const py::kwargs& kwargs) {
+      "docs/python.md (limits=dict(velocity=, acceleration=[, jerk=]) is required).");
+  def_init(cls, dynamic_signature(),
+           "limits: dict of velocity [m/s] and acceleration [m/s²] (required), jerk, yaw_rate, "
+           "yaw_acceleration, thrust_min, thrust_max, body_rate, gravity. clock 'simulated': "
+           "regenerations run inline, charged computation_time [s] (None: the measured time); "
+           "'steady': a worker thread. options: docs/python.md.",
+           [](const Arguments& a) {
+             const py::handle start = a["start"];
              if (!start.is_none() && !py::isinstance<State>(start))
-               throw InvalidInput("start: expected a dyntraj.State, got " + describe(start));
+               wrong_type("start", "expected a dyntraj.State, got " + describe(start));
              const State s = start.is_none() ? State{} : start.cast<State>();
-             DynamicTrajectoryOptions options = dynamic_options(kwargs);
+             DynamicTrajectoryOptions options = dynamic_options(a);
              return std::make_unique<DynamicTrajectory>(s, std::move(options));
-           }),
-           py::arg("start") = py::none())
-      .def(
-          "set_waypoints",
-          [](DynamicTrajectory& d, py::handle w) {
-            return write_waypoints<&DynamicTrajectory::set_waypoints>(d, w, 0);
-          },
-          py::arg("waypoints"),
-          "Replaces every waypoint (a waypoint without id gets its index). The first call "
-          "generates the first trajectory.")
-      .def(
-          "append_waypoints",
-          [](DynamicTrajectory& d, py::handle w) {
-            return write_waypoints<&DynamicTrajectory::append_waypoints>(d, w, next_free_id(d));
-          },
-          py::arg("waypoints"),
-          "Appends after the last waypoint; a waypoint without id gets the next unused one.")
-      .def(
-          "modify_waypoint",
-          [](DynamicTrajectory& d, py::handle id, py::handle position, py::handle velocity,
-             py::handle acceleration, py::handle yaw) {
-            const WaypointId w = to_integer(id, "id", std::numeric_limits<WaypointId>::min(),
-                                            std::numeric_limits<WaypointId>::max());
-            const Eigen::Vector3d p = to_vec3(position, "position");
-            const auto v = to_optional_vec3(velocity, "velocity");
-            const auto a = to_optional_vec3(acceleration, "acceleration");
-            const auto heading = to_optional_double(yaw, "yaw");
-            py::gil_scoped_release release;
-            return d.modify_waypoint(w, p, v, a, heading);
-          },
-          py::arg("id"), py::arg("position"), py::arg("velocity") = py::none(),
-          py::arg("acceleration") = py::none(), py::arg("yaw") = py::none(),
-          "Moves waypoint `id` to position [m] (velocity [m/s], acceleration [m/s²] replace the "
-          "fixed ones; yaw [rad] the heading there). A modifier inside the security zone, a "
-          "regeneration outside it.")
-      .def(
-          "remove_waypoint",
-          [](DynamicTrajectory& d, py::handle id) {
-            const WaypointId w = to_integer(id, "id", std::numeric_limits<WaypointId>::min(),
-                                            std::numeric_limits<WaypointId>::max());
-            py::gil_scoped_release release;
-            return d.remove_waypoint(w);
-          },
-          py::arg("id"))
-      .def(
-          "set_time",
-          [](DynamicTrajectory& d, py::handle t) {
-            const double time = to_double(t, "t");
-            py::gil_scoped_release release;
-            d.set_time(time);
-          },
-          py::arg("t"), "Advances the clock to t [s]; simulated clock: processes what became due.")
-      .def(
-          "evaluate",
-          [](DynamicTrajectory& d, py::handle t) { return d.evaluate(to_double(t, "t")); },
-          py::arg("t"), "F(t) [s → State]; advances the clock to t. Lock-free: any thread.")
-      .def(
-          "preview",
-          [](const DynamicTrajectory& d, py::handle t) { return d.preview(to_double(t, "t")); },
-          py::arg("t"), "F(t) without advancing the clock.")
-      .def(
-          "sample",
-          [](const DynamicTrajectory& d, py::handle times, py::handle out) {
-            PiecewisePolynomial::SegmentHint hint;  // sorted times skip the segment lookup
-            return sample_states(times, out,
-                                 [&d, &hint](double t) noexcept { return d.preview(t, hint); });
-          },
-          py::arg("times"), py::kw_only(), py::arg("out") = py::none(),
-          "preview() at every time [s] of a 1-D array in one C++ loop without the GIL (does not "
-          "advance the clock): dict of (N, 3) arrays 'position' … 'snap', and 't'; out: as "
-          "Trajectory.sample.")
-      .def("wait_idle", &DynamicTrajectory::wait_idle, py::call_guard<py::gil_scoped_release>(),
-           "Steady clock: blocks until no regeneration runs or is wanted.")
-      .def_property_readonly("now", &DynamicTrajectory::now, "The trajectory's time [s]")
-      .def_property_readonly("has_trajectory", &DynamicTrajectory::has_trajectory)
-      .def("stats", [](DynamicTrajectory& d) { return stats_dict(d.stats()); })
-      .def(
-          "events",
-          [](DynamicTrajectory& d) {
-            std::vector<DynamicEvent> events;
-            {
-              py::gil_scoped_release release;
-              events = d.drain_events();
-            }
-            py::list list;
-            for (const DynamicEvent& e : events) list.append(event_dict(e));
-            return list;
-          },
-          "The events since the last call, oldest first, as dicts (kind, time, and the keys the "
-          "kind uses: request, regeneration, waypoint, at, miss, attempt, by, modifier, "
-          "limit_action, reason). Every accepted request ends with one of request_flown, "
-          "request_superseded, change_dropped.")
-      .def(
-          "waypoints",
-          [](DynamicTrajectory& d) {
-            py::list list;
-            for (const Waypoint& w : d.waypoints()) list.append(py::cast(PyWaypoint{w, w.id}));
-            return list;
-          },
-          "The active waypoints (targets after every accepted modification), in flight order.")
-      .def(
-          "waypoint_times",
-          [](DynamicTrajectory& d) { return waypoint_times_list(d.waypoint_times()); },
-          "[(id, time [s])] of the active waypoints in the live reference.")
-      .def(
-          "passed_waypoints",
-          [](DynamicTrajectory& d) { return waypoint_times_list(d.passed_waypoints()); },
-          "[(id, time [s])] of the waypoints passed so far.")
-      .def("security_time", &DynamicTrajectory::security_time, "T_security [s] now")
-      .def("in_security_zone", &DynamicTrajectory::in_security_zone)
-      .def("swap_times", &DynamicTrajectory::swap_times, "Times [s] the reference was swapped")
-      .def("computation_time", &DynamicTrajectory::computation_time, py::arg("waypoint_count"),
-           "T_computation(n) as learned so far [s]")
-      .def("set_computation_time", &DynamicTrajectory::set_computation_time,
-           py::arg("waypoint_count"), py::arg("seconds"));
+           });
+  const auto method = [&cls](Signature signature, std::string_view text, auto f) {
+    def_method<DynamicTrajectory>(cls, std::move(signature), text, f);
+  };
+  const auto writer = [](const char* name) {
+    return Signature("DynamicTrajectory", name, "ModificationResult")
+        .arg("waypoints", "Sequence[Waypoint]");
+  };
+  method(writer("set_waypoints"),
+         "Replaces every waypoint (a waypoint without id gets its index). The first call "
+         "generates the first trajectory.",
+         [](DynamicTrajectory& d, const Arguments& a) {
+           return write_waypoints<&DynamicTrajectory::set_waypoints>(d, a["waypoints"], 0);
+         });
+  method(writer("append_waypoints"),
+         "Appends after the last waypoint; a waypoint without id gets the next unused one.",
+         [](DynamicTrajectory& d, const Arguments& a) {
+           return write_waypoints<&DynamicTrajectory::append_waypoints>(d, a["waypoints"],
+                                                                        next_free_id(d));
+         });
+  method(Signature("DynamicTrajectory", "modify_waypoint", "ModificationResult")
+             .arg("id", "int")
+             .arg("position", "ArrayLike")
+             .arg("velocity", "Optional[ArrayLike]", py::none())
+             .arg("acceleration", "Optional[ArrayLike]", py::none())
+             .arg("yaw", "Optional[float]", py::none()),
+         "Moves waypoint `id` to position [m] (velocity [m/s], acceleration [m/s²] replace the "
+         "fixed ones; yaw [rad] the heading there). A modifier inside the security zone, a "
+         "regeneration outside it.",
+         [](DynamicTrajectory& d, const Arguments& a) {
+           const WaypointId w = to_integer(a["id"], "id", std::numeric_limits<WaypointId>::min(),
+                                           std::numeric_limits<WaypointId>::max());
+           const Eigen::Vector3d p = to_vec3(a["position"], "position");
+           const auto v = to_optional_vec3(a["velocity"], "velocity");
+           const auto acc = to_optional_vec3(a["acceleration"], "acceleration");
+           const auto heading = to_optional_double(a["yaw"], "yaw");
+           py::gil_scoped_release release;
+           return d.modify_waypoint(w, p, v, acc, heading);
+         });
+  method(Signature("DynamicTrajectory", "remove_waypoint", "ModificationResult").arg("id", "int"),
+         "Removes waypoint `id` (a regeneration).", [](DynamicTrajectory& d, const Arguments& a) {
+           const WaypointId w = to_integer(a["id"], "id", std::numeric_limits<WaypointId>::min(),
+                                           std::numeric_limits<WaypointId>::max());
+           py::gil_scoped_release release;
+           return d.remove_waypoint(w);
+         });
+  method(Signature("DynamicTrajectory", "set_time", "None").arg("t", "float"),
+         "Advances the clock to t [s]; simulated clock: processes what became due. A non-finite "
+         "t raises InvalidInput.",
+         [](DynamicTrajectory& d, const Arguments& a) {
+           const double time = to_time(a["t"], "t");
+           py::gil_scoped_release release;
+           d.set_time(time);
+         });
+  def_sample_method<DynamicTrajectory>(
+      cls, Signature("DynamicTrajectory", "evaluate", "State").arg("t", "float"),
+      "F(t) [s → State]; advances the clock to t. Lock-free: any thread. A non-finite t raises "
+      "InvalidInput.",
+      [](DynamicTrajectory& d, py::handle t) { return d.evaluate(to_time(t, "t")); });
+  def_sample_method<DynamicTrajectory>(
+      cls, Signature("DynamicTrajectory", "preview", "State").arg("t", "float"),
+      "F(t) without advancing the clock; a non-finite t raises InvalidInput.",
+      [](DynamicTrajectory& d, py::handle t) { return d.preview(to_time(t, "t")); });
+  method(Signature("DynamicTrajectory", "sample", "Samples")
+             .arg("times", "ArrayLike")
+             .keyword_only()
+             .arg("out", "Optional[Samples]", py::none()),
+         "preview() at every time [s] of a 1-D array in one C++ loop without the GIL (does not "
+         "advance the clock): dict of (N, 3) arrays 'position' … 'snap', and 't'; out: as "
+         "Trajectory.sample.",
+         [](DynamicTrajectory& d, const Arguments& a) {
+           PiecewisePolynomial::SegmentHint hint;  // sorted times skip the segment lookup
+           return sample_states(a["times"], a["out"],
+                                [&d, &hint](double t) noexcept { return d.preview(t, hint); });
+         });
+  const auto query = [](const char* name, const char* returns) {
+    return Signature("DynamicTrajectory", name, returns);
+  };
+  method(query("wait_idle", "None"),
+         "Steady clock: blocks until no regeneration runs or is wanted.",
+         [](DynamicTrajectory& d, const Arguments&) {
+           py::gil_scoped_release release;
+           d.wait_idle();
+         });
+  method(query("stats", "dict[str, Union[int, str]]"), "The C++ DynamicTrajectoryStats as a dict.",
+         [](DynamicTrajectory& d, const Arguments&) { return stats_dict(d.stats()); });
+  method(query("events", "list[dict[str, Union[int, float, str]]]"),
+         "The events since the last call, oldest first, as dicts (kind, time, and the keys the "
+         "kind uses: request, regeneration, waypoint, at, miss, attempt, by, modifier, "
+         "limit_action, reason). Every accepted request ends with one of request_flown, "
+         "request_superseded, change_dropped.",
+         [](DynamicTrajectory& d, const Arguments&) {
+           std::vector<DynamicEvent> events;
+           {
+             py::gil_scoped_release release;
+             events = d.drain_events();
+           }
+           py::list list;
+           for (const DynamicEvent& e : events) list.append(event_dict(e));
+           return list;
+         });
+  method(query("waypoints", "list[Waypoint]"),
+         "The active waypoints (targets after every accepted modification), in flight order.",
+         [](DynamicTrajectory& d, const Arguments&) {
+           py::list list;
+           for (const Waypoint& w : d.waypoints()) list.append(py::cast(PyWaypoint{w, w.id}));
+           return list;
+         });
+  method(query("waypoint_times", "list[tuple[int, float]]"),
+         "[(id, time [s])] of the active waypoints in the live reference.",
+         [](DynamicTrajectory& d, const Arguments&) {
+           return waypoint_times_list(d.waypoint_times());
+         });
+  method(query("passed_waypoints", "list[tuple[int, float]]"),
+         "[(id, time [s])] of the waypoints passed so far.",
+         [](DynamicTrajectory& d, const Arguments&) {
+           return waypoint_times_list(d.passed_waypoints());
+         });
+  method(query("security_time", "float"), "T_security [s] now",
+         [](DynamicTrajectory& d, const Arguments&) { return d.security_time(); });
+  method(query("in_security_zone", "bool"),
+         "True when the next waypoint is reached in less than T_security.",
+         [](DynamicTrajectory& d, const Arguments&) { return d.in_security_zone(); });
+  method(query("swap_time", "Optional[float]").arg("regeneration", "int"),
+         "When regeneration `regeneration` (ModificationResult.regeneration) went (or goes) live "
+         "[s]; None while pending, or if it was superseded before going live.",
+         [](DynamicTrajectory& d, const Arguments& a) -> py::object {
+           const auto n = static_cast<std::uint64_t>(
+               to_integer(a["regeneration"], "regeneration", 0, (1LL << 62)));
+           const std::optional<double> t = d.swap_time(n);
+           return t ? py::object(py::float_(*t)) : py::object(py::none());
+         });
+  method(query("swap_times", "list[float]"), "Times [s] the reference was swapped",
+         [](DynamicTrajectory& d, const Arguments&) { return d.swap_times(); });
+  method(query("computation_time", "float").arg("waypoint_count", "int"),
+         "T_computation(n) as learned so far [s]", [](DynamicTrajectory& d, const Arguments& a) {
+           return d.computation_time(static_cast<std::size_t>(
+               to_integer(a["waypoint_count"], "waypoint_count", 0, 1'000'000'000)));
+         });
+  method(query("set_computation_time", "None").arg("waypoint_count", "int").arg("seconds", "float"),
+         "Sets T_computation(n) [s] (e.g. from a calibration).",
+         [](DynamicTrajectory& d, const Arguments& a) {
+           d.set_computation_time(static_cast<std::size_t>(to_integer(
+                                      a["waypoint_count"], "waypoint_count", 0, 1'000'000'000)),
+                                  to_double(a["seconds"], "seconds"));
+         });
+  cls.def_property_readonly("now", &DynamicTrajectory::now, "The trajectory's time [s]")
+      .def_property_readonly("has_trajectory", &DynamicTrajectory::has_trajectory);
 }
 
 }  // namespace dyntraj::python

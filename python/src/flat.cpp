@@ -5,6 +5,7 @@
 #include "bindings.hpp"
 #include "convert.hpp"
 #include "dyntraj/flat_outputs.hpp"
+#include "signature.hpp"
 
 namespace dyntraj::python {
 
@@ -15,8 +16,7 @@ VehicleModel to_vehicle(py::handle value) {
   VehicleModel model;
   if (value.is_none()) return model;
   if (!py::isinstance<py::dict>(value))
-    throw InvalidInput("vehicle: expected a dict(gravity=..., rotor_drag=...), got " +
-                       describe(value));
+    wrong_type("vehicle", "expected a dict(gravity=..., rotor_drag=...), got " + describe(value));
   for (const auto& [key, item] : py::reinterpret_borrow<py::dict>(value)) {
     const std::string name = py::str(key);
     if (name == "gravity")
@@ -40,8 +40,10 @@ const char* regime_name(FlatRegime regime) {
   }
 }
 
-py::dict flat_outputs_of(const State& state, py::handle vehicle) {
-  const FlatOutputs f = flat_outputs(state, to_vehicle(vehicle));
+py::dict flat_outputs_of(const Arguments& a) {
+  if (!py::isinstance<State>(a["state"]))
+    wrong_type("state", "expected a dyntraj.State, got " + describe(a["state"]));
+  const FlatOutputs f = flat_outputs(a["state"].cast<const State&>(), to_vehicle(a["vehicle"]));
   py::array_t<double> attitude(4);
   double* q = attitude.mutable_data();
   q[0] = f.attitude.w();
@@ -61,13 +63,18 @@ py::dict flat_outputs_of(const State& state, py::handle vehicle) {
 }  // namespace
 
 void bind_flat_outputs(py::module_& m) {
-  m.def("flat_outputs", &flat_outputs_of, py::arg("state"), py::arg("vehicle") = py::none(),
-        "The inputs that fly `state` exactly (differential flatness, docs/flat-outputs.md): dict "
-        "of 'attitude' (unit quaternion w, x, y, z, body → world), 'collective_thrust' [m/s²], "
-        "'collective_thrust_rate' [m/s³], 'body_rate' [rad/s] (3,), "
-        "'body_angular_acceleration' [rad/s²] (3,), 'regime' ('regular' | 'heading_fallback' | "
-        "'thrust_degenerate'). vehicle: None or dict(gravity=9.81, rotor_drag=(0, 0, 0)). Raises "
-        "InvalidInput naming the field.");
+  def_function(
+      m,
+      Signature("", "flat_outputs", "FlatOutputs")
+          .arg("state", "State")
+          .arg("vehicle", "Optional[dict[str, Any]]", py::none()),
+      "The inputs that fly `state` exactly (differential flatness, docs/flat-outputs.md): dict "
+      "of 'attitude' (unit quaternion w, x, y, z, body → world), 'collective_thrust' [m/s²], "
+      "'collective_thrust_rate' [m/s³], 'body_rate' [rad/s] (3,), "
+      "'body_angular_acceleration' [rad/s²] (3,), 'regime' ('regular' | 'heading_fallback' | "
+      "'thrust_degenerate'). vehicle: None or dict(gravity=9.81, rotor_drag=(0, 0, 0)). Raises "
+      "InvalidInput naming the field.",
+      &flat_outputs_of);
 }
 
 }  // namespace dyntraj::python

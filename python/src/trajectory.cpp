@@ -16,6 +16,7 @@
 #include "dyntraj/piecewise_polynomial.hpp"
 #include "dyntraj/time_allocation.hpp"
 #include "dyntraj/yaw.hpp"
+#include "signature.hpp"
 
 namespace dyntraj::python {
 
@@ -110,56 +111,87 @@ py::array_t<double> to_numpy(const std::vector<double>& v) {
 }
 
 /// The position's optimum, then the heading on its segments with free ends (as `dyntraj solve`).
-Trajectory solve(py::handle waypoints, py::handle segment_times, py::handle minimize,
-                 py::handle yaw_minimize) {
-  const std::vector<Waypoint> w = to_waypoints(waypoints, "waypoints");
-  const std::vector<double> T = to_doubles(segment_times, "segment_times");
-  const Minimize m = to_minimize(minimize);
-  const YawPlanningOptions yaw{to_minimize(yaw_minimize, "yaw_minimize"), false};
+Trajectory solve(const Arguments& a) {
+  const std::vector<Waypoint> w = to_waypoints(a["waypoints"], "waypoints");
+  const std::vector<double> T = to_doubles(a["segment_times"], "segment_times");
+  const Minimize m = to_minimize(a["minimize"]);
+  const YawPlanningOptions yaw{to_minimize(a["yaw_minimize"], "yaw_minimize"), false};
   py::gil_scoped_release release;
   return std::make_shared<PiecewisePolynomial>(
       plan_yaw(solve_minimum_derivative(w, T, m).trajectory, w, yaw));
 }
 
-Allocation allocate(py::handle waypoints, py::handle velocity, py::handle acceleration,
-                    py::handle jerk, py::handle minimize, py::handle time_weight,
-                    py::handle rest_to_rest, py::handle fixed_segment_times,
-                    py::handle initial_segment_times, py::handle max_evaluations,
-                    py::handle max_wall_time, py::handle yaw_rate, py::handle yaw_acceleration,
-                    py::handle yaw_minimize, py::handle aggressiveness, py::handle thrust_min,
-                    py::handle thrust_max, py::handle body_rate, py::handle gravity) {
-  const std::vector<Waypoint> w = to_waypoints(waypoints, "waypoints");
+Signature solve_signature() {
+  return Signature("", "solve", "Trajectory")
+      .arg("waypoints", "Sequence[Waypoint]")
+      .arg("segment_times", "ArrayLike")
+      .arg("minimize", "Minimize", py::str("snap"))
+      .arg("yaw_minimize", "Minimize", py::str("jerk"));
+}
+
+py::object optional_default(const std::optional<double>& x) {
+  return x ? py::object(py::float_(*x)) : py::object(py::none());
+}
+
+/// The defaults shown and used are those of TimeAllocationOptions and KinematicLimits.
+Signature allocate_signature() {
+  const TimeAllocationOptions d;
+  return Signature("", "allocate_times", "AllocationResult")
+      .arg("waypoints", "Sequence[Waypoint]")
+      .keyword_only()
+      .arg("velocity", "float")
+      .arg("acceleration", "float")
+      .arg("jerk", "Optional[float]", py::none())
+      .arg("minimize", "Minimize", py::str(std::string(to_string(d.minimize))))
+      .arg("time_weight", "float", py::float_(d.time_weight))
+      .arg("rest_to_rest", "bool", py::bool_(d.rest_to_rest))
+      .arg("fixed_segment_times", "Optional[ArrayLike]", py::none())
+      .arg("initial_segment_times", "Optional[ArrayLike]", py::none())
+      .arg("max_evaluations", "int", py::int_(d.max_evaluations))
+      .arg("max_wall_time", "float", py::float_(d.max_wall_time))
+      .arg("yaw_rate", "Optional[float]", optional_default(d.limits.yaw_rate))
+      .arg("yaw_acceleration", "Optional[float]", optional_default(d.limits.yaw_acceleration))
+      .arg("yaw_minimize", "Minimize", py::str(std::string(to_string(d.yaw_minimize))))
+      .arg("aggressiveness", "float", py::float_(d.aggressiveness))
+      .arg("thrust_min", "Optional[float]", optional_default(d.limits.thrust_min))
+      .arg("thrust_max", "Optional[float]", optional_default(d.limits.thrust_max))
+      .arg("body_rate", "Optional[float]", optional_default(d.limits.body_rate))
+      .arg("gravity", "float", py::float_(d.limits.gravity));
+}
+
+Allocation allocate(const Arguments& a) {
+  const std::vector<Waypoint> w = to_waypoints(a["waypoints"], "waypoints");
   TimeAllocationOptions o;
-  o.limits.velocity = to_double(velocity, "velocity");
-  o.limits.acceleration = to_double(acceleration, "acceleration");
-  if (!jerk.is_none()) o.limits.jerk = to_double(jerk, "jerk");
-  o.minimize = to_minimize(minimize);
-  o.time_weight = to_double(time_weight, "time_weight");
-  o.rest_to_rest = to_bool(rest_to_rest, "rest_to_rest");
-  if (!fixed_segment_times.is_none())
-    o.fixed_segment_times = to_doubles(fixed_segment_times, "fixed_segment_times");
-  if (!initial_segment_times.is_none())
-    o.initial_segment_times = to_doubles(initial_segment_times, "initial_segment_times");
+  o.limits.velocity = to_double(a["velocity"], "velocity");
+  o.limits.acceleration = to_double(a["acceleration"], "acceleration");
+  if (!a["jerk"].is_none()) o.limits.jerk = to_double(a["jerk"], "jerk");
+  o.minimize = to_minimize(a["minimize"]);
+  o.time_weight = to_double(a["time_weight"], "time_weight");
+  o.rest_to_rest = to_bool(a["rest_to_rest"], "rest_to_rest");
+  if (!a["fixed_segment_times"].is_none())
+    o.fixed_segment_times = to_doubles(a["fixed_segment_times"], "fixed_segment_times");
+  if (!a["initial_segment_times"].is_none())
+    o.initial_segment_times = to_doubles(a["initial_segment_times"], "initial_segment_times");
   o.max_evaluations =
-      static_cast<int>(to_integer(max_evaluations, "max_evaluations", 0, 1'000'000'000));
-  o.max_wall_time = to_double(max_wall_time, "max_wall_time");
-  o.limits.yaw_rate = to_optional_double(yaw_rate, "yaw_rate");
-  o.limits.yaw_acceleration = to_optional_double(yaw_acceleration, "yaw_acceleration");
-  o.yaw_minimize = to_minimize(yaw_minimize, "yaw_minimize");
-  o.aggressiveness = to_double(aggressiveness, "aggressiveness");
-  o.limits.thrust_min = to_optional_double(thrust_min, "thrust_min");
-  o.limits.thrust_max = to_optional_double(thrust_max, "thrust_max");
-  o.limits.body_rate = to_optional_double(body_rate, "body_rate");
-  o.limits.gravity = to_double(gravity, "gravity");
-  Allocation a;
+      static_cast<int>(to_integer(a["max_evaluations"], "max_evaluations", 0, 1'000'000'000));
+  o.max_wall_time = to_double(a["max_wall_time"], "max_wall_time");
+  o.limits.yaw_rate = to_optional_double(a["yaw_rate"], "yaw_rate");
+  o.limits.yaw_acceleration = to_optional_double(a["yaw_acceleration"], "yaw_acceleration");
+  o.yaw_minimize = to_minimize(a["yaw_minimize"], "yaw_minimize");
+  o.aggressiveness = to_double(a["aggressiveness"], "aggressiveness");
+  o.limits.thrust_min = to_optional_double(a["thrust_min"], "thrust_min");
+  o.limits.thrust_max = to_optional_double(a["thrust_max"], "thrust_max");
+  o.limits.body_rate = to_optional_double(a["body_rate"], "body_rate");
+  o.limits.gravity = to_double(a["gravity"], "gravity");
+  Allocation result;
   {
     py::gil_scoped_release release;
-    a.result = allocate_times(w, o);
+    result.result = allocate_times(w, o);
   }
-  if (a.result.ok())
-    a.trajectory = std::make_shared<PiecewisePolynomial>(std::move(a.result.trajectory));
-  a.result.trajectory = PiecewisePolynomial();
-  return a;
+  if (result.result.ok())
+    result.trajectory = std::make_shared<PiecewisePolynomial>(std::move(result.result.trajectory));
+  result.result.trajectory = PiecewisePolynomial();
+  return result;
 }
 
 /// Best-of-`repeats` wall time [s] of the plain C++ loop `out[i] = trajectory.evaluate(t[i])`:
@@ -202,27 +234,34 @@ void bind_trajectory(py::module_& m) {
           w.waypoint.*member = to_optional_double(v, name);
         },
         doc);
-  waypoint
-      .def(py::init([](py::handle position, py::handle velocity, py::handle acceleration,
-                       py::handle jerk, py::handle id, py::handle yaw, py::handle yaw_rate,
-                       py::handle yaw_acceleration) {
+  def_init(waypoint,
+           Signature("Waypoint", "__init__", "None")
+               .arg("position", "ArrayLike")
+               .arg("velocity", "Optional[ArrayLike]", py::none())
+               .arg("acceleration", "Optional[ArrayLike]", py::none())
+               .arg("jerk", "Optional[ArrayLike]", py::none())
+               .arg("id", "Optional[int]", py::none())
+               .arg("yaw", "Optional[float]", py::none())
+               .arg("yaw_rate", "Optional[float]", py::none())
+               .arg("yaw_acceleration", "Optional[float]", py::none()),
+           "Position [m], velocity [m/s], acceleration [m/s²], jerk [m/s³]: 3 numbers each, None "
+           "free; yaw [rad] (met modulo 2π), yaw_rate [rad/s], yaw_acceleration [rad/s²]: None "
+           "free; id: None is the index in the list it is passed in.",
+           [](const Arguments& a) {
              PyWaypoint w;
-             set_heading(w.waypoint, yaw, yaw_rate, yaw_acceleration);
-             w.waypoint.position = to_vec3(position, "position");
-             w.waypoint.velocity = to_optional_vec3(velocity, "velocity");
-             w.waypoint.acceleration = to_optional_vec3(acceleration, "acceleration");
-             w.waypoint.jerk = to_optional_vec3(jerk, "jerk");
-             if (!id.is_none()) {
-               w.id = to_integer(id, "id", std::numeric_limits<WaypointId>::min(),
+             set_heading(w.waypoint, a["yaw"], a["yaw_rate"], a["yaw_acceleration"]);
+             w.waypoint.position = to_vec3(a["position"], "position");
+             w.waypoint.velocity = to_optional_vec3(a["velocity"], "velocity");
+             w.waypoint.acceleration = to_optional_vec3(a["acceleration"], "acceleration");
+             w.waypoint.jerk = to_optional_vec3(a["jerk"], "jerk");
+             if (!a["id"].is_none()) {
+               w.id = to_integer(a["id"], "id", std::numeric_limits<WaypointId>::min(),
                                  std::numeric_limits<WaypointId>::max());
                w.waypoint.id = *w.id;
              }
              return w;
-           }),
-           py::arg("position"), py::arg("velocity") = py::none(),
-           py::arg("acceleration") = py::none(), py::arg("jerk") = py::none(),
-           py::arg("id") = py::none(), py::arg("yaw") = py::none(),
-           py::arg("yaw_rate") = py::none(), py::arg("yaw_acceleration") = py::none())
+           });
+  waypoint
       .def_property(
           "position", [](const PyWaypoint& w) { return to_numpy(w.waypoint.position); },
           [](PyWaypoint& w, py::handle v) { w.waypoint.position = to_vec3(v, "position"); },
@@ -281,12 +320,25 @@ void bind_trajectory(py::module_& m) {
         return text + ")";
       });
 
-  py::class_<State>(m, "State",
-                    "Position and derivatives up to snap, and the heading, at one instant.")
-      .def(py::init(&make_state), py::arg("position") = py::none(),
-           py::arg("velocity") = py::none(), py::arg("acceleration") = py::none(),
-           py::arg("jerk") = py::none(), py::arg("snap") = py::none(), py::arg("yaw") = py::none(),
-           py::arg("yaw_rate") = py::none(), py::arg("yaw_acceleration") = py::none())
+  py::class_<State> state(m, "State",
+                          "Position and derivatives up to snap, and the heading, at one instant.");
+  def_init(state,
+           Signature("State", "__init__", "None")
+               .arg("position", "Optional[ArrayLike]", py::none())
+               .arg("velocity", "Optional[ArrayLike]", py::none())
+               .arg("acceleration", "Optional[ArrayLike]", py::none())
+               .arg("jerk", "Optional[ArrayLike]", py::none())
+               .arg("snap", "Optional[ArrayLike]", py::none())
+               .arg("yaw", "Optional[float]", py::none())
+               .arg("yaw_rate", "Optional[float]", py::none())
+               .arg("yaw_acceleration", "Optional[float]", py::none()),
+           "Each derivative 3 numbers [m/s^k], None zero; yaw [rad], yaw_rate [rad/s], "
+           "yaw_acceleration [rad/s²], None zero.",
+           [](const Arguments& a) {
+             return make_state(a["position"], a["velocity"], a["acceleration"], a["jerk"],
+                               a["snap"], a["yaw"], a["yaw_rate"], a["yaw_acceleration"]);
+           });
+  state
       .def_property_readonly(
           "position", [](const State& s) { return to_numpy(s.position); }, "[m], shape (3,)")
       .def_property_readonly(
@@ -319,19 +371,50 @@ void bind_trajectory(py::module_& m) {
                ", acceleration=" + vec3_text(s.acceleration) + ", yaw=" + number_text(s.yaw) + ")";
       });
 
-  py::class_<PiecewisePolynomial, std::shared_ptr<PiecewisePolynomial>>(
+  py::class_<PiecewisePolynomial, std::shared_ptr<PiecewisePolynomial>> trajectory(
       m, "Trajectory",
       "A piecewise polynomial from t = 0 [s]; clamped outside [0, duration] (start state before, "
-      "final position at rest after). Immutable: safe to share between threads.")
-      .def(py::init(
-               [](py::handle segment_times, py::handle coefficients, py::handle yaw_coefficients) {
-                 return trajectory_from_arrays(segment_times, coefficients, yaw_coefficients);
-               }),
-           py::arg("segment_times"), py::arg("coefficients"),
-           py::arg("yaw_coefficients") = py::none(),
+      "final position at rest after). Immutable: safe to share between threads.");
+  def_init(trajectory,
+           Signature("Trajectory", "__init__", "None")
+               .arg("segment_times", "ArrayLike")
+               .arg("coefficients", "ArrayLike")
+               .arg("yaw_coefficients", "Optional[ArrayLike]", py::none()),
            "From segment durations [s] and coefficients of shape (segments, 3, count), ascending "
-           "powers of the local time; the heading's of shape (segments, yaw_count), or None.")
-      .def_property_readonly("duration", &PiecewisePolynomial::duration, "Σ T_i [s]")
+           "powers of the local time; the heading's of shape (segments, yaw_count), or None.",
+           [](const Arguments& a) {
+             return trajectory_from_arrays(a["segment_times"], a["coefficients"],
+                                           a["yaw_coefficients"]);
+           });
+  def_sample_method<const PiecewisePolynomial>(
+      trajectory, Signature("Trajectory", "evaluate", "State").arg("t", "float"),
+      "State at time t [s] (clamped outside [0, duration]); a non-finite t raises InvalidInput.",
+      [](const PiecewisePolynomial& p, py::handle t) { return p.evaluate(to_time(t, "t")); });
+  def_method<const PiecewisePolynomial>(
+      trajectory,
+      Signature("Trajectory", "sample", "Samples")
+          .arg("times", "ArrayLike")
+          .keyword_only()
+          .arg("out", "Optional[Samples]", py::none()),
+      "States at every time [s] of a 1-D array, in one C++ loop without the GIL: dict of "
+      "(N, 3) float64 arrays 'position' … 'snap', (N,) 'yaw', 'yaw_rate', "
+      "'yaw_acceleration', and 't' (N,). out: the dict of an earlier "
+      "call with as many times, whose arrays are filled instead of new ones.",
+      [](const PiecewisePolynomial& p, const Arguments& a) {
+        PiecewisePolynomial::SegmentHint hint;  // sorted times skip the segment lookup
+        return sample_states(a["times"], a["out"],
+                             [&p, &hint](double t) noexcept { return p.evaluate(t, hint); });
+      });
+  def_method<const PiecewisePolynomial>(
+      trajectory, Signature("Trajectory", "max_norm", "tuple[float, float]").arg("order", "int"),
+      "Exact max of ‖p^(order)‖ (order 1..4) over the trajectory and the time it is reached: "
+      "(value [m/s^order], time [s]).",
+      [](const PiecewisePolynomial& p, const Arguments& a) {
+        const NormMaximum peak =
+            max_norm(p, static_cast<int>(to_integer(a["order"], "order", 1, 4)));
+        return py::make_tuple(peak.value, peak.time);
+      });
+  trajectory.def_property_readonly("duration", &PiecewisePolynomial::duration, "Σ T_i [s]")
       .def_property_readonly("segment_count", &PiecewisePolynomial::segment_count)
       .def_property_readonly("coefficient_count", &PiecewisePolynomial::coefficient_count)
       .def_property_readonly(
@@ -346,32 +429,6 @@ void bind_trajectory(py::module_& m) {
       .def_property_readonly("yaw_coefficients", &yaw_coefficient_array,
                              "ψ's coefficients, shape (segments, yaw_coefficient_count), ascending "
                              "powers of τ [rad/s^j]; (segments, 0) without a heading")
-      .def(
-          "evaluate",
-          [](const PiecewisePolynomial& p, py::handle t) { return p.evaluate(to_double(t, "t")); },
-          py::arg("t"), "State at time t [s] (clamped outside [0, duration]).")
-      .def(
-          "sample",
-          [](const PiecewisePolynomial& p, py::handle times, py::handle out) {
-            PiecewisePolynomial::SegmentHint hint;  // sorted times skip the segment lookup
-            return sample_states(times, out,
-                                 [&p, &hint](double t) noexcept { return p.evaluate(t, hint); });
-          },
-          py::arg("times"), py::kw_only(), py::arg("out") = py::none(),
-          "States at every time [s] of a 1-D array, in one C++ loop without the GIL: dict of "
-          "(N, 3) float64 arrays 'position' … 'snap', (N,) 'yaw', 'yaw_rate', "
-          "'yaw_acceleration', and 't' (N,). out: the dict of an earlier "
-          "call with as many times, whose arrays are filled instead of new ones.")
-      .def(
-          "max_norm",
-          [](const PiecewisePolynomial& p, py::handle order) {
-            const NormMaximum peak =
-                max_norm(p, static_cast<int>(to_integer(order, "order", 1, 4)));
-            return py::make_tuple(peak.value, peak.time);
-          },
-          py::arg("order"),
-          "Exact max of ‖p^(order)‖ (order 1..4) over the trajectory and the time it is reached: "
-          "(value [m/s^order], time [s]).")
       .def(py::pickle(
           [](const PiecewisePolynomial& p) {
             return py::make_tuple(to_numpy(p.segment_durations()), coefficient_array(p),
@@ -443,38 +500,38 @@ void bind_trajectory(py::module_& m) {
                "', duration=" + std::to_string(a.result.duration) + ")";
       });
 
-  m.def(
-      "solve",
-      [](py::handle waypoints, py::handle segment_times, py::handle minimize,
-         py::handle yaw_minimize) {
-        return solve(waypoints, segment_times, minimize, yaw_minimize);
-      },
-      py::arg("waypoints"), py::arg("segment_times"), py::arg("minimize") = "snap",
-      py::arg("yaw_minimize") = "jerk",
-      "Minimum-derivative trajectory through the waypoints for fixed segment times [s] "
-      "(one per segment); minimize: 'acceleration' | 'jerk' | 'snap'. Where waypoints give a "
-      "yaw, the heading is planned on the same segments (docs/heading.md), minimising "
-      "yaw_minimize. Raises InvalidInput (ValueError) naming the field.");
-  m.def(
-      "allocate_times", &allocate, py::arg("waypoints"), py::kw_only(), py::arg("velocity"),
-      py::arg("acceleration"), py::arg("jerk") = py::none(), py::arg("minimize") = "snap",
-      py::arg("time_weight") = 30.0, py::arg("rest_to_rest") = true,
-      py::arg("fixed_segment_times") = py::none(), py::arg("initial_segment_times") = py::none(),
-      py::arg("max_evaluations") = 40, py::arg("max_wall_time") = 0.0,
-      py::arg("yaw_rate") = py::none(), py::arg("yaw_acceleration") = py::none(),
-      py::arg("yaw_minimize") = "jerk", py::arg("aggressiveness") = 0.0,
-      py::arg("thrust_min") = py::none(), py::arg("thrust_max") = py::none(),
-      py::arg("body_rate") = py::none(), py::arg("gravity") = 9.81,
+  def_function(m, solve_signature(),
+               "Minimum-derivative trajectory through the waypoints for fixed segment times [s] "
+               "(one per segment); minimize: 'acceleration' | 'jerk' | 'snap'. Where waypoints "
+               "give a yaw, the heading is planned on the same segments (docs/heading.md), "
+               "minimising yaw_minimize. Raises InvalidInput (ValueError) naming the field.",
+               &solve);
+  def_function(
+      m, allocate_signature(),
       "Segment times under speed [m/s], acceleration [m/s²] (and jerk [m/s³], yaw rate [rad/s], "
       "yaw acceleration [rad/s²], collective thrust range [m/s²] under gravity [m/s²], body rate "
-      "[rad/s]) limits, and the "
-      "trajectory through them. rest_to_rest fixes zero derivatives at both ends where the "
-      "waypoints leave them free. aggressiveness in [0, 1]: above 0 the waypoint derivatives "
-      "move too, for a shorter trajectory within the same exact limits (docs/time-allocation.md). "
-      "An infeasible problem returns status 'infeasible' and "
-      "trajectory None; malformed input raises InvalidInput (ValueError).");
-  m.def("_sample_loop_seconds", &sample_loop_seconds, py::arg("trajectory"), py::arg("times"),
-        py::arg("repeats") = 5, py::arg("fresh_output") = true);
+      "[rad/s]) limits, and the trajectory through them. rest_to_rest fixes zero derivatives at "
+      "both ends where the waypoints leave them free. aggressiveness in [0, 1]: above 0 the "
+      "waypoint derivatives move too, for a shorter trajectory within the same exact limits "
+      "(docs/time-allocation.md). An infeasible problem returns status 'infeasible' and "
+      "trajectory None; malformed input raises InvalidInput (ValueError).",
+      &allocate);
+  def_function(m,
+               Signature("", "_sample_loop_seconds", "float")
+                   .arg("trajectory", "Trajectory")
+                   .arg("times", "ArrayLike")
+                   .arg("repeats", "int", py::int_(5))
+                   .arg("fresh_output", "bool", py::bool_(true)),
+               "Best-of-repeats wall time [s] of the plain C++ evaluate loop over `times`.",
+               [](const Arguments& a) {
+                 if (!py::isinstance<PiecewisePolynomial>(a["trajectory"]))
+                   wrong_type("trajectory",
+                              "expected a dyntraj.Trajectory, got " + describe(a["trajectory"]));
+                 return sample_loop_seconds(
+                     a["trajectory"].cast<const PiecewisePolynomial&>(), a["times"],
+                     static_cast<int>(to_integer(a["repeats"], "repeats", 1, 1'000'000)),
+                     to_bool(a["fresh_output"], "fresh_output"));
+               });
 }
 
 }  // namespace dyntraj::python

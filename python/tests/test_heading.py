@@ -104,7 +104,7 @@ def test_a_moved_yaw_is_met_by_a_regeneration_and_by_a_heading_modifier():
     r = dt.modify_waypoint(first.id, first.position, yaw=-2.0)
     assert r.outcome == "modifier", r
     assert abs(wrapped(dt.preview(t_w).yaw + 2.0)) <= 1e-9
-    with pytest.raises(dyntraj.InvalidInput, match="yaw"):
+    with pytest.raises(TypeError, match="^yaw: expected a number"):
         dt.modify_waypoint(first.id, first.position, yaw="north")
 
 
@@ -151,7 +151,8 @@ def test_a_non_finite_heading_is_refused_naming_the_field(name):
     dt.set_waypoints(course())
     raises(f"waypoints[0].{name} is not finite", dt.append_waypoints, [bad[1]])
     raises(f"state.{name} is not finite", dyntraj.flat_outputs, dyntraj.State(**{name: math.inf}))
-    raises(name, W, position=[0, 0, 0], **{name: "north"})
+    with pytest.raises(TypeError, match=f"^{name}: expected a number"):
+        W(position=[0, 0, 0], **{name: "north"})
 
 
 def test_bad_limits_and_options_name_the_field():

@@ -34,7 +34,8 @@ def test_calls_leak_nothing():
     wps = [dyntraj.Waypoint(position=[0, 0, 0]), dyntraj.Waypoint(position=[1, 2, 3], velocity=[0, 0, 0])]
     times = np.linspace(0, 1, 4)
     traj = dyntraj.solve(wps, [1.5])
-    dt = dyntraj.DynamicTrajectory(limits=dict(velocity=5, acceleration=5), computation_time=0.01)
+    dt = dyntraj.DynamicTrajectory(dyntraj.State(position=[-1, 0, 0]),
+                                   limits=dict(velocity=5, acceleration=5), computation_time=0.01)
     dt.set_waypoints(wps)
     refs = [sys.getrefcount(x) for x in (traj, times, wps[0], dt)]
 
@@ -63,10 +64,12 @@ def test_errors_leak_nothing():
     def work(n):
         for _ in range(n):
             for call in (lambda: dyntraj.solve(wps, []), lambda: traj.sample(bad),
-                         lambda: dyntraj.Waypoint(position=[1, 2])):
+                         lambda: dyntraj.Waypoint(position=[1, 2]), lambda: traj.evaluate(zz=bad),
+                         lambda: dyntraj.Waypoint(position=["1", "2", "3"]),
+                         lambda: traj.evaluate(bad[1])):
                 try:
                     call()
-                except ValueError:
+                except (ValueError, TypeError):
                     pass
 
     objects, rss = growth(work)

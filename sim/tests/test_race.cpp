@@ -164,5 +164,31 @@ TEST(RaceRun, SweepHasAModifierDimensionAndATablePerKind) {
   EXPECT_THROW((void)parse_modifier("gauss"), InvalidInput);
 }
 
+// A sweep without a gate-speed grid flies each moving gate at its own speed (a scenario's), and one
+// with a grid sets every moving gate to each speed of it.
+TEST(RaceRun, SweepKeepsTheTracksGateSpeedsUnlessAGridIsGiven) {
+  SweepConfig sweep;
+  sweep.speed_limits = {10.0};
+  sweep.delays = {0.5};
+  sweep.strategies = {"full"};
+  sweep.modifiers = {ModifierKind::bump};
+  sweep.seeds = 1;
+  sweep.base = short_race();
+  sweep.base.track = make_stadium_track(1, 1);
+  std::vector<double> own;
+  for (Gate& gate : sweep.base.track->gates)
+    if (gate.dynamic) own.push_back(gate.speed = 0.3 + 0.1 * static_cast<double>(own.size()));
+  ASSERT_FALSE(own.empty());
+  const std::vector<RaceConfig> kept = sweep_runs(sweep);
+  ASSERT_EQ(kept.size(), 1u);
+  std::vector<double> flown;
+  for (const Gate& gate : kept[0].track->gates)
+    if (gate.dynamic) flown.push_back(gate.speed);
+  EXPECT_EQ(flown, own);
+  sweep.gate_speeds = {0.7};
+  for (const Gate& gate : sweep_runs(sweep)[0].track->gates)
+    if (gate.dynamic) EXPECT_EQ(gate.speed, 0.7);
+}
+
 }  // namespace
 }  // namespace dyntraj::race

@@ -33,3 +33,9 @@ target_link_libraries(test_scenario_files PRIVATE dyntraj_cli_input GTest::gtest
 target_compile_definitions(test_scenario_files
                            PRIVATE DYNTRAJ_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/sim/scenarios")
 gtest_discover_tests(test_scenario_files DISCOVERY_TIMEOUT 60 PROPERTIES LABELS cli TIMEOUT 300)
+
+# Strict JSON from every command, and the race options' range checks.
+add_test(NAME cli_outputs
+         COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/test_cli_outputs.py
+                 $<TARGET_FILE:dyntraj_cli> ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli_outputs PROPERTIES LABELS cli TIMEOUT 300)

@@ -24,10 +24,10 @@ BASE = {
         {"id": 2, "position": [8, 0, 2], "velocity": [0, 0, 0]},
     ],
     "segment_times": [2.0, 1.5],
-    "limits": {"velocity": 5.0, "acceleration": 8.0},
     "samples": {"per_segment": 11},
 }
-KEYS = ["status", "segment_times", "duration", "cost", "max_speed", "max_acceleration",
+LIMITS = {"velocity": 5.0, "acceleration": 8.0}
+KEYS = ["status", "allocation_status", "allocation_message", "evaluations", "segment_times", "duration", "cost", "max_speed", "max_acceleration",
         "max_yaw_rate", "max_yaw_acceleration", "min_thrust", "max_thrust", "max_body_rate",
         "coefficients", "yaw_coefficients", "samples",
         "solve_time_us"]
@@ -129,8 +129,7 @@ class BadInput(unittest.TestCase):
         p = problem()
         p["waypoints"][1]["position"][2] = "1"
         self.expect_error(solve(p), "waypoints[1].position[2]")
-        p = problem()
-        p["limits"]["velocity"] = "fast"
+        p = problem(segment_times=None, limits=dict(LIMITS, velocity="fast"))
         self.expect_error(solve(p), "limits.velocity")
 
     def test_wrong_container_type(self):
@@ -170,7 +169,7 @@ class BadInput(unittest.TestCase):
         self.expect_error(solve(problem(segment_times=None, limits=None)), "segment_times", "limits")
 
     def test_start_speed_above_the_limit_is_infeasible(self):
-        p = problem(segment_times=None)
+        p = problem(segment_times=None, limits=LIMITS)
         p["waypoints"][0]["velocity"] = [9, 0, 0]
         self.expect_error(solve(p), "limits", "waypoints[0].velocity")
 
@@ -362,13 +361,14 @@ class GoodInput(unittest.TestCase):
         r = self.answer(problem(minimize=None))
         self.assertEqual(len(r["coefficients"][0][0]), 8)
 
-    def test_ids_optional_and_limits_only_validated(self):
-        p = problem(limits=None)
+    def test_ids_optional(self):
+        p = problem()
         for w in p["waypoints"]:
             w.pop("id")
         a, b = self.answer(p), self.answer(problem())
         a.pop("solve_time_us"), b.pop("solve_time_us")
         self.assertEqual(a, b)
+        self.assertEqual(a["allocation_status"], "fixed")
 
     def test_maxima_bound_the_samples(self):
         r = self.answer(problem(samples={"per_segment": 51}))
@@ -455,7 +455,7 @@ class Allocation(unittest.TestCase):
     """Without segment_times the times come from the limits, which the result respects exactly."""
 
     def test_limits_respected_and_waypoints_met(self):
-        code, out, err = solve(problem(segment_times=None, samples={"dt": 0.01}))
+        code, out, err = solve(problem(segment_times=None, limits=LIMITS, samples={"dt": 0.01}))
         self.assertEqual(code, 0, err)
         r = json.loads(out)
         self.assertEqual(len(r["segment_times"]), 2)
@@ -472,7 +472,7 @@ class Allocation(unittest.TestCase):
         walk = [{"id": i, "position": p} for i, p in enumerate(
             [[0, 0, 1], [3, 1, 1], [5, 4, 2], [2, 6, 2], [-1, 4, 1], [0, 1, 2]])]
         walk[0]["velocity"] = walk[-1]["velocity"] = [0, 0, 0]
-        base = problem(segment_times=None, waypoints=walk, samples={"per_segment": 41})
+        base = problem(segment_times=None, limits=LIMITS, waypoints=walk, samples={"per_segment": 41})
         results = {}
         for a in (None, 0, 0.5, 1):
             code, out, err = solve(changed(base, {"aggressiveness": a}))
@@ -487,8 +487,44 @@ class Allocation(unittest.TestCase):
         self.assertLess(results[1]["duration"], results[0]["duration"])
         self.assertLessEqual(results[0.5]["duration"], results[0]["duration"])
 
+    def test_status_is_the_allocations_verdict(self):
+        r = json.loads(solve(problem(segment_times=None, limits=LIMITS))[1])
+        self.assertIn(r["allocation_status"], ("converged", "evaluation_limit"))
+        self.assertTrue(r["allocation_message"])
+        self.assertGreater(r["evaluations"], 0)
+        self.assertEqual(r["status"], "ok")
+
+    def test_two_waypoints_with_free_end_accelerations_fly_at_the_limits(self):
+        # docs/cli.md's first allocated example: every cubic has zero snap, so the cost term gives
+        # the optimiser nothing; the rest-to-rest cubic at a = 2 needs sqrt(6 * 5 / 2) = 3.87 s.
+        for minimize, longest in (("snap", 3.88), ("jerk", 3.93), ("acceleration", 3.93)):
+            p = {"minimize": minimize,
+                 "waypoints": [{"position": [0, 0, 1], "velocity": [0, 0, 0]},
+                               {"position": [5, 0, 1], "velocity": [0, 0, 0]}],
+                 "limits": {"velocity": 3, "acceleration": 2}}
+            code, out, err = solve(p)
+            self.assertEqual(code, 0, err)
+            r = json.loads(out)
+            self.assertLess(r["duration"], longest, f"{minimize}: {r['duration']} s ({r['allocation_message']})")
+            self.assertGreater(max(r["max_speed"] / 3, r["max_acceleration"] / 2), 0.999)
+            self.assertEqual(r["status"], "ok")
+            self.assertNotEqual(r["allocation_status"], "optimizer_failed")
+
+    def test_segment_times_with_limits_is_refused(self):
+        code, out, err = solve(problem(limits=LIMITS))
+        self.assertEqual((code, out), (2, ""))
+        self.assertIn("limits", err)
+        self.assertIn("segment_times", err)
+
+    def test_coincident_waypoints_are_refused_naming_both(self):
+        p = problem(segment_times=None, limits={"velocity": 1, "acceleration": 1})
+        p["waypoints"].insert(2, {"id": 5, "position": [4, 2, 1]})
+        code, out, err = solve(p)
+        self.assertEqual((code, out), (2, ""), err)
+        self.assertIn("waypoints[1] (id 1) and waypoints[2] (id 5)", err)
+
     def test_bad_aggressiveness_names_the_field(self):
-        allocated = problem(segment_times=None)
+        allocated = problem(segment_times=None, limits=LIMITS)
         payloads = [changed(allocated, {"aggressiveness": bad}) for bad in (-0.1, 1.5, "fast")]
         payloads.append(problem(aggressiveness=1.0))  # with segment_times: nothing to allocate
         for payload in payloads:

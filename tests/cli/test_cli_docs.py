@@ -26,7 +26,6 @@ SOLVE = {
     "minimize": "snap",
     "waypoints": [{"id": 0, "position": [0, 0, 1], "velocity": [0, 0, 0]},
                   {"id": 1, "position": [4, 2, 1]}],
-    "segment_times": [2.0],
     "limits": {"velocity": 5.0, "acceleration": 8.0},
     "samples": {"per_segment": 3},
 }

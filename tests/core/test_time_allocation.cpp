@@ -775,39 +775,39 @@ TEST(TimeAllocationInput, FixedSegmentTimesNeedOnePerSegment) {
 // Degenerate waypoints: coincident neighbours get a floor of time (1 % of the mean segment), all
 // identical waypoints give a trajectory that stands still. Neither hangs nor produces NaN.
 
-TEST(TimeAllocationDegenerate, CoincidentConsecutiveWaypoints) {
+// Consecutive waypoints at one place leave a free segment no length to allocate time to (the
+// optimiser would shrink it to 1e-16 s): refused, naming both.
+TEST(TimeAllocationDegenerate, CoincidentConsecutiveWaypointsAreRefused) {
   for (Minimize minimize : {Minimize::acceleration, Minimize::jerk, Minimize::snap})
     for (bool rest : {true, false}) {
       Case c = circuit(8, 9u);
       c.waypoints[3].position = c.waypoints[2].position;
       c.waypoints[4].position = c.waypoints[2].position;  // three in a row
-      c.waypoints.back().position = c.waypoints[6].position;
       c.options.minimize = minimize;
       c.options.rest_to_rest = rest;
+      expect_invalid_input([&] { (void)allocate(c); },
+                           "waypoints[2] (id 2) and waypoints[3] (id 3) are at the same position");
+      c.waypoints[3].position.x() += 1e-3;  // a millimetre apart: a problem like any other
+      c.waypoints[4].position.x() += 2e-3;
       expect_valid(c, allocate(c));
     }
 }
 
-TEST(TimeAllocationDegenerate, AllWaypointsIdentical) {
+TEST(TimeAllocationDegenerate, AllWaypointsIdenticalAreRefused) {
   for (Minimize minimize : {Minimize::acceleration, Minimize::jerk, Minimize::snap})
-    for (int n : {2, 3, 7})
-      for (bool rest : {true, false}) {
-        Case c;
-        for (int i = 0; i < n; ++i) {
-          Waypoint w;
-          w.position = {1.0, -2.0, 3.0};
-          c.waypoints.push_back(w);
-        }
-        c.options.limits = {3.0, 4.0, 10.0};
-        c.options.minimize = minimize;
-        c.options.rest_to_rest = rest;
-        const TimeAllocationResult r = allocate(c);
-        expect_valid(c, r);
-        if (HasFatalFailure()) return;
-        EXPECT_GT(r.duration, 0.0) << c;
-        EXPECT_LE(r.max_speed, 1e-12) << c;
-        EXPECT_LE(r.cost, 1e-12) << c;
+    for (int n : {2, 3, 7}) {
+      Case c;
+      for (int i = 0; i < n; ++i) {
+        Waypoint w;
+        w.id = 10 + i;
+        w.position = {1.0, -2.0, 3.0};
+        c.waypoints.push_back(w);
       }
+      c.options.limits = {3.0, 4.0, 10.0};
+      c.options.minimize = minimize;
+      expect_invalid_input([&] { (void)allocate(c); },
+                           "waypoints[0] (id 10) and waypoints[1] (id 11)");
+    }
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -16,6 +16,7 @@
 #include "allocation_counter.hpp"
 #include "dynamic_fixtures.hpp"
 #include "dyntraj/dyntraj.hpp"
+#include "expect_invalid_input.hpp"
 
 namespace {
 
@@ -30,6 +31,7 @@ using dyntraj::RegenerationMode;
 using dyntraj::State;
 using dyntraj::Waypoint;
 using dyntraj::WaypointTime;
+using dyntraj::test::expect_invalid_input;
 using Eigen::Vector3d;
 using namespace dyntraj::test;  // course, fly_to, time_of, target_of, fingerprint
                                 // (dynamic_fixtures.hpp)
@@ -661,6 +663,8 @@ TEST(DynamicTrajectory, BadInputIsRejectedAndLeavesEverythingUnchanged) {
        "velocity"},
       {"remove unknown", traj.remove_waypoint(42), "unknown"},
       {"remove passed", traj.remove_waypoint(1), "passed"},
+      {"huge position", traj.modify_waypoint(4, Vector3d(0, 1e300, 0)),
+       "position[1] must be within [-1e+06, 1e+06], got 1e+300"},
   };
   for (const Case& c : cases) {
     EXPECT_EQ(c.result.outcome, ModificationOutcome::rejected) << c.what;
@@ -678,9 +682,18 @@ TEST(DynamicTrajectory, BadInputIsRejectedAndLeavesEverythingUnchanged) {
   EXPECT_THROW(traj.set_waypoints(nan), InvalidInput);
   EXPECT_THROW(traj.append_waypoint(Waypoint{3, ok}), InvalidInput);  // id 3 is active
   EXPECT_THROW(traj.append_waypoints({}), InvalidInput);
+  std::vector<Waypoint> huge = course();
+  huge[2].position.x() = -3e6;
+  expect_invalid_input([&] { traj.set_waypoints(huge); },
+                       "waypoints[2].position[0] must be within [-1e+06, 1e+06], got -3e+06");
+  const double time = traj.now();
+  for (double bad :
+       {kNaN, std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()})
+    expect_invalid_input([&] { traj.set_time(bad); }, "set_time: t must be finite");
+  EXPECT_EQ(traj.now(), time);
   EXPECT_TRUE(bitwise_equal(before, fingerprint(traj)));
   const auto stats_after = traj.stats();
-  EXPECT_EQ(stats_after.rejected, stats_before.rejected + 6);
+  EXPECT_EQ(stats_after.rejected, stats_before.rejected + 7);
   EXPECT_EQ(stats_after.regenerations, stats_before.regenerations);
   EXPECT_EQ(stats_after.modifiers_added, stats_before.modifiers_added);
 }

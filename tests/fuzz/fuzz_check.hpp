@@ -49,7 +49,8 @@ inline std::string first_non_finite(const nlohmann::json& value, const std::stri
 }
 
 /// Runs `command(input, out)` and checks the program's contract. Returns the parsed answer
-/// (an object with status "ok"), or null when the input was refused.
+/// (an object with status "ok", or "suboptimal": `solve`'s word for an allocation whose optimiser
+/// gave up, a trajectory within the limits all the same), or null when the input was refused.
 /// `accept_error(message)` may turn a refusal into a failure (strict modes).
 template <class Command, class AcceptError>
 nlohmann::json run_command(std::string_view input, Command&& command, AcceptError&& accept_error) {
@@ -76,8 +77,9 @@ nlohmann::json run_command(std::string_view input, Command&& command, AcceptErro
   } catch (const nlohmann::json::exception& e) {
     fail(std::string("the answer is not valid JSON: ") + e.what(), input, text);
   }
-  if (!answer.is_object() || answer.value("status", "") != "ok")
-    fail("the answer is not an object with status \"ok\"", input, text);
+  const std::string verdict = answer.is_object() ? answer.value("status", "") : "";
+  if (verdict != "ok" && verdict != "suboptimal")
+    fail("the answer is not an object with status \"ok\" or \"suboptimal\"", input, text);
   return answer;
 }
 

@@ -4,6 +4,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <optional>
@@ -17,6 +18,7 @@
 #include "commands.hpp"
 #include "dyntraj/error.hpp"
 #include "dyntraj/minimum_derivative.hpp"
+#include "json_input.hpp"
 #include "output.hpp"
 #include "race.hpp"
 #include "scenario_input.hpp"
@@ -37,12 +39,27 @@ constexpr std::string_view kUsage =
     "[--modifiers gaussian,bump] [--gate-speeds V,V] [--noises M,M] "
     "[--headings constant,velocity,next-gate] [--threads N]";
 
+std::string format_bound(double x) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g", x);
+  return text;
+}
+
 double parse_double(std::string_view option, std::string_view text) {
   double value = 0.0;
   const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
   if (ec != std::errc() || end != text.data() + text.size() || !std::isfinite(value))
     throw InvalidInput(std::string(option) + ": expected a number, got \"" + std::string(text) +
                        "\"");
+  return value;
+}
+
+/// A number within [low, high]; the message names the option and the range (docs/cli.md).
+double parse_number_in(std::string_view option, std::string_view text, double low, double high) {
+  const double value = parse_double(option, text);
+  if (!(value >= low && value <= high))
+    throw InvalidInput(std::string(option) + ": must be within [" + format_bound(low) + ", " +
+                       format_bound(high) + "], got " + std::string(text));
   return value;
 }
 
@@ -62,11 +79,7 @@ std::vector<double> parse_list(std::string_view option, std::string_view text, d
   std::vector<double> values;
   for (;;) {
     const auto comma = text.find(',');
-    const double x = parse_double(option, text.substr(0, comma));
-    if (x < low || x > high)
-      throw InvalidInput(std::string(option) + ": " + std::string(text.substr(0, comma)) +
-                         " is outside [" + std::to_string(low) + ", " + std::to_string(high) + "]");
-    values.push_back(x);
+    values.push_back(parse_number_in(option, text.substr(0, comma), low, high));
     if (comma == std::string_view::npos) return values;
     text = text.substr(comma + 1);
   }
@@ -138,9 +151,9 @@ Options parse(std::span<const std::string_view> args) {
     if (name == "--scenario")
       static_cast<void>(next());  // loaded first (scenario_argument)
     else if (name == "--speed")
-      o.config.speed_limit = parse_double(name, next());
+      o.config.speed_limit = parse_number_in(name, next(), 0.1, 100.0);
     else if (name == "--delay")
-      o.config.delay = parse_double(name, next());
+      o.config.delay = parse_number_in(name, next(), 0.0, 100.0);
     else if (name == "--strategy")
       race::set_strategy(o.config, next(), name);
     else if (name == "--modifier")
@@ -185,11 +198,11 @@ Options parse(std::span<const std::string_view> args) {
       flag();
       o.config.measured_computation = true;
     } else if (name == "--acceleration")
-      o.config.acceleration_limit = parse_double(name, next());
+      o.config.acceleration_limit = parse_number_in(name, next(), 0.1, 200.0);
     else if (name == "--threshold")
-      o.config.perception_threshold = parse_double(name, next());
+      o.config.perception_threshold = parse_number_in(name, next(), 0.0, 10.0);
     else if (name == "--hold-time")
-      o.config.hold_time = parse_double(name, next());
+      o.config.hold_time = parse_number_in(name, next(), 0.0, 10.0);
     else if (name == "--minimize") {
       const std::string_view m = next();
       const auto parsed = minimize_from_string(m);
@@ -198,7 +211,7 @@ Options parse(std::span<const std::string_view> args) {
                            std::string(m) + "'");
       o.config.minimize = *parsed;
     } else if (name == "--aggressiveness")
-      o.config.aggressiveness = parse_double(name, next());
+      o.config.aggressiveness = parse_number_in(name, next(), 0.0, 1.0);
     else if (name == "--speeds")
       o.speeds = parse_list(name, next(), 0.1, 100.0);
     else if (name == "--gate-speeds")
@@ -206,11 +219,11 @@ Options parse(std::span<const std::string_view> args) {
     else if (name == "--noises")
       o.noises = parse_list(name, next(), 0.0, 10.0);
     else if (name == "--gate-speed")
-      race::set_gate_speed(o.config, parse_double(name, next()));
+      race::set_gate_speed(o.config, parse_number_in(name, next(), 0.0, 10.0));
     else if (name == "--perception-noise")
-      o.config.perception_noise = parse_double(name, next());
+      o.config.perception_noise = parse_number_in(name, next(), 0.0, 10.0);
     else if (name == "--computation-time")
-      o.config.nominal_computation_time = parse_double(name, next());
+      o.config.nominal_computation_time = parse_number_in(name, next(), 1e-6, 100.0);
     else if (name == "--threads")
       o.threads = static_cast<unsigned>(parse_integer(name, next(), 0, 256));
     else if (name == "--help" || name == "-h")
@@ -259,8 +272,8 @@ int run_sweep(const Options& o, std::ostream& out) {
   for (const race::RaceResult& r : results) success += r.success;
   out << "{\"runs\": " << results.size() << ", \"mean_success\": "
       << race::format_number(results.empty() ? 0.0 : success / static_cast<double>(results.size()))
-      << ", \"results_md\": \"" << (o.out / "results.md").string() << "\", \"results_csv\": \""
-      << (o.out / "results.csv").string() << "\"}\n";
+      << ", \"results_md\": " << Json((o.out / "results.md").string()).dump()
+      << ", \"results_csv\": " << Json((o.out / "results.csv").string()).dump() << "}\n";
   return 0;
 }
 

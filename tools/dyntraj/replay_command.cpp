@@ -8,12 +8,14 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <unordered_map>
 #include <variant>
 #include <vector>
 
 #include "commands.hpp"
 #include "dyntraj/dynamic_trajectory.hpp"
 #include "dyntraj/error.hpp"
+#include "dyntraj/input_domain.hpp"
 #include "json_input.hpp"
 
 namespace dyntraj::cli {
@@ -22,8 +24,6 @@ namespace {
 
 using OrderedJson = nlohmann::ordered_json;
 
-/// Far beyond any flight, and far from overflow (the same domain as `solve`).
-constexpr double kMaxMagnitude = 1e6;
 /// Samples and events one replay may ask for (the answer stays below ~60 MB of JSON).
 constexpr std::int64_t kMaxSamples = 200'000;
 constexpr std::size_t kMaxEvents = 100'000;
@@ -72,7 +72,14 @@ std::vector<Waypoint> parse_waypoints(const JsonField& field) {
   }
   const std::size_t n = field.array_size();
   if (n > kMaxEvents) field.fail("has more than " + std::to_string(kMaxEvents) + " waypoints");
-  for (std::size_t i = 0; i < n; ++i) list.push_back(parse_waypoint(field.element(i)));
+  std::unordered_map<WaypointId, std::size_t> first_index;
+  for (std::size_t i = 0; i < n; ++i) {
+    list.push_back(parse_waypoint(field.element(i)));
+    // Ids are unique within one list: a repeat is a malformed input, not a runtime change.
+    if (const auto [it, added] = first_index.emplace(list[i].id, i); !added)
+      field.element(i).at("id").fail("repeats the id of " + field.element(it->second).name() +
+                                     " (" + std::to_string(list[i].id) + "); ids must be unique");
+  }
   return list;
 }
 

@@ -59,7 +59,8 @@ void parse_motion(const JsonField& field, Gate& gate) {
 }
 
 /// The gates, with every absent normal the direction from the previous gate (the start for the
-/// first) to the next one (the first again after the last: the next lap).
+/// first) to the next one (the first again after the last: the next lap); where those two are at
+/// one place, the direction from the previous gate to this one.
 std::vector<Gate> parse_gates(const JsonField& field, const Eigen::Vector3d& start) {
   const std::size_t n = field.array_size();
   if (n == 0) field.fail("must hold at least one gate");
@@ -81,9 +82,15 @@ std::vector<Gate> parse_gates(const JsonField& field, const Eigen::Vector3d& sta
     if (has_normal[i]) continue;
     const Eigen::Vector3d previous = i == 0 ? start : gates[i - 1].nominal_centre;
     const Eigen::Vector3d next = gates[(i + 1) % n].nominal_centre;
-    const Eigen::Vector3d d = next - previous;
+    const Eigen::Vector3d here = gates[i].nominal_centre;
+    // Previous and next at one place (two gates flown back and forth): the arrival direction,
+    // else the departure direction.
+    Eigen::Vector3d d = next - previous;
+    if (!(d.norm() > 1e-9)) d = here - previous;
+    if (!(d.norm() > 1e-9)) d = next - here;
     if (!(d.norm() > 1e-9))
-      field.element(i).fail("needs a \"normal\": its previous and next gates coincide");
+      field.element(i).fail(
+          "needs a \"normal\": it is at the same place as its previous and next gates");
     gates[i].normal = d.normalized();
   }
   return gates;

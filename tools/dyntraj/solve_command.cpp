@@ -16,6 +16,7 @@
 #include "commands.hpp"
 #include "dyntraj/error.hpp"
 #include "dyntraj/feasibility.hpp"
+#include "dyntraj/input_domain.hpp"
 #include "dyntraj/minimum_derivative.hpp"
 #include "dyntraj/piecewise_polynomial.hpp"
 #include "dyntraj/state.hpp"
@@ -34,12 +35,9 @@ using OrderedJson = nlohmann::ordered_json;
 /// Slack of the dt rule and of sample times at the ends of the trajectory [s] (docs/cli.md).
 constexpr double kTimeTolerance = 1e-9;
 
-/// The input domain (docs/reliability.md): far beyond any quadrotor, and far enough from overflow
-/// that T⁷, ‖p⁽ᵏ⁾‖² and the cost stay finite in double precision. Without it the fuzzer found
-/// answers with null (NaN) maxima, e.g. for a position of 1e300 or a segment time of 1e-300.
-constexpr double kMaxMagnitude = 1e6;     ///< |coordinate| [m, m/s, m/s², m/s³], time [s], limit
+/// The input domain is the library's (input_domain.hpp); segment times have a floor here too:
+/// without it the fuzzer found answers with null (NaN) maxima for a segment time of 1e-300.
 constexpr double kMinSegmentTime = 1e-3;  ///< [s]
-constexpr double kMinLimit = 1e-3;        ///< [m/s, m/s², m/s³]
 
 std::string format_bound(double x) {
   char text[32];
@@ -172,7 +170,13 @@ SolveRequest parse_solve_request(const Json& document, const SolveBounds& bounds
     for (std::size_t i = 0; i < request.segment_times->size(); ++i)
       (*request.segment_times)[i] = number_in(times->element(i), kMinSegmentTime, kMaxMagnitude);
   }
-  if (auto limits = root.find("limits")) request.limits = parse_limits(*limits);
+  if (auto limits = root.find("limits")) {
+    request.limits = parse_limits(*limits);
+    if (request.segment_times)
+      limits->fail(
+          "applies to allocated times only: give segment_times to fix the times, or limits to "
+          "allocate them within the limits, not both");
+  }
   if (!request.segment_times && !request.limits)
     throw InvalidInput(
         "segment_times is required when limits is not given (give segment_times, or "
@@ -193,6 +197,10 @@ struct Solution {
   std::vector<double> segment_times;  ///< the times used, exactly as given or allocated [s]
   PiecewisePolynomial trajectory;
   double cost = 0.0;  ///< J of the trajectory
+  /// The allocation's outcome (AllocationStatus as text), "fixed" for given segment times.
+  std::string allocation_status = "fixed";
+  std::string allocation_message = "segment_times given";
+  int evaluations = 0;  ///< the allocator's objective evaluations
 };
 
 /// The path without segment_times: allocate them from the limits. Ends stay as the input gives
@@ -206,7 +214,12 @@ Solution solve_with_time_allocation(const SolveRequest& request) {
   options.aggressiveness = request.aggressiveness;
   TimeAllocationResult result = allocate_times(request.waypoints, options);
   if (!result.ok()) throw InvalidInput("limits: " + result.message);
-  return {std::move(result.segment_times), std::move(result.trajectory), result.cost};
+  return {std::move(result.segment_times),
+          std::move(result.trajectory),
+          result.cost,
+          std::string(to_string(result.status)),
+          result.message,
+          result.evaluations};
 }
 
 Solution solve(const SolveRequest& request) {
@@ -384,7 +397,14 @@ int solve_document(const Json& document, std::ostream& out, const SolveBounds& b
   expect_finite(solution, extrema, points);
 
   OrderedJson head;
-  head["status"] = "ok";
+  // "ok" for fixed times and for an allocation the optimiser finished or stopped at its budget;
+  // "suboptimal" when it gave up: the trajectory keeps the limits but may be slower than needed.
+  head["status"] = solution.allocation_status == to_string(AllocationStatus::optimizer_failed)
+                       ? "suboptimal"
+                       : "ok";
+  head["allocation_status"] = solution.allocation_status;
+  head["allocation_message"] = solution.allocation_message;
+  head["evaluations"] = solution.evaluations;
   head["segment_times"] = solution.segment_times;
   head["duration"] = trajectory.duration();
   head["cost"] = solution.cost;
