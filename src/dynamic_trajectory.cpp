@@ -144,6 +144,14 @@ ModificationResult DynamicTrajectory::set_waypoints(std::span<const Waypoint> wa
   check_new_waypoints(waypoints, false);
   process(now);
   if (plans_.empty()) {  // the first trajectory, from the start state, synchronously (throws)
+    // The start is the trajectory's first point: a first waypoint there leaves a segment of no
+    // length, which time allocation refuses; say so in the caller's terms.
+    const Eigen::Vector3d& first = waypoints.front().position;
+    if ((first - start_.position).norm() <=
+        1e-12 * std::max({1.0, first.cwiseAbs().maxCoeff(), start_.position.cwiseAbs().maxCoeff()}))
+      throw InvalidInput("waypoints[0] (id " + std::to_string(waypoints.front().id) +
+                         ") is at the start position: the trajectory starts there, so leave it "
+                         "out and give the waypoints after it");
     first_generation(waypoints, now);
     ModificationResult r = make_result(ModificationOutcome::regenerate, now);
     r.request_id = open_request(RequestKind::set, -1, now, "set_waypoints", Await::nothing);

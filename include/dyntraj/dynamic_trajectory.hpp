@@ -79,7 +79,8 @@ class DynamicTrajectory {
 
   /// Replaces every waypoint. The first call generates the first trajectory from the start state
   /// at the current time, synchronously; later calls regenerate with stitching.
-  /// Throws InvalidInput (empty list, duplicate id, non-finite value) leaving everything unchanged.
+  /// Throws InvalidInput (empty list, duplicate id, a value outside input_domain.hpp, on the first
+  /// call a first waypoint at the start position) leaving everything unchanged.
   ModificationResult set_waypoints(std::span<const Waypoint> waypoints);
   /// Appends after the last waypoint (regeneration). Throws as set_waypoints (duplicate of an
   /// active id included).

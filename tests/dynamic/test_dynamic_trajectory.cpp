@@ -686,6 +686,15 @@ TEST(DynamicTrajectory, BadInputIsRejectedAndLeavesEverythingUnchanged) {
   huge[2].position.x() = -3e6;
   expect_invalid_input([&] { traj.set_waypoints(huge); },
                        "waypoints[2].position[0] must be within [-1e+06, 1e+06], got -3e+06");
+  {
+    DynamicTrajectory fresh(start_state(), simulated());
+    std::vector<Waypoint> from_start = course();
+    from_start.front().position = start_state().position;
+    expect_invalid_input(
+        [&] { fresh.set_waypoints(from_start); },
+        "waypoints[0] (id " + std::to_string(from_start.front().id) + ") is at the start position");
+    EXPECT_FALSE(fresh.has_trajectory());
+  }
   const double time = traj.now();
   for (double bad :
        {kNaN, std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()})
