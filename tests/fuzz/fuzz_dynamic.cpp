@@ -289,7 +289,15 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     } else if (op == 4) {
       const double dt = in.byte() % 8 == 0 ? in.number(10.0) : 0.05 * in.byte();
       trace("set_time: now + %.17g\n", dt);
-      traj.set_time(traj.now() + dt);
+      const double t = traj.now() + dt;
+      try {
+        traj.set_time(t);
+        if (!std::isfinite(t)) fail("set_time accepted a non-finite time", step);
+      } catch (const dyntraj::InvalidInput& e) {
+        trace(" -> InvalidInput: %s\n", e.what());
+        if (std::isfinite(t)) fail("set_time refused a finite time", step);
+        must_be_unchanged = true;
+      }
     } else {
       const double t = in.number(100.0);
       trace("evaluate: %.17g\n", t);
