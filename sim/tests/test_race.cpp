@@ -186,7 +186,9 @@ TEST(RaceRun, SweepKeepsTheTracksGateSpeedsUnlessAGridIsGiven) {
     if (gate.dynamic) flown.push_back(gate.speed);
   EXPECT_EQ(flown, own);
   sweep.gate_speeds = {0.7};
-  for (const Gate& gate : sweep_runs(sweep)[0].track->gates)
+  const std::vector<RaceConfig> set = sweep_runs(sweep);
+  ASSERT_EQ(set.size(), 1u);
+  for (const Gate& gate : set[0].track->gates)
     if (gate.dynamic) EXPECT_EQ(gate.speed, 0.7);
 }
 

@@ -68,20 +68,24 @@ TEST(ZeroCostAllocation, RestToRestCubicMeetsTheAccelerationLimitExactly) {
 
 // Two waypoints with a random pattern of fixed zero derivatives whose conditions leave a zero-cost
 // optimum for every T (positions plus fixed derivatives ≤ s: a polynomial of degree < s fits), for
-// every objective: leaving a derivative free can only allow a shorter trajectory than fixing it to
-// zero. The allocator's answer must be within 10 % of the fixed-to-zero one, or shorter, and never
-// a gave-up status. (With more conditions J > 0 and ρ trades time for smoothness.)
-TEST(ZeroCostAllocation, FreeDerivativesNeverCostMoreThanTenPercentOverFixingThemToZero) {
+// every objective. At aggressiveness 0 the answer is that polynomial at the shortest T within the
+// limits, exactly: one limit binds, and the optimiser never gives up. Fixing the free derivatives
+// to zero instead can be faster when the speed binds (a rest-to-rest septic peaks at 2.19 d/T, the
+// cubic from rest at 3 d/T), so at aggressiveness 1, where the free derivatives move with the
+// times, the answer is within 10 % of the fixed-to-zero one, or shorter.
+TEST(ZeroCostAllocation, AtTheLimitsAndWithinTenPercentOfFixingTheFreeDerivativesAtOne) {
   std::mt19937 rng(20261225u);
   std::uniform_real_distribution<double> unit(-1.0, 1.0), length(0.5, 30.0), limit(0.5, 12.0);
   std::bernoulli_distribution coin(0.3);
   int cases = 0;
   for (Minimize m : {Minimize::acceleration, Minimize::jerk, Minimize::snap}) {
     for (int trial = 0; trial < 60; ++trial) {
-      const Eigen::Vector3d direction =
-          Eigen::Vector3d(unit(rng), unit(rng), unit(rng)).normalized();
+      // One draw per statement: the order of a call's arguments is the compiler's.
+      const double dx = unit(rng), dy = unit(rng), dz = unit(rng);
+      const Eigen::Vector3d direction = Eigen::Vector3d(dx, dy, dz).normalized();
+      const double x = unit(rng), y = unit(rng), z = unit(rng);
       std::vector<Waypoint> waypoints(2);
-      waypoints[0].position = Eigen::Vector3d(unit(rng), unit(rng), 1.0 + unit(rng));
+      waypoints[0].position = Eigen::Vector3d(x, y, 1.0 + z);
       waypoints[1].position = waypoints[0].position + length(rng) * direction;
       waypoints[1].id = 1;
       int conditions = 2;
@@ -91,7 +95,8 @@ TEST(ZeroCostAllocation, FreeDerivativesNeverCostMoreThanTenPercentOverFixingThe
             *(k == 1 ? &w.velocity : k == 2 ? &w.acceleration : &w.jerk) = Eigen::Vector3d::Zero();
             ++conditions;
           }
-      const TimeAllocationOptions o = free_ends(m, limit(rng), limit(rng));
+      const double v = limit(rng), a = limit(rng);
+      TimeAllocationOptions o = free_ends(m, v, a);
       if (conditions > order_of(m)) continue;  // J > 0: not a zero-cost problem
       // Both end jerks fixed and nothing else leaves every quadratic optimal: no unique answer.
       if (m == Minimize::snap && conditions == 4 && waypoints[0].jerk && waypoints[1].jerk) {
@@ -100,16 +105,23 @@ TEST(ZeroCostAllocation, FreeDerivativesNeverCostMoreThanTenPercentOverFixingThe
       }
       SCOPED_TRACE(std::string(to_string(m)) + " trial " + std::to_string(trial) +
                    ", fixed: " + fixed_pattern(waypoints));
-      const TimeAllocationResult free = allocate_times(waypoints, o);
+      const TimeAllocationResult base = allocate_times(waypoints, o);
+      ASSERT_TRUE(base.ok()) << base.message;
+      EXPECT_NE(base.status, AllocationStatus::optimizer_failed) << base.message;
+      EXPECT_NEAR(std::max(base.max_speed / v, base.max_acceleration / a), 1.0, 1e-6)
+          << "not at the limits: " << base.message;
+      EXPECT_NEAR(base.cost, 0.0, 1e-9 * (1.0 + base.duration));
       const TimeAllocationResult fixed =
           allocate_times(with_free_derivatives_zero(waypoints, m), o);
-      ASSERT_TRUE(free.ok() && fixed.ok()) << free.message << " / " << fixed.message;
-      EXPECT_NE(free.status, AllocationStatus::optimizer_failed) << free.message;
-      EXPECT_LE(free.duration, 1.1 * fixed.duration)
-          << "free " << free.duration << " s, fixed " << fixed.duration << " s (" << free.message
-          << ")";
-      EXPECT_LE(free.max_speed, o.limits.velocity * (1.0 + 1e-9));
-      EXPECT_LE(free.max_acceleration, o.limits.acceleration * (1.0 + 1e-9));
+      o.aggressiveness = 1.0;
+      const TimeAllocationResult fast = allocate_times(waypoints, o);
+      ASSERT_TRUE(fixed.ok() && fast.ok()) << fixed.message << " / " << fast.message;
+      EXPECT_LE(fast.duration, base.duration * (1.0 + 1e-9));
+      EXPECT_LE(fast.duration, 1.1 * fixed.duration)
+          << "aggressive " << fast.duration << " s, fixed " << fixed.duration << " s, at 0 "
+          << base.duration << " s";
+      EXPECT_LE(fast.max_speed, v * (1.0 + 1e-9));
+      EXPECT_LE(fast.max_acceleration, a * (1.0 + 1e-9));
       ++cases;
     }
   }
