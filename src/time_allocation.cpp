@@ -8,6 +8,8 @@
 #include <chrono>
 #include <cmath>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "aggressive_allocation.hpp"
 #include "dyntraj/detail/minimum_derivative_system.hpp"
@@ -181,6 +183,25 @@ TimeAllocationResult allocate(std::span<const Waypoint> waypoints,
   result.cost = solved.cost;
   report_maxima(result, is_free);
   result.time_scale = total_scale;
+  // One free segment whose cost is zero at every T: the cost cannot choose a shape, and fixing the
+  // free end derivatives to zero can be shorter (from rest, the cubic peaks at 3d/T, the
+  // rest-to-rest septic at 2.19d/T). The shorter of the two is returned.
+  if (segments == 1 && is_free[0]) {
+    std::vector<Waypoint> pinned(waypoints.begin(), waypoints.end());
+    for (Waypoint& w : pinned)
+      for (int k = 1; k < S; ++k)
+        if (w.fixed_derivative(k) == nullptr)
+          *(k == 1 ? &w.velocity : k == 2 ? &w.acceleration : &w.jerk) = Eigen::Vector3d::Zero();
+    TimeAllocationResult alternative = Allocator<S>(pinned, options).run();
+    if (alternative.ok() && alternative.duration < result.duration) {
+      alternative.message =
+          "zero cost at every time: the free end derivatives fixed to zero gave the shorter "
+          "trajectory (" +
+          alternative.message + ")";
+      alternative.evaluations += result.evaluations;
+      result = std::move(alternative);
+    }
+  }
   result.wall_time = std::chrono::duration<double>(Clock::now() - start).count();
   return result;
 }

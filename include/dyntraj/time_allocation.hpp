@@ -103,6 +103,9 @@ struct TimeAllocationResult {
 ///    together until the exact thrust range and the proven body-rate bound (vehicle_limits.hpp)
 ///    meet them, then bisected back to the shortest such stretch (to 1e-4 relative).
 /// Whatever the optimiser does, the free segments of a returned trajectory respect the limits.
+/// One free segment whose cost is zero at every T (no more conditions than s) is stretched to the
+/// limits directly, and the same problem with its free end derivatives fixed to zero is taken
+/// instead when that is shorter (docs/time-allocation.md, "Decisions").
 ///
 /// Fixed segments (fixed_segment_times) are not limited: a regeneration's stitching segments
 /// between fully fixed swap points are the caller's. A fixed derivative above a limit at a waypoint
