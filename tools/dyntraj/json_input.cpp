@@ -1,6 +1,7 @@
 #include "json_input.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -227,6 +228,12 @@ std::vector<double> JsonField::numbers() const {
   std::vector<double> x(n);
   for (std::size_t i = 0; i < n; ++i) x[i] = element(i).number();
   return x;
+}
+
+std::string format_bound(double x) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g", x);
+  return text;
 }
 
 }  // namespace dyntraj::cli

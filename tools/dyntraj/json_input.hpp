@@ -77,5 +77,7 @@ class JsonField {
 
 /// A short, single-line rendering of a JSON value for error messages (long values are cut).
 [[nodiscard]] std::string describe(const Json& value);
+/// A range bound as messages print it ("1e+06", "0.1": printf's %g).
+[[nodiscard]] std::string format_bound(double x);
 
 }  // namespace dyntraj::cli

@@ -39,12 +39,6 @@ constexpr std::string_view kUsage =
     "[--modifiers gaussian,bump] [--gate-speeds V,V] [--noises M,M] "
     "[--headings constant,velocity,next-gate] [--threads N]";
 
-std::string format_bound(double x) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%g", x);
-  return text;
-}
-
 double parse_double(std::string_view option, std::string_view text) {
   double value = 0.0;
   const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);

@@ -39,12 +39,6 @@ constexpr double kTimeTolerance = 1e-9;
 /// without it the fuzzer found answers with null (NaN) maxima for a segment time of 1e-300.
 constexpr double kMinSegmentTime = 1e-3;  ///< [s]
 
-std::string format_bound(double x) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%g", x);
-  return text;
-}
-
 /// A finite number in [low, high]; the message names the field and the range.
 double number_in(const JsonField& field, double low, double high) {
   const double x = field.number();
