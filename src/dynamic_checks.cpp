@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "dynamic_trajectory_internal.hpp"
+#include "dyntraj/position_bounds.hpp"
 
 namespace dyntraj::detail {
 
@@ -37,6 +38,19 @@ std::string check_generated(const TimeAllocationResult& r, std::span<const Waypo
           d != nullptr && (s.derivative(k) - *d).norm() > 1e-6 * (1.0 + d->norm()))
         return "does not pass swapping state " + std::to_string(i) + " (derivative " +
                std::to_string(k) + ")";
+  }
+  // Free segments (not the stitching ones, which are the old reference's) inside the box.
+  for (int i = 0; i < p.segment_count(); ++i) {
+    if (i < static_cast<int>(options.fixed_segment_times.size()) &&
+        options.fixed_segment_times[i] > 0.0)
+      continue;
+    const double from = p.segment_start(i);
+    const BoxViolation v = box_violation(p, options.limits, from, from + p.segment_duration(i));
+    const double bound = v.axis < 0 ? 0.0
+                         : v.below  ? *options.limits.position_min[v.axis]
+                                    : *options.limits.position_max[v.axis];
+    if (v.axis >= 0 && v.distance > kBoxTolerance * std::max(1.0, std::abs(bound)))
+      return "leaves the position box: " + describe(v, options.limits, p);
   }
   return "";
 }

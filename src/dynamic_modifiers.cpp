@@ -5,8 +5,50 @@
 #include <limits>
 
 #include "dynamic_trajectory_internal.hpp"
+#include "dyntraj/position_bounds.hpp"
 
 namespace dyntraj {
+namespace {
+
+/// The farthest excursion outside the box of the position of `state_at(t)` over [from, to]: 256
+/// samples, each sampled local extreme of an axis refined by Newton steps on its velocity (the
+/// Gaussian is not a polynomial: no real-root test applies).
+template <class StateAt>
+BoxViolation sampled_box_violation(const StateAt& state_at, const DynamicLimits& limits,
+                                   double from, double to) {
+  constexpr int kSamples = 256;
+  BoxViolation worst;
+  std::vector<State> s(kSamples + 1);
+  const double h = (to - from) / kSamples;
+  for (int k = 0; k <= kSamples; ++k) s[k] = state_at(k == kSamples ? to : from + k * h);
+  for (int axis = 0; axis < 3; ++axis)
+    for (const bool below : {true, false}) {
+      const auto& bound = below ? limits.position_min[axis] : limits.position_max[axis];
+      if (!bound) continue;
+      const double sign = below ? 1.0 : -1.0;  // minimise sign·x
+      const auto excess = [&](double x) { return sign * (*bound - x); };
+      for (int k = 0; k <= kSamples; ++k) {
+        const double x = sign * s[k].position[axis];
+        const bool extreme = (k == 0 || x <= sign * s[k - 1].position[axis]) &&
+                             (k == kSamples || x <= sign * s[k + 1].position[axis]);
+        if (!extreme) continue;
+        double t = from + k * h, best_x = s[k].position[axis];
+        const double lo = std::max(from, t - h), hi = std::min(to, t + h);
+        for (int step = 0; step < 6; ++step) {
+          const State q = state_at(t);
+          if (excess(q.position[axis]) > excess(best_x)) best_x = q.position[axis];
+          if (!(std::abs(q.acceleration[axis]) > 0.0)) break;
+          t = std::clamp(t - q.velocity[axis] / q.acceleration[axis], lo, hi);
+        }
+        const State q = state_at(t);
+        if (excess(q.position[axis]) > excess(best_x)) best_x = q.position[axis];
+        if (excess(best_x) > worst.distance) worst = {excess(best_x), t, axis, below};
+      }
+    }
+  return worst;
+}
+
+}  // namespace
 
 ModificationResult DynamicTrajectory::add_modifier(WaypointId id, const Eigen::Vector3d& position,
                                                    const std::optional<double>& yaw, double now,
@@ -100,6 +142,31 @@ ModificationResult DynamicTrajectory::add_gaussian(Plan& plan, WaypointId id, do
                           detail::format_number(limits.acceleration) + " m/s^2 x factor " +
                           detail::format_number(f) + ")",
                       now);
+  }
+  if (has_position_bounds(options_.limits)) {
+    const double from = std::max(now, m.window_start());
+    const BoxViolation v = sampled_box_violation(
+        [&](double t) {
+          State s = plan.composition.evaluate(t);
+          const State added = m.evaluate(t);
+          s.position += added.position;
+          s.velocity += added.velocity;
+          s.acceleration += added.acceleration;
+          return s;
+        },
+        options_.limits, from, std::max(from, m.window_end()));
+    const double bound = v.axis < 0 ? 0.0
+                         : v.below  ? *options_.limits.position_min[v.axis]
+                                    : *options_.limits.position_max[v.axis];
+    if (v.axis >= 0 && v.distance > kBoxTolerance * std::max(1.0, std::abs(bound))) {
+      static constexpr const char* kAxis[] = {"x", "y", "z"};
+      return rejected("modifier would take " + std::string(kAxis[v.axis]) + " " +
+                          detail::format_number(v.distance) + " m " +
+                          (v.below ? "below position_min[" : "above position_max[") +
+                          std::to_string(v.axis) + "] = " + detail::format_number(bound) +
+                          " m at t = " + detail::format_number(v.time) + " s",
+                      now);
+    }
   }
   GaussianModifierSet modifiers =
       plan.composition.modifiers;  // copy first: add may throw, state intact

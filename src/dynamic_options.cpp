@@ -5,6 +5,7 @@
 
 #include "dynamic_trajectory_internal.hpp"
 #include "dyntraj/input_domain.hpp"
+#include "dyntraj/position_bounds.hpp"
 #include "dyntraj/vehicle_limits.hpp"
 
 namespace dyntraj {
@@ -149,6 +150,7 @@ void validate(const DynamicTrajectoryOptions& o) {
               (std::isfinite(*o.limits.yaw_acceleration) && *o.limits.yaw_acceleration > 0.0),
           "options.limits.yaw_acceleration must be finite and > 0 when given");
   detail::validate_vehicle_limits(o.limits, "options.limits.");
+  detail::validate_position_bounds(o.limits, "options.limits.");
   require(
       std::isfinite(o.security_factor) && o.security_factor >= 0.0,
       "options.security_factor must be finite and >= 0, got " + format_number(o.security_factor));

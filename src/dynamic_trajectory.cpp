@@ -7,6 +7,7 @@
 
 #include "dynamic_trajectory_internal.hpp"
 #include "dyntraj/input_domain.hpp"
+#include "dyntraj/position_bounds.hpp"
 #include "dyntraj/yaw.hpp"
 
 namespace dyntraj {
@@ -29,6 +30,10 @@ DynamicTrajectory::DynamicTrajectory(const State& start, DynamicTrajectoryOption
   detail::expect_coordinates(start.position, "start.position");
   detail::expect_coordinates(start.velocity, "start.velocity");
   detail::expect_coordinates(start.acceleration, "start.acceleration");
+  if (const std::string outside =
+          detail::point_outside_box(start.position, options_.limits, "start.position");
+      !outside.empty())
+    throw InvalidInput(outside);
   start_.jerk.setZero();
   start_.snap.setZero();
   detail::Snapshot initial;
@@ -106,6 +111,10 @@ void DynamicTrajectory::check_new_waypoints(std::span<const Waypoint> waypoints,
     if (!seen.insert(w.id).second)
       throw InvalidInput(waypoint_field(i, "id") + " " + std::to_string(w.id) + " is used twice");
     detail::expect_coordinates(w.position, waypoint_field(i, "position"));
+    if (const std::string outside =
+            detail::point_outside_box(w.position, options_.limits, waypoint_field(i, "position"));
+        !outside.empty())
+      throw InvalidInput(outside);
     static constexpr const char* kNames[] = {"", "velocity", "acceleration", "jerk"};
     for (int k = 1; k <= 3; ++k) {
       const Eigen::Vector3d* d = w.fixed_derivative(k);
@@ -234,6 +243,9 @@ ModificationResult DynamicTrajectory::modify_waypoint(
     if (value != nullptr)
       if (std::string problem = detail::coordinates_problem(*value, name); !problem.empty())
         return reject(problem, now);
+  if (const std::string outside = detail::point_outside_box(position, options_.limits, "position");
+      !outside.empty())
+    return reject(outside, now);
   if (yaw && !std::isfinite(*yaw)) return reject("yaw is not finite", now);
   if (yaw && !(std::abs(*yaw) <= kMaxYawMagnitude)) return reject("yaw is beyond ±1e6 rad", now);
   const int order = order_of(options_.minimize);

@@ -14,7 +14,9 @@
 #include "aggressive_allocation.hpp"
 #include "dyntraj/detail/minimum_derivative_system.hpp"
 #include "dyntraj/input_domain.hpp"
+#include "dyntraj/position_bounds.hpp"
 #include "dyntraj/vehicle_limits.hpp"
+#include "time_allocation_box.hpp"
 #include "time_allocation_vehicle.hpp"
 #include "time_allocation_yaw.hpp"
 #include "time_allocator.hpp"
@@ -213,6 +215,7 @@ TimeAllocationResult allocate_times(std::span<const Waypoint> waypoints,
   validate(waypoints, options);
   detail::validate_yaw_limits(options.limits);
   detail::validate_vehicle_limits(options.limits, "limits.");
+  detail::validate_position_bounds(options.limits, "limits.");
   std::vector<Waypoint> prepared(waypoints.begin(), waypoints.end());
   if (options.rest_to_rest) {
     for (Waypoint* end : {&prepared.front(), &prepared.back()}) {
@@ -224,6 +227,8 @@ TimeAllocationResult allocate_times(std::span<const Waypoint> waypoints,
   }
   TimeAllocationResult result;
   if (!fixed_values_within_limits(prepared, options, result.message)) return result;
+  if (result.message = detail::waypoint_outside_box(prepared, options); !result.message.empty())
+    return result;
   switch (options.minimize) {
     case Minimize::acceleration:
       result = allocate<2>(prepared, options);
@@ -238,6 +243,7 @@ TimeAllocationResult allocate_times(std::span<const Waypoint> waypoints,
   detail::make_aggressive(result, prepared, options);
   detail::attach_yaw(result, prepared, options);
   detail::attach_vehicle_limits(result, prepared, options);
+  detail::keep_inside_box(result, prepared, options);
   return result;
 }
 

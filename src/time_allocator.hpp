@@ -29,6 +29,10 @@ double free_limit_ratio(const PiecewisePolynomial& p, const DynamicLimits& limit
 /// segments (the same values when no segment is fixed).
 void report_maxima(TimeAllocationResult& result, std::span<const char> is_free);
 
+/// Fills min_thrust, max_thrust (exact) and, with a body-rate limit, max_body_rate of
+/// result.trajectory.
+void report_vehicle_maxima(TimeAllocationResult& result, const DynamicLimits& limits);
+
 /// Σ ℓ_i² / T_i^{power} (ℓ_i a segment's chord, power = 2s − 1): the size of J for paths of these
 /// lengths at these times, never below 1e-300.
 double reference_cost(std::span<const Waypoint> waypoints, std::span<const double> T, int power);

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "dyntraj/feasibility.hpp"
+#include "dyntraj/vehicle_limits.hpp"
 #include "time_allocator.hpp"
 
 namespace dyntraj::detail {
@@ -44,6 +45,14 @@ void report_maxima(TimeAllocationResult& result, std::span<const char> is_free) 
         std::max(result.free_max_acceleration, max_norm(p, 2, t0, t1).value);
     result.free_max_jerk = std::max(result.free_max_jerk, max_norm(p, 3, t0, t1).value);
   }
+}
+
+void report_vehicle_maxima(TimeAllocationResult& result, const DynamicLimits& limits) {
+  const ThrustRange c = thrust_range(result.trajectory, limits.gravity);
+  result.min_thrust = c.min;
+  result.max_thrust = c.max;
+  if (limits.body_rate)
+    result.max_body_rate = body_rate_bound(result.trajectory, limits.gravity).upper;
 }
 
 template <int S>

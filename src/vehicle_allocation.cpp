@@ -12,6 +12,7 @@
 #include "dyntraj/vehicle_limits.hpp"
 #include "dyntraj/yaw.hpp"
 #include "time_allocation_vehicle.hpp"
+#include "time_allocator.hpp"
 
 namespace dyntraj::detail {
 
@@ -125,11 +126,7 @@ void attach_vehicle_limits(TimeAllocationResult& result, std::span<const Waypoin
     result.max_yaw_rate = y.rate;
     result.max_yaw_acceleration = y.acceleration;
   }
-  const ThrustRange c = thrust_range(result.trajectory, limits.gravity);
-  result.min_thrust = c.min;
-  result.max_thrust = c.max;
-  if (limits.body_rate)
-    result.max_body_rate = body_rate_bound(result.trajectory, limits.gravity).upper;
+  report_vehicle_maxima(result, limits);
 }
 
 }  // namespace dyntraj::detail

@@ -21,6 +21,7 @@
 #include "dyntraj/feasibility.hpp"
 #include "dyntraj/piecewise_polynomial.hpp"
 #include "dyntraj/polynomial.hpp"
+#include "dyntraj/position_bounds.hpp"
 #include "dyntraj/vehicle_limits.hpp"
 
 namespace dyntraj {
@@ -120,6 +121,7 @@ struct BumpPeaks {
   std::optional<NormMaximum> jerk;    ///< max ‖j‖ [m/s³], when asked for
   std::optional<ThrustRange> thrust;  ///< exact range of c [m/s²], with a thrust limit
   std::optional<double> body_rate;    ///< proven bound on ‖Ω‖ [rad/s], with a body-rate limit
+  BoxViolation box;                   ///< farthest excursion outside the position box (exact)
 };
 
 namespace detail {
@@ -131,8 +133,8 @@ namespace detail {
 
 /// Exact max ‖v‖, ‖a‖ (and ‖j‖ if `with_jerk`) of base + existing + added over [t0, t1]
 /// (compose_with_bumps, then max_norm); with `vehicle`, also the thrust range and the body-rate
-/// bound (vehicle_limits.hpp, heading of the base) for the vehicle limits it sets. Throws as
-/// compose_with_bumps.
+/// bound (vehicle_limits.hpp, heading of the base) for the vehicle limits it sets, and the
+/// excursion outside its position box. Throws as compose_with_bumps.
 [[nodiscard]] inline BumpPeaks peak_norms(const PiecewisePolynomial& base,
                                           std::span<const BumpModifier> existing,
                                           std::span<const BumpModifier> added, double t0, double t1,
@@ -154,6 +156,10 @@ namespace detail {
   }
   if (vehicle != nullptr && vehicle->body_rate)
     peaks.body_rate = body_rate_bound(detail::with_base_yaw(f, base, t0), vehicle->gravity).upper;
+  if (vehicle != nullptr && has_position_bounds(*vehicle)) {
+    peaks.box = box_violation(f, *vehicle, 0.0, f.duration());
+    peaks.box.time += t0;
+  }
   return peaks;
 }
 
@@ -188,7 +194,7 @@ enum class LimitOutcome {
 struct BumpLimitOptions {
   /// v_max, a_max (> 0), optional j_max; optional thrust_min, thrust_max, body_rate (checked on
   /// F with the base's heading; margin applies to them as to the others: c ≤ (1 − margin)·f_max,
-  /// c ≥ f_min/(1 − margin), bound ≤ (1 − margin)·ω_max).
+  /// c ≥ f_min/(1 − margin), bound ≤ (1 − margin)·ω_max); the position box, exactly (no margin).
   DynamicLimits limits;
   double margin = 0.05;           ///< aim at (1 − margin)·limits, in [0, 1)
   bool allow_widening = true;     ///< try wider windows after µ first
@@ -265,8 +271,11 @@ struct LimitedBumps {
     throw InvalidInput("options.scale_tolerance must be in (0, 1)");
   const double aim = 1.0 - options.margin;
   const bool with_jerk = limits.jerk.has_value();
+  detail::validate_position_bounds(limits, "options.limits.");
   const DynamicLimits* vehicle =
-      limits.thrust_min || limits.thrust_max || limits.body_rate ? &limits : nullptr;
+      limits.thrust_min || limits.thrust_max || limits.body_rate || has_position_bounds(limits)
+          ? &limits
+          : nullptr;
 
   LimitedBumps result;
   // Worst peak / limit: ≤ aim is feasible.
@@ -279,6 +288,12 @@ struct LimitedBumps {
       r = std::max(r, p.thrust->min > 0.0 ? *limits.thrust_min / p.thrust->min
                                           : std::numeric_limits<double>::infinity());
     if (p.body_rate) r = std::max(r, *p.body_rate / *limits.body_rate);
+    if (p.box.axis >= 0) {  // outside the box (no margin): infeasible, the farther the worse
+      const double bound =
+          p.box.below ? *limits.position_min[p.box.axis] : *limits.position_max[p.box.axis];
+      if (p.box.distance > kBoxTolerance * std::max(1.0, std::abs(bound)))
+        r = std::max(r, 1.0 + p.box.distance);
+    }
     return r;
   };
   const auto describe = [&](const BumpPeaks& p) {
@@ -298,6 +313,10 @@ struct LimitedBumps {
     if (p.body_rate)
       text += ", body rate <= " + std::to_string(*p.body_rate) + " rad/s (limit " +
               std::to_string(*limits.body_rate) + ")";
+    if (p.box.axis >= 0)
+      text += ", " + std::to_string(p.box.distance) + " m " +
+              (p.box.below ? "below position_min[" : "above position_max[") +
+              std::to_string(p.box.axis) + "] at t = " + std::to_string(p.box.time);
     return text;
   };
   const auto window_end_of = [&](const std::vector<BumpModifier>& bumps) {

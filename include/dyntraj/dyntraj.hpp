@@ -19,6 +19,7 @@
 #include "dyntraj/modifier_set.hpp"
 #include "dyntraj/piecewise_polynomial.hpp"
 #include "dyntraj/polynomial.hpp"
+#include "dyntraj/position_bounds.hpp"
 #include "dyntraj/state.hpp"
 #include "dyntraj/time_allocation.hpp"
 #include "dyntraj/version.hpp"

@@ -3,6 +3,7 @@
 /// trajectory respect velocity, acceleration and jerk limits.
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -35,6 +36,11 @@ struct DynamicLimits {
   /// ‖Ω‖ max [rad/s], checked by vehicle_limits.hpp's proven upper bound; none when empty.
   std::optional<double> body_rate;
   double gravity = 9.81;  ///< g [m/s²] of the thrust and body-rate limits, finite and > 0
+  /// Axis-aligned box the position stays in [m], per axis (x, y, z); a component without a value
+  /// is unbounded (a floor alone: position_min[2]). Where both are set, min < max. Checked exactly
+  /// (position_bounds.hpp).
+  std::array<std::optional<double>, 3> position_min;
+  std::array<std::optional<double>, 3> position_max;  ///< [m]
 };
 
 namespace detail {

@@ -74,6 +74,8 @@ struct TimeAllocationResult {
   double max_thrust = 0.0;            ///< exact max of c [m/s²]
   /// Proven upper bound on max ‖Ω‖ (body_rate_bound) [rad/s]; 0 unless limits.body_rate is set.
   double max_body_rate = 0.0;
+  Eigen::Vector3d min_position = Eigen::Vector3d::Zero();  ///< exact per-axis minimum [m]
+  Eigen::Vector3d max_position = Eigen::Vector3d::Zero();  ///< exact per-axis maximum [m]
   /// Exact maxima over the free segments only, which respect the limits (equal to max_speed …
   /// when no segment time is fixed). [m/s], [m/s²], [m/s³]
   double free_max_speed = 0.0;
@@ -102,10 +104,16 @@ struct TimeAllocationResult {
 /// 4. heading (yaw limits), then thrust and body-rate limits when set: the free segments stretched
 ///    together until the exact thrust range and the proven body-rate bound (vehicle_limits.hpp)
 ///    meet them, then bisected back to the shortest such stretch (to 1e-4 relative).
+/// 5. position bounds when set (limits.position_min / position_max): a free segment that leaves
+///    the box is bent back, the free waypoint derivatives near it moved so that the axis touches
+///    the bound tangentially at the least cost J (times kept); a bent shape above another limit is
+///    stretched. Exact to kBoxTolerance (1e-9·max(1, |bound|) m) by the per-axis real roots.
 /// Whatever the optimiser does, the free segments of a returned trajectory respect the limits.
 /// One free segment whose cost is zero at every T (no more conditions than s) is stretched to the
 /// limits directly, and the same problem with its free end derivatives fixed to zero is taken
 /// instead when that is shorter (docs/time-allocation.md, "Decisions").
+///
+/// A waypoint touching a free segment outside the box is `infeasible` at once (named).
 ///
 /// Fixed segments (fixed_segment_times) are not limited: a regeneration's stitching segments
 /// between fully fixed swap points are the caller's. A fixed derivative above a limit at a waypoint

@@ -149,6 +149,18 @@ std::optional<double> to_optional_double(py::handle value, std::string_view fiel
   return to_double(value, field);
 }
 
+std::array<std::optional<double>, 3> to_box_corner(py::handle value, std::string_view field) {
+  std::array<std::optional<double>, 3> corner;
+  if (value.is_none()) return corner;
+  if (!py::isinstance<py::sequence>(value) || py::isinstance<py::str>(value) || py::len(value) != 3)
+    wrong_type(field, "expected 3 entries, each a float or None, got " + describe(value));
+  const py::sequence items = py::reinterpret_borrow<py::sequence>(value);
+  for (int axis = 0; axis < 3; ++axis)
+    corner[axis] =
+        to_optional_double(items[axis], std::string(field) + "[" + std::to_string(axis) + "]");
+  return corner;
+}
+
 bool to_bool(py::handle value, std::string_view field) {
   if (py::isinstance<py::bool_>(value)) return value.cast<bool>();
   if (py::isinstance(value, py::module_::import("numpy").attr("bool_")))

@@ -7,6 +7,7 @@
 #include <pybind11/pybind11.h>
 
 #include <Eigen/Core>
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -60,6 +61,9 @@ double to_double(py::handle value, std::string_view field);
 double to_time(py::handle value, std::string_view field);
 /// None → empty, else to_double (non-finite values pass: the C++ checks name them).
 std::optional<double> to_optional_double(py::handle value, std::string_view field);
+/// None → no bound on any axis, else a sequence of 3 entries, each None (unbounded) or a float:
+/// a corner of the position box (DynamicLimits::position_min / position_max).
+std::array<std::optional<double>, 3> to_box_corner(py::handle value, std::string_view field);
 /// True or False (numpy's bool too).
 bool to_bool(py::handle value, std::string_view field);
 /// A whole number (an int, numpy's too, not a bool); InvalidInput outside [low, high].

@@ -48,10 +48,14 @@ DynamicLimits to_limits(py::handle value) {
       limits.body_rate = to_optional_double(item, "limits.body_rate");
     } else if (name == "gravity") {
       limits.gravity = to_double(item, "limits.gravity");
+    } else if (name == "position_min") {
+      limits.position_min = to_box_corner(item, "limits.position_min");
+    } else if (name == "position_max") {
+      limits.position_max = to_box_corner(item, "limits.position_max");
     } else {
       throw InvalidInput("limits: unknown key \"" + name +
                          "\" (expected velocity, acceleration, jerk, yaw_rate, yaw_acceleration, "
-                         "thrust_min, thrust_max, body_rate, gravity)");
+                         "thrust_min, thrust_max, body_rate, gravity, position_min, position_max)");
     }
   }
   if (!velocity || !acceleration)
@@ -295,7 +299,8 @@ void bind_dynamic(py::module_& m) {
       "docs/python.md (limits=dict(velocity=, acceleration=[, jerk=]) is required).");
   def_init(cls, dynamic_signature(),
            "limits: dict of velocity [m/s] and acceleration [m/s²] (required), jerk, yaw_rate, "
-           "yaw_acceleration, thrust_min, thrust_max, body_rate, gravity. clock 'simulated': "
+           "yaw_acceleration, thrust_min, thrust_max, body_rate, gravity, position_min and "
+           "position_max (3 entries, each a float or None). clock 'simulated': "
            "regenerations run inline, charged computation_time [s] (None: the measured time); "
            "'steady': a worker thread. options: docs/python.md.",
            [](const Arguments& a) {

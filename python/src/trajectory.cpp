@@ -156,7 +156,9 @@ Signature allocate_signature() {
       .arg("thrust_min", "Optional[float]", optional_default(d.limits.thrust_min))
       .arg("thrust_max", "Optional[float]", optional_default(d.limits.thrust_max))
       .arg("body_rate", "Optional[float]", optional_default(d.limits.body_rate))
-      .arg("gravity", "float", py::float_(d.limits.gravity));
+      .arg("gravity", "float", py::float_(d.limits.gravity))
+      .arg("position_min", "Optional[Sequence[Optional[float]]]", py::none())
+      .arg("position_max", "Optional[Sequence[Optional[float]]]", py::none());
 }
 
 Allocation allocate(const Arguments& a) {
@@ -183,6 +185,8 @@ Allocation allocate(const Arguments& a) {
   o.limits.thrust_max = to_optional_double(a["thrust_max"], "thrust_max");
   o.limits.body_rate = to_optional_double(a["body_rate"], "body_rate");
   o.limits.gravity = to_double(a["gravity"], "gravity");
+  o.limits.position_min = to_box_corner(a["position_min"], "position_min");
+  o.limits.position_max = to_box_corner(a["position_max"], "position_max");
   Allocation result;
   {
     py::gil_scoped_release release;
@@ -487,6 +491,12 @@ void bind_trajectory(py::module_& m) {
       .def_property_readonly(
           "max_body_rate", [](const Allocation& a) { return a.result.max_body_rate; },
           "[rad/s], proven upper bound on ‖Ω‖; 0 unless body_rate is given")
+      .def_property_readonly(
+          "min_position", [](const Allocation& a) { return to_numpy(a.result.min_position); },
+          "[m], exact per-axis minimum of the position")
+      .def_property_readonly(
+          "max_position", [](const Allocation& a) { return to_numpy(a.result.max_position); },
+          "[m], exact per-axis maximum of the position")
       .def_property_readonly(
           "evaluations", [](const Allocation& a) { return a.result.evaluations; },
           "Objective evaluations used")

@@ -10,6 +10,7 @@
 #include <set>
 
 #include "dyntraj/error.hpp"
+#include "dyntraj/input_domain.hpp"
 
 namespace dyntraj::cli {
 
@@ -220,6 +221,22 @@ Eigen::Vector3d JsonField::vector3() const {
          (value_->is_array() ? "an array of " + std::to_string(value_->size()) : kind_of(*value_)));
   Eigen::Vector3d v;
   for (int k = 0; k < 3; ++k) v[k] = element(k).number();
+  return v;
+}
+
+std::array<std::optional<double>, 3> JsonField::optional_vector3() const {
+  if (!value_->is_array() || value_->size() != 3)
+    fail("must be an array of 3 numbers or nulls, got " +
+         (value_->is_array() ? "an array of " + std::to_string(value_->size()) : kind_of(*value_)));
+  std::array<std::optional<double>, 3> v;
+  for (int k = 0; k < 3; ++k) {
+    const JsonField e = element(k);
+    if (e.value().is_null()) continue;
+    const double x = e.number();
+    if (!(std::abs(x) <= kMaxMagnitude))
+      e.fail("must be within [-1e6, 1e6] (or null: unbounded), got " + format_bound(x));
+    v[k] = x;
+  }
   return v;
 }
 

@@ -3,6 +3,7 @@
 /// message starts with the path of the offending field ("waypoints[2].position[1] must be ...").
 
 #include <Eigen/Core>
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <initializer_list>
@@ -64,6 +65,8 @@ class JsonField {
   [[nodiscard]] std::string string() const;
   /// An array of exactly 3 finite numbers.
   [[nodiscard]] Eigen::Vector3d vector3() const;
+  /// An array of 3 entries, each a finite number within ±1e6 or null (no value): a box bound.
+  [[nodiscard]] std::array<std::optional<double>, 3> optional_vector3() const;
   /// An array of finite numbers (any length, possibly empty).
   [[nodiscard]] std::vector<double> numbers() const;
 

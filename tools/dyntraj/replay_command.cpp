@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <map>
 #include <optional>
 #include <string>
@@ -122,13 +123,16 @@ void parse_parameters(const JsonField& field, DynamicTrajectoryOptions& o) {
     o.minimize = *parsed;
   }
   const JsonField limits = field.at("limits");
-  limits.expect_object({"velocity", "acceleration", "jerk", "yaw_rate", "yaw_acceleration"});
+  limits.expect_object({"velocity", "acceleration", "jerk", "yaw_rate", "yaw_acceleration",
+                        "position_min", "position_max"});
   o.limits.velocity = number_within(limits.at("velocity"), 1e-3, kMaxMagnitude);
   o.limits.acceleration = number_within(limits.at("acceleration"), 1e-3, kMaxMagnitude);
   if (auto j = limits.find("jerk")) o.limits.jerk = number_within(*j, 1e-3, kMaxMagnitude);
   if (auto r = limits.find("yaw_rate")) o.limits.yaw_rate = number_within(*r, 1e-3, kMaxMagnitude);
   if (auto a = limits.find("yaw_acceleration"))
     o.limits.yaw_acceleration = number_within(*a, 1e-3, kMaxMagnitude);
+  if (auto low = limits.find("position_min")) o.limits.position_min = low->optional_vector3();
+  if (auto high = limits.find("position_max")) o.limits.position_max = high->optional_vector3();
   if (auto c = field.find("security_factor")) o.security_factor = number_within(*c, 0.0, 1e3);
   if (auto n = field.find("n_smooth")) {
     const std::int64_t value = n->integer();
@@ -318,12 +322,16 @@ int replay_document(const Json& document, std::ostream& out) {
   };
   constexpr double kTimeTolerance = 1e-9;  // docs/cli.md: k·dt ≤ until + 1e-9
   PiecewisePolynomial::SegmentHint hint;   // the sampling loop's own, as a control loop's
+  Eigen::Vector3d lowest = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+  Eigen::Vector3d highest = -lowest;  // per-axis extent of the samples [m]
   for (std::int64_t k = 0;; ++k) {
     const double t = static_cast<double>(k) * request.dt;
     if (t > request.until + kTimeTolerance) break;
     while (next_event < request.events.size() && request.events[next_event].t <= t) run_event();
     traj.set_time(t);
     const State s = traj.evaluate(t, hint);
+    lowest = lowest.cwiseMin(s.position);
+    highest = highest.cwiseMax(s.position);
     const OrderedJson sample = {{"t", t},
                                 {"position", vector_json(s.position)},
                                 {"velocity", vector_json(s.velocity)},
@@ -354,8 +362,13 @@ int replay_document(const Json& document, std::ostream& out) {
   for (const auto& [id, t] : last_known)
     waypoint_times[std::to_string(id)] = std::isfinite(t) ? OrderedJson(t) : OrderedJson(nullptr);
 
-  out << "{\"status\":\"ok\",\"samples\":[" << samples << "],\"events\":" << events.dump()
-      << ",\"waypoint_times\":" << waypoint_times.dump() << ",\"log\":" << log.dump() << "}\n";
+  const auto triple = [](const Eigen::Vector3d& v) {
+    return v.allFinite() ? OrderedJson{v.x(), v.y(), v.z()} : OrderedJson(nullptr);
+  };
+  out << "{\"status\":\"ok\",\"min_position\":" << triple(lowest).dump()
+      << ",\"max_position\":" << triple(highest).dump() << ",\"samples\":[" << samples
+      << "],\"events\":" << events.dump() << ",\"waypoint_times\":" << waypoint_times.dump()
+      << ",\"log\":" << log.dump() << "}\n";
   return 0;
 }
 

@@ -19,6 +19,7 @@
 #include "dyntraj/input_domain.hpp"
 #include "dyntraj/minimum_derivative.hpp"
 #include "dyntraj/piecewise_polynomial.hpp"
+#include "dyntraj/position_bounds.hpp"
 #include "dyntraj/state.hpp"
 #include "dyntraj/time_allocation.hpp"
 #include "dyntraj/vehicle_limits.hpp"
@@ -102,7 +103,8 @@ Waypoint parse_waypoint(const JsonField& field, std::size_t index) {
 
 Limits parse_limits(const JsonField& field) {
   field.expect_object({"velocity", "acceleration", "jerk", "yaw_rate", "yaw_acceleration",
-                       "thrust_min", "thrust_max", "body_rate", "gravity"});
+                       "thrust_min", "thrust_max", "body_rate", "gravity", "position_min",
+                       "position_max"});
   Limits limits;
   limits.velocity = number_in(field.at("velocity"), kMinLimit, kMaxMagnitude);
   limits.acceleration = number_in(field.at("acceleration"), kMinLimit, kMaxMagnitude);
@@ -118,6 +120,9 @@ Limits parse_limits(const JsonField& field) {
     limits.thrust_max = number_in(*f, kMinLimit, kMaxMagnitude);
   if (auto rate = field.find("body_rate"))
     limits.body_rate = number_in(*rate, kMinLimit, kMaxMagnitude);
+  // min < max per axis is checked by allocate_times, naming limits.position_min[k].
+  if (auto low = field.find("position_min")) limits.position_min = low->optional_vector3();
+  if (auto high = field.find("position_max")) limits.position_max = high->optional_vector3();
   return limits;
 }
 
@@ -416,6 +421,9 @@ int solve_document(const Json& document, std::ostream& out, const SolveBounds& b
     head["max_body_rate"] = body_rate;
   else
     head["max_body_rate"] = nullptr;  // thrust not upward somewhere: no bound
+  const PositionExtent extent = position_extent(trajectory);
+  head["min_position"] = {extent.min.x(), extent.min.y(), extent.min.z()};
+  head["max_position"] = {extent.max.x(), extent.max.y(), extent.max.z()};
   head["coefficients"] = coefficients_json(trajectory);
   head["yaw_coefficients"] = yaw_coefficients_json(trajectory);
   head["samples"] = nullptr;  // placeholder: streamed below, in its place in the key order
