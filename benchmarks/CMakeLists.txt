@@ -50,3 +50,26 @@ target_link_libraries(aggressiveness_curve PRIVATE dyntraj::dyntraj)
 # converged optimisation of the same problem (docs/benchmarks.md).
 add_executable(replan_quality replan_quality.cpp)
 target_link_libraries(replan_quality PRIVATE dyntraj::dyntraj)
+
+# Not a Google Benchmark, built only against a copy of the time-optimal point-mass planner of
+# Teissing et al. (ctu-mrs/pmm_uav_planner, GPL; not shipped): its src/ compiled here with the same
+# flags as dyntraj's side (-O3, no -march=native). dyntraj against it on seeded race courses and
+# the shipped scenarios (scripts/pmm_table.py; docs/benchmarks.md).
+set(DYNTRAJ_PMM_SOURCE "" CACHE PATH "Checkout of pmm_uav_planner: builds benchmarks/peers/pmm_courses")
+if(DYNTRAJ_PMM_SOURCE)
+  find_package(yaml-cpp REQUIRED)  # the peer's common.cpp reads its configuration with it
+  find_package(nlohmann_json 3 REQUIRED)  # scenario files
+  set(pmm_sources ${DYNTRAJ_PMM_SOURCE}/src/pmm_mg_trajectory3d.cpp
+                  ${DYNTRAJ_PMM_SOURCE}/src/pmm_trajectory.cpp
+                  ${DYNTRAJ_PMM_SOURCE}/src/pmm_trajectory3d.cpp ${DYNTRAJ_PMM_SOURCE}/src/common.cpp)
+  add_library(pmm_peer STATIC ${pmm_sources})
+  target_include_directories(pmm_peer SYSTEM PUBLIC ${DYNTRAJ_PMM_SOURCE}/include)
+  target_link_libraries(pmm_peer PUBLIC Eigen3::Eigen yaml-cpp)
+  target_compile_options(pmm_peer PRIVATE -O3 -w)
+  target_compile_definitions(pmm_peer PRIVATE NDEBUG)
+  add_executable(pmm_courses peers/pmm_courses.cpp)
+  target_include_directories(pmm_courses PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(pmm_courses PRIVATE dyntraj::dyntraj pmm_peer nlohmann_json::nlohmann_json)
+  target_compile_options(pmm_courses PRIVATE -O3)
+  target_compile_definitions(pmm_courses PRIVATE NDEBUG)
+endif()

@@ -1,6 +1,7 @@
 #include "output.hpp"
 
 #include <algorithm>
+#include <array>
 #include <charconv>
 #include <cmath>
 #include <cstdint>
@@ -8,6 +9,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <numbers>
+#include <optional>
 #include <ostream>
 #include <sstream>
 #include <stdexcept>
@@ -59,7 +61,27 @@ std::string_view crossing_name(Crossing c) {
   return "not reached";
 }
 
+std::string optional_number(const std::optional<double>& x) {
+  return x ? format_number(*x) : std::string("null");
+}
+
+std::string bounds_json(const std::array<std::optional<double>, 3>& side) {
+  return "[" + optional_number(side[0]) + ", " + optional_number(side[1]) + ", " +
+         optional_number(side[2]) + "]";
+}
+
 }  // namespace
+
+std::string limits_json(const DynamicLimits& l) {
+  return "{\"velocity\": " + format_number(l.velocity) +
+         ", \"acceleration\": " + format_number(l.acceleration) +
+         ", \"thrust_min\": " + optional_number(l.thrust_min) +
+         ", \"thrust_max\": " + optional_number(l.thrust_max) +
+         ", \"body_rate\": " + optional_number(l.body_rate) +
+         ", \"gravity\": " + format_number(l.gravity) +
+         ", \"arena\": {\"min\": " + bounds_json(l.position_min) +
+         ", \"max\": " + bounds_json(l.position_max) + "}}";
+}
 
 void write_text(const std::filesystem::path& path, const std::string& text) {
   std::ofstream file(path, std::ios::binary);
@@ -137,7 +159,10 @@ void write_run(const RaceResult& r, const std::filesystem::path& dir, bool logs)
     << ", \"mean_angle_deg\": " << format_number(degrees(r.mean_camera_angle))
     << ", \"samples\": " << r.camera_samples
     << ", \"min_distance\": " << format_number(c.camera_min_distance) << "}"
-    << ",\n  \"acceleration_limit\": " << format_number(c.acceleration_limit)
+    << ",\n  \"acceleration_limit\": " << format_number(r.limits.acceleration)
+    << ",\n  \"planner_limits\": " << limits_json(r.limits)
+    << ",\n  \"min_altitude\": " << format_number(r.min_altitude)
+    << ",\n  \"min_reference_altitude\": " << format_number(r.min_reference_altitude)
     << ",\n  \"computation_time\": "
     << (c.measured_computation && !c.ideal
             ? std::string("\"measured\"")

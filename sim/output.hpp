@@ -20,6 +20,11 @@ namespace dyntraj::race {
 /// worst_camera_angle_deg, mean_camera_angle_deg. One line, no trailing newline.
 [[nodiscard]] std::string summary_json(const RaceResult& result);
 
+/// The limits a race planned with (RaceResult::limits) as one JSON object: velocity [m/s],
+/// acceleration [m/s²], thrust_min, thrust_max [m/s²], body_rate [rad/s] (null: none), gravity,
+/// arena {min, max} ([x, y, z] in m, null: unbounded).
+[[nodiscard]] std::string limits_json(const DynamicLimits& limits);
+
 /// [°] of an angle in radians (the camera angles of the summary and tables).
 [[nodiscard]] double degrees(double radians) noexcept;
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <string>
 #include <utility>
@@ -65,7 +66,56 @@ void require(bool ok, std::string_view field, std::string_view what) {
 /// An ideal planner's computation: small enough that T_security and the swap delay vanish.
 constexpr double kInstantComputation = 1e-6;
 
+constexpr double kMaxArenaCoordinate = 1e4;  ///< [m] the scenario files' coordinate range
+
+std::string number_text(double x) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g", x);
+  return text;
+}
+
+/// Throws InvalidInput naming arena.min[k] / arena.max[k] unless `point` (called `what`) is inside
+/// the arena.
+void require_inside(const Arena& arena, const Eigen::Vector3d& point, const std::string& what) {
+  static constexpr const char* kAxis[] = {"x", "y", "z"};
+  for (int k = 0; k < 3; ++k) {
+    const std::string index = "[" + std::to_string(k) + "]";
+    if (arena.min[k] && point[k] < *arena.min[k])
+      throw InvalidInput("arena.min" + index + ": " + what + " is at " + kAxis[k] + " = " +
+                         number_text(point[k]) + " m, below the arena's " +
+                         number_text(*arena.min[k]) + " m");
+    if (arena.max[k] && point[k] > *arena.max[k])
+      throw InvalidInput("arena.max" + index + ": " + what + " is at " + kAxis[k] + " = " +
+                         number_text(point[k]) + " m, above the arena's " +
+                         number_text(*arena.max[k]) + " m");
+  }
+}
+
 }  // namespace
+
+Arena default_arena(double body_radius) {
+  Arena arena;
+  arena.min[2] = body_radius + kFloorClearance;
+  return arena;
+}
+
+DynamicLimits planner_limits(const RaceConfig& config) {
+  const QuadrotorParams& v = config.vehicle;
+  DynamicLimits limits;
+  limits.gravity = v.gravity;
+  limits.velocity = config.speed_limit;
+  limits.thrust_max =
+      config.thrust_max_limit.value_or((1.0 - kThrustHeadroom) * v.thrust_to_weight * v.gravity);
+  limits.thrust_min =
+      config.thrust_min_limit.value_or((v.min_thrust_to_weight + kIdleThrustHeadroom) * v.gravity);
+  limits.body_rate = config.body_rate_limit.value_or(
+      (1.0 - kBodyRateHeadroom) * std::min(v.max_body_rate.x(), v.max_body_rate.y()));
+  limits.acceleration = std::min(config.acceleration_limit, *limits.thrust_max + v.gravity);
+  const Arena arena = config.arena.value_or(default_arena(config.body_radius));
+  limits.position_min = arena.min;
+  limits.position_max = arena.max;
+  return limits;
+}
 
 void check_config(const RaceConfig& c) {
   const auto positive = [](double x) { return std::isfinite(x) && x > 0.0; };
@@ -113,12 +163,67 @@ void check_config(const RaceConfig& c) {
   require(std::abs(c.constant_yaw) <= 100.0, "heading.yaw",
           "must be a finite number within [-100, 100] rad");
   require(non_negative(c.camera_min_distance), "camera_min_distance", "must be >= 0");
+
+  // The vehicle limits: hover (thrust g) must lie strictly inside the thrust range.
+  const double g = c.vehicle.gravity;
+  if (c.thrust_min_limit)
+    require(non_negative(*c.thrust_min_limit) && *c.thrust_min_limit < g, "limits.thrust_min",
+            "must be >= 0 and below gravity (" + number_text(g) + " m/s²)");
+  else
+    require(c.vehicle.min_thrust_to_weight + kIdleThrustHeadroom < 1.0,
+            "vehicle.min_thrust_to_weight",
+            "plus the idle-thrust headroom (" + number_text(kIdleThrustHeadroom) +
+                ") must stay below 1: the planner's thrust_min would not let it hover");
+  if (c.thrust_max_limit)
+    require(std::isfinite(*c.thrust_max_limit) && *c.thrust_max_limit > g, "limits.thrust_max",
+            "must be a finite number above gravity (" + number_text(g) + " m/s²)");
+  else
+    require((1.0 - kThrustHeadroom) * c.vehicle.thrust_to_weight > 1.0, "vehicle.thrust_to_weight",
+            "must exceed " + number_text(1.0 / (1.0 - kThrustHeadroom)) + ": the planner keeps " +
+                number_text(100.0 * kThrustHeadroom) +
+                " % of the thrust for the controller and needs the rest above hover");
+  if (c.body_rate_limit)
+    require(positive(*c.body_rate_limit), "limits.body_rate", "must be a finite number > 0");
+  else
+    require(positive(c.vehicle.max_body_rate.x()) && positive(c.vehicle.max_body_rate.y()),
+            "vehicle.max_body_rate", "must be finite and > 0");
+  const DynamicLimits limits = planner_limits(c);
+  require(*limits.thrust_min < *limits.thrust_max, "limits.thrust_min",
+          "must be below limits.thrust_max");
+
+  // The arena: a valid box holding the start, the finish and every gate's whole motion.
+  const Arena arena = c.arena.value_or(default_arena(c.body_radius));
+  for (int k = 0; k < 3; ++k) {
+    const std::string index = "[" + std::to_string(k) + "]";
+    const auto& low = arena.min[k];
+    const auto& high = arena.max[k];
+    require(!low || (std::isfinite(*low) && std::abs(*low) <= kMaxArenaCoordinate),
+            "arena.min" + index, "must be a finite number within ±1e4 m or null");
+    require(!high || (std::isfinite(*high) && std::abs(*high) <= kMaxArenaCoordinate),
+            "arena.max" + index, "must be a finite number within ±1e4 m or null");
+    require(!low || !high || *low < *high, "arena.min" + index,
+            "(" + number_text(low.value_or(0.0)) + " m) must be below arena.max" + index + " (" +
+                number_text(high.value_or(0.0)) + " m)");
+  }
+  const Track track = race_track(c);
+  require_inside(arena, track.start, "the start");
+  require_inside(arena, track.finish, "the finish");
+  for (std::size_t i = 0; i < track.gates.size(); ++i) {
+    const Gate& gate = track.gates[i];
+    const std::string name = "gate " + std::to_string(i);
+    if (!gate.dynamic) {
+      require_inside(arena, gate.nominal_centre, name);
+      continue;
+    }
+    const Eigen::Vector3d axis = gate.axis.value_or(gate.lateral());
+    require_inside(arena, gate.nominal_centre - gate.amplitude * axis, name + " (its motion)");
+    require_inside(arena, gate.nominal_centre + gate.amplitude * axis, name + " (its motion)");
+  }
 }
 
 DynamicTrajectoryOptions planner_options(const RaceConfig& config) {
   DynamicTrajectoryOptions o;
-  o.limits.velocity = config.speed_limit;
-  o.limits.acceleration = config.acceleration_limit;
+  o.limits = planner_limits(config);
   o.minimize = config.minimize;
   o.aggressiveness = config.aggressiveness;
   o.mode = RegenerationMode::simulated_clock;
@@ -172,6 +277,7 @@ RaceResult run_race(const RaceConfig& config) {
   check_config(config);
   RaceResult result;
   result.config = config;
+  result.limits = planner_limits(config);
   result.track = race_track(config);
   const Track& track = result.track;
   const int instances = track.gate_instances();
@@ -249,6 +355,7 @@ RaceResult run_race(const RaceConfig& config) {
   const double time_limit = 2.0 * result.initial_duration + 20.0;
 
   VehicleState state = quad.hover_state(track.start);
+  result.min_altitude = result.min_reference_altitude = track.start.z();
   state.attitude = Eigen::AngleAxisd(heading.start_yaw, Eigen::Vector3d::UnitZ());
   CameraMetric camera;
   VehicleCommand command{config.vehicle.mass * config.vehicle.gravity, Eigen::Vector3d::Zero()};
@@ -357,6 +464,9 @@ RaceResult run_race(const RaceConfig& config) {
       speed_sum += speed;
       reference_speed_sum += reference_speed;
       ++speed_samples;
+      result.min_altitude = std::min(result.min_altitude, state.position.z());
+      result.min_reference_altitude =
+          std::min(result.min_reference_altitude, reference.position.z());
       const double error = (state.position - reference.position).norm();
       result.max_tracking_error = std::max(result.max_tracking_error, error);
       if (error > config.crash_distance || state.position.z() < 0.0) {
@@ -407,7 +517,7 @@ RaceResult run_race(const RaceConfig& config) {
   if (result.waypoints_passed > 0) result.mean_waypoint_miss = miss_sum / result.waypoints_passed;
   result.speed_overshoot = std::max(0.0, result.max_reference_speed / config.speed_limit - 1.0);
   result.acceleration_overshoot =
-      std::max(0.0, result.max_reference_acceleration / config.acceleration_limit - 1.0);
+      std::max(0.0, result.max_reference_acceleration / result.limits.acceleration - 1.0);
   result.success =
       static_cast<double>(result.gates_passed) / static_cast<double>(result.gates_total);
   for (DynamicEvent& e : trajectory.drain_events()) result.events.push_back(std::move(e));

@@ -2,8 +2,10 @@
 /// One simulated race through moving gates, flown on a DynamicTrajectory.
 
 #include <Eigen/Core>
+#include <array>
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -31,9 +33,41 @@ void set_strategy(RaceConfig& config, std::string_view name, std::string_view fi
 [[nodiscard]] ModifierKind parse_modifier(std::string_view text,
                                           std::string_view field = "--modifier");
 
+/// Axis-aligned box the planned reference (the vehicle's centre) stays in [m], per axis (x, y, z):
+/// options.limits.position_min / position_max. A component without a value is unbounded; where
+/// both are set, min < max.
+struct Arena {
+  std::array<std::optional<double>, 3> min;
+  std::array<std::optional<double>, 3> max;
+};
+
+// Margins between what the vehicle can do and what its planner plans with (docs/race.md,
+// "Vehicle-derived limits"): the controller needs the rest for drag and feedback.
+/// Fraction of the vehicle's maximum thrust left out of the plan: thrust_max = (1 − this)·(T/W)·g.
+inline constexpr double kThrustHeadroom = 0.2;
+/// [g] added to the rotors' idle thrust: thrust_min = (min_thrust_to_weight + this)·g.
+inline constexpr double kIdleThrustHeadroom = 0.1;
+/// Fraction of the smaller roll/pitch rate limit left out: body_rate = (1 − this)·min(Ω_x, Ω_y).
+inline constexpr double kBodyRateHeadroom = 0.25;
+/// [m] between the body and the ground in the default arena: floor z = body_radius + this.
+inline constexpr double kFloorClearance = 0.1;
+
+/// The arena of a race that sets none: a floor at body_radius + kFloorClearance above the ground
+/// (z = 0), every other side open.
+[[nodiscard]] Arena default_arena(double body_radius);
+
 struct RaceConfig {
-  double speed_limit = 10.0;         ///< options.limits.velocity [m/s]
-  double acceleration_limit = 20.0;  ///< options.limits.acceleration [m/s²]
+  double speed_limit = 10.0;  ///< options.limits.velocity [m/s]
+  /// [m/s²] options.limits.acceleration is this or thrust_max + g, the smaller (planner_limits).
+  double acceleration_limit = 20.0;
+  /// options.limits.thrust_min / thrust_max (mass-normalised collective thrust [m/s²]) and
+  /// body_rate [rad/s] when a scenario sets them; each empty: derived from `vehicle`
+  /// (planner_limits).
+  std::optional<double> thrust_min_limit;
+  std::optional<double> thrust_max_limit;
+  std::optional<double> body_rate_limit;
+  /// The box the reference stays in; empty: default_arena(body_radius).
+  std::optional<Arena> arena;
   /// options.minimize. Jerk, not snap: regenerations restart from a moving state, and
   /// under minimum snap (jerk fixed there too) the allocation often gives the first free segment
   /// several times the natural duration, so the reference overshoots the next gate and comes back
@@ -83,7 +117,13 @@ struct RaceConfig {
   std::function<void(double, DynamicTrajectory&)> observer;
 };
 
-/// DynamicTrajectoryOptions for a race configuration.
+/// The limits a race plans with (DynamicTrajectoryOptions::limits): velocity = speed_limit;
+/// thrust_min, thrust_max, body_rate = the config's where set, else the vehicle's less the margins
+/// above (k*Headroom); acceleration = min(acceleration_limit, thrust_max + g); gravity = the
+/// vehicle's; the position box = the arena (default_arena when none is set).
+[[nodiscard]] DynamicLimits planner_limits(const RaceConfig& config);
+
+/// DynamicTrajectoryOptions for a race configuration (limits: planner_limits).
 [[nodiscard]] DynamicTrajectoryOptions planner_options(const RaceConfig& config);
 
 struct GateOutcome {
@@ -132,6 +172,10 @@ struct RaceResult {
   bool crashed = false;
   std::string end_reason;
   double max_tracking_error = 0.0;  ///< [m]
+  /// [m] Lowest z of the vehicle and of the reference over the control ticks flown.
+  double min_altitude = 0.0;
+  double min_reference_altitude = 0.0;
+  DynamicLimits limits;  ///< what the planner planned with (planner_limits)
   // Reference quality, sampled at the control rate.
   double max_reference_acceleration = 0.0;  ///< [m/s²]
   /// max(0, peak/limit − 1) of the reference's speed and acceleration: the worst overshoot.

@@ -178,6 +178,54 @@ class ReplayIds(unittest.TestCase):
         self.assertIn("events[0].set_waypoints[0]", err)
 
 
+class PositionBox(unittest.TestCase):
+    DIVE = [{"position": [0, 0, 1], "velocity": [2, 0, -4]}, {"position": [6, 0, 1]}]
+
+    def solve(self, limits):
+        payload = {"minimize": "jerk", "waypoints": self.DIVE,
+                   "limits": dict({"velocity": 6, "acceleration": 25}, **limits),
+                   "samples": {"per_segment": 3}}
+        return run(["solve", "-"], json.dumps(payload).encode())
+
+    def test_solve_keeps_the_floor_and_reports_the_extent(self):
+        code, out, err = self.solve({})
+        self.assertEqual(code, 0, err)
+        self.assertLess(json.loads(out)["min_position"][2], 0.45)  # the dive goes under 0.5 m
+        code, out, err = self.solve({"position_min": [None, None, 0.5], "position_max": [None, 1, None]})
+        self.assertEqual(code, 0, err)
+        answer = strict_json(out)
+        self.assertGreaterEqual(answer["min_position"][2], 0.5 - 1e-9)
+        self.assertLessEqual(answer["max_position"][1], 1 + 1e-9)
+        self.assertEqual(len(answer["max_position"]), 3)
+
+    def test_bad_boxes_name_the_field(self):
+        for limits, field in (({"position_min": [0, 1]}, "limits.position_min"),
+                              ({"position_max": [None, "x", None]}, "limits.position_max[1]"),
+                              ({"position_min": [None, None, 2], "position_max": [None, None, 1]},
+                               "position_max[2]"),
+                              ({"position_min": [None, None, 1.5]}, "waypoints[0]")):
+            with self.subTest(limits=limits):
+                code, out, err = self.solve(limits)
+                self.assertEqual((code, out), (2, ""), err)
+                self.assertIn(field, err)
+
+    def test_replay_keeps_the_floor_and_refuses_a_move_below_it(self):
+        payload = {"parameters": {"limits": {"velocity": 5, "acceleration": 8,
+                                             "position_min": [None, None, 0.3]}},
+                   "computation_time": 0.05, "start": {"position": [0, 0, 1]},
+                   "events": [{"t": 0, "set_waypoints": [{"id": 1, "position": [5, 0, 0.4]},
+                                                        {"id": 2, "position": [10, 3, 1]}]},
+                              {"t": 0.5, "modify": {"id": 2, "position": [10, 3, 0.1]}}],
+                   "sample": {"dt": 0.01, "until": 6}}
+        code, out, err = run(["replay", "-"], json.dumps(payload).encode())
+        self.assertEqual(code, 0, err)
+        answer = json.loads(out)
+        self.assertGreaterEqual(answer["min_position"][2], 0.3 - 1e-9)
+        self.assertGreaterEqual(min(s["position"][2] for s in answer["samples"]), 0.3 - 1e-9)
+        self.assertEqual(answer["events"][1]["outcome"], "rejected")
+        self.assertIn("position_min[2]", answer["events"][1]["reason"])
+
+
 if __name__ == "__main__":
     EXE = sys.argv[1]
     ROOT = Path(sys.argv[2])

@@ -231,9 +231,34 @@ Options parse(std::span<const std::string_view> args) {
   return o;
 }
 
+/// One line: the limits a race planned with, e.g. "v <= 10 m/s, a <= 20 m/s², thrust 1.47–25.9
+/// m/s², body rate <= 9 rad/s, arena z >= 0.3 m".
+std::string describe_limits(const DynamicLimits& l) {
+  const auto number = [](double x) { return format_bound(x); };
+  std::string text =
+      "v <= " + number(l.velocity) + " m/s, a <= " + number(l.acceleration) + " m/s²";
+  if (l.thrust_min || l.thrust_max)
+    text += ", thrust " + number(l.thrust_min.value_or(0.0)) + "–" +
+            (l.thrust_max ? number(*l.thrust_max) : std::string("∞")) + " m/s²";
+  if (l.body_rate) text += ", body rate <= " + number(*l.body_rate) + " rad/s";
+  std::string arena;
+  static constexpr const char* kAxis[] = {"x", "y", "z"};
+  for (int k = 0; k < 3; ++k) {
+    if (l.position_min[k])
+      arena += std::string(arena.empty() ? "" : ", ") + kAxis[k] +
+               " >= " + number(*l.position_min[k]) + " m";
+    if (l.position_max[k])
+      arena += std::string(arena.empty() ? "" : ", ") + kAxis[k] +
+               " <= " + number(*l.position_max[k]) + " m";
+  }
+  return text + ", arena " + (arena.empty() ? std::string("unbounded") : arena);
+}
+
 int run_single(const Options& o, std::ostream& out) {
   const race::RaceResult result = race::run_race(o.config);
   race::write_run(result, o.out, /*logs=*/true);
+  std::cerr << "race: planned with " << describe_limits(result.limits)
+            << " (details.json: planner_limits)\n";
   if (o.plots) race::make_plots("run", o.out, std::cerr);
   out << race::summary_json(result) << '\n';
   return 0;

@@ -1,6 +1,8 @@
 #include "scenario_input.hpp"
 
+#include <array>
 #include <cmath>
+#include <optional>
 #include <string>
 
 #include "dyntraj/error.hpp"
@@ -120,8 +122,8 @@ void parse_track(const JsonField& field, RaceConfig& config) {
 }
 
 void parse_vehicle(const JsonField& field, RaceConfig& config) {
-  field.expect_object(
-      {"mass", "thrust_to_weight", "drag", "thrust_time_constant", "max_body_rate", "radius"});
+  field.expect_object({"mass", "thrust_to_weight", "min_thrust_to_weight", "drag",
+                       "thrust_time_constant", "max_body_rate", "radius"});
   race::QuadrotorParams& v = config.vehicle;
   if (auto m = field.find("mass")) {
     const double mass = number_in(*m, 0.05, 100.0);
@@ -129,6 +131,7 @@ void parse_vehicle(const JsonField& field, RaceConfig& config) {
     v.mass = mass;
   }
   if (auto t = field.find("thrust_to_weight")) v.thrust_to_weight = number_in(*t, 1.1, 20.0);
+  if (auto t = field.find("min_thrust_to_weight")) v.min_thrust_to_weight = number_in(*t, 0.0, 0.8);
   if (auto d = field.find("drag")) v.drag = number_in(*d, 0.0, 10.0);
   if (auto t = field.find("thrust_time_constant"))
     v.thrust_time_constant = number_in(*t, 1e-3, 1.0);
@@ -140,21 +143,73 @@ void parse_vehicle(const JsonField& field, RaceConfig& config) {
   if (auto r = field.find("radius")) config.body_radius = number_in(*r, 0.01, 5.0);
 }
 
+void parse_limits(const JsonField& field, RaceConfig& config) {
+  field.expect_object({"velocity", "acceleration", "thrust_min", "thrust_max", "body_rate"});
+  if (auto v = field.find("velocity")) config.speed_limit = number_in(*v, 0.1, 100.0);
+  if (auto a = field.find("acceleration")) config.acceleration_limit = number_in(*a, 0.1, 200.0);
+  const double g = config.vehicle.gravity;
+  if (auto t = field.find("thrust_min")) {
+    config.thrust_min_limit = number_in(*t, 0.0, 100.0);
+    if (!(*config.thrust_min_limit < g))
+      t->fail("must be below gravity (" + format_bound(g) + " m/s²): hover needs thrust g, got " +
+              describe(t->value()));
+  }
+  if (auto t = field.find("thrust_max")) {
+    config.thrust_max_limit = number_in(*t, 0.0, 1000.0);
+    if (!(*config.thrust_max_limit > g))
+      t->fail("must be above gravity (" + format_bound(g) + " m/s²): hover needs thrust g, got " +
+              describe(t->value()));
+  }
+  if (auto r = field.find("body_rate")) config.body_rate_limit = number_in(*r, 0.1, 1000.0);
+}
+
+/// One side of the arena: 3 components, each a coordinate or null (unbounded).
+std::array<std::optional<double>, 3> arena_side(const JsonField& field) {
+  if (!field.value().is_array() || field.value().size() != 3)
+    field.fail("must be an array of 3 numbers or nulls, got " + describe(field.value()));
+  std::array<std::optional<double>, 3> side;
+  for (std::size_t k = 0; k < 3; ++k) {
+    const JsonField component = field.element(k);
+    if (component.value().is_null()) continue;
+    side[k] = number_in(component, -kMaxCoordinate, kMaxCoordinate);
+  }
+  return side;
+}
+
+/// The arena: each side absent keeps the default (a floor at the body radius plus
+/// race::kFloorClearance; no ceiling, no walls), each null component is unbounded.
+void parse_arena(const JsonField& field, RaceConfig& config) {
+  field.expect_object({"min", "max"});
+  race::Arena arena = race::default_arena(config.body_radius);
+  const auto min = field.find("min");
+  const auto max = field.find("max");
+  if (min) arena.min = arena_side(*min);
+  if (max) arena.max = arena_side(*max);
+  for (std::size_t k = 0; k < 3; ++k) {
+    if (!arena.min[k] || !arena.max[k] || *arena.min[k] < *arena.max[k]) continue;
+    const std::string index = "[" + std::to_string(k) + "]";
+    if (min)
+      min->element(k).fail("(" + format_bound(*arena.min[k]) + " m) must be below arena.max" +
+                           index + " (" + format_bound(*arena.max[k]) + " m)");
+    max->element(k).fail("(" + format_bound(*arena.max[k]) + " m) must be above the default floor" +
+                         " arena.min" + index + " (" + format_bound(*arena.min[k]) +
+                         " m: the body radius plus " + format_bound(race::kFloorClearance) + " m)");
+  }
+  config.arena = arena;
+}
+
 }  // namespace
 
 void apply_scenario(const Json& document, RaceConfig& result) {
   RaceConfig config = result;  // all or nothing
   const JsonField root(document, "");
   root.expect_object(
-      {"name", "track", "vehicle", "limits", "perception", "computation", "heading"});
+      {"name", "track", "vehicle", "limits", "arena", "perception", "computation", "heading"});
   parse_track(root.at("track"), config);
   if (auto n = root.find("name")) config.track->name = n->string();
   if (auto v = root.find("vehicle")) parse_vehicle(*v, config);
-  if (auto l = root.find("limits")) {
-    l->expect_object({"velocity", "acceleration"});
-    if (auto v = l->find("velocity")) config.speed_limit = number_in(*v, 0.1, 100.0);
-    if (auto a = l->find("acceleration")) config.acceleration_limit = number_in(*a, 0.1, 200.0);
-  }
+  if (auto l = root.find("limits")) parse_limits(*l, config);
+  if (auto a = root.find("arena")) parse_arena(*a, config);
   if (auto p = root.find("perception")) {
     p->expect_object({"rate", "noise", "latency", "threshold"});
     if (auto r = p->find("rate")) config.perception_rate = number_in(*r, 0.1, 1000.0);
