@@ -234,8 +234,8 @@ TEST(Aggressiveness, DurationShrinksAsTheLimitsGrow) {
   }
 }
 
-// Where a later stage re-solves minimum snap (yaw, thrust, body-rate limits) or nothing is free
-// the result is aggressiveness 0's.
+// Where a later stage re-solves minimum snap (yaw limits) or nothing is free the result is
+// aggressiveness 0's (thrust and body-rate limits: test_aggressive_vehicle.cpp).
 TEST(Aggressiveness, UnsupportedProblemsKeepTheDefault) {
   Problem c;
   for (int i = 0; i < 6; ++i) {
@@ -257,9 +257,6 @@ TEST(Aggressiveness, UnsupportedProblemsKeepTheDefault) {
   yaw.waypoints.back().yaw = 1.0;
   yaw.options.limits.yaw_rate = 1.0;
   same(yaw, "yaw rate limit");
-  Problem thrust = c;
-  thrust.options.limits.thrust_max = 20.0;
-  same(thrust, "thrust limit");
   Problem guess = c;
   guess.options.max_evaluations = 0;
   same(guess, "no evaluations");
