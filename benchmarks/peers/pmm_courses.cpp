@@ -5,9 +5,10 @@
 //
 //   pmm_courses [--repetitions N] [--per-bucket N] [--output FILE.json]
 //       Markdown tables on stdout, every course's figures as JSON in FILE.
-//   pmm_courses --scenario FILE.json [--scenario FILE.json ...]
+//   pmm_courses --scenario FILE.json [--scenario FILE.json ...] [--thrust-fraction F]
 //       the peer's duration through a scenario's gate centres (start, gates × laps, finish, at
-//       rest at both ends) under the vehicle's thrust limit, per lap, beside dyntraj's.
+//       rest at both ends) under F × the vehicle's thrust limit (default 1), per lap, beside
+//       dyntraj's.
 //
 // Two conditions: (a) collective thrust ‖a + g e3‖ ≤ 3.3 g with g = 9.81 m/s²; (b) ‖a‖ ≤ 32.36
 // m/s² without gravity. The speed limit is 100 m/s on both sides (it never binds), no jerk limit.
@@ -634,7 +635,7 @@ Eigen::Vector3d point_of(const Json& j) {
 
 /// Start, the gate centres lap after lap, the finish (the start when not given): the shipped
 /// scenario's course with every gate at its nominal centre.
-int run_scenario(const std::string& path, int repetitions, bool header) {
+int run_scenario(const std::string& path, int repetitions, bool header, double thrust_fraction) {
   std::ifstream file(path);
   if (!file) {
     std::fprintf(stderr, "pmm_courses: cannot read %s\n", path.c_str());
@@ -646,7 +647,8 @@ int run_scenario(const std::string& path, int repetitions, bool header) {
   const Eigen::Vector3d finish =
       track.contains("finish") ? point_of(track.at("finish").at("position")) : start;
   const int laps = track.value("laps", 3);
-  const double thrust_to_weight = doc.at("vehicle").at("thrust_to_weight").get<double>();
+  const double thrust_to_weight =
+      thrust_fraction * doc.at("vehicle").at("thrust_to_weight").get<double>();
   std::vector<Waypoint> w;
   const auto add = [&](const Eigen::Vector3d& p) {
     Waypoint x;
@@ -703,6 +705,7 @@ int run_scenario(const std::string& path, int repetitions, bool header) {
 
 int main(int argc, char** argv) {
   int repetitions = 5, per_bucket = 10;
+  double thrust_fraction = 1.0;
   std::string output;
   std::vector<std::string> scenarios;
   for (int i = 1; i < argc; ++i) {
@@ -722,17 +725,23 @@ int main(int argc, char** argv) {
       output = value();
     } else if (a == "--scenario") {
       scenarios.push_back(value());
+    } else if (a == "--thrust-fraction") {
+      thrust_fraction = std::atof(value().c_str());
+      if (!(thrust_fraction > 0.0 && thrust_fraction <= 1.0)) {
+        std::fprintf(stderr, "pmm_courses: --thrust-fraction must be in (0, 1]\n");
+        return 2;
+      }
     } else {
       std::fprintf(stderr,
                    "usage: pmm_courses [--repetitions N] [--per-bucket N] [--output FILE.json]\n"
                    "       pmm_courses --scenario FILE.json [--scenario FILE.json ...] "
-                   "[--repetitions N]\n");
+                   "[--repetitions N] [--thrust-fraction F]\n");
       return 2;
     }
   }
   if (!scenarios.empty()) {
     for (std::size_t k = 0; k < scenarios.size(); ++k)
-      if (run_scenario(scenarios[k], repetitions, k == 0) != 0) return 1;
+      if (run_scenario(scenarios[k], repetitions, k == 0, thrust_fraction) != 0) return 1;
     return 0;
   }
   return run_courses(repetitions, per_bucket, output);
