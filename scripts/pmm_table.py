@@ -19,15 +19,19 @@ The peer's commit is `git -C PEER_DIR rev-parse`, or --peer-commit for a copy wi
 """
 
 import argparse
+import json
 import os
 import pathlib
 import re
 import subprocess
 import sys
+import tempfile
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 PAGE = ROOT / "docs" / "benchmarks.md"
 NAME = "pmm"
+RACE_PAGE = ROOT / "docs" / "race.md"
+THRUST_HEADROOM = 0.2  # sim/race.hpp kThrustHeadroom: the race plans with (1 - it) x the thrust
 
 sys.path.insert(0, str(ROOT / "scripts"))
 from docs_tables import machine  # noqa: E402  (the machine line every table carries)
@@ -56,6 +60,55 @@ def build(peer: pathlib.Path, directory: pathlib.Path) -> pathlib.Path:
     return directory / "benchmarks" / "pmm_courses"
 
 
+
+def rewrite(page: pathlib.Path, name: str, block: str) -> None:
+    """Replaces the block between <!-- table NAME: ... --> and <!-- end table NAME --> of page."""
+    text = page.read_text()
+    pattern = re.compile(rf"(<!-- table {name}: [^\n]*-->\n)(.*?)(<!-- end table {name} -->)", re.S)
+    if not pattern.search(text):
+        sys.exit(f"pmm_table: no '<!-- table {name}: ... -->' ... '<!-- end table {name} -->' in {page}")
+    page.write_text(pattern.sub(lambda m: m.group(1) + block + "\n" + m.group(3), text, count=1))
+    print(f"pmm_table: rewrote the {name} table of {page.relative_to(ROOT)}", file=sys.stderr)
+
+
+def peer_laps(exe, scenario, fraction, repetitions):
+    """The peer's per-lap times [s] through the scenario's gate centres at fraction × its thrust."""
+    out = subprocess.run([str(exe), "--repetitions", str(repetitions), "--scenario", str(scenario),
+                          "--thrust-fraction", str(fraction)],
+                         check=True, capture_output=True, text=True, cwd=ROOT).stdout
+    for line in out.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) >= 6 and cells[3].startswith("peer"):
+            return [float(x) for x in cells[5].split(",")]
+    sys.exit(f"pmm_table: no peer row for {scenario}:\n{out}")
+
+
+def ideal_laps(dyntraj, scenario):
+    """Lap times [s] and gates passed of the race's ideal strategy, gates static, no noise."""
+    with tempfile.TemporaryDirectory() as folder:
+        subprocess.run([str(dyntraj), "race", "--scenario", str(scenario), "--strategy", "ideal",
+                        "--gate-speed", "0", "--perception-noise", "0", "--no-plots", "--out", folder],
+                       check=True, capture_output=True, text=True, cwd=ROOT)
+        summary = json.loads((pathlib.Path(folder) / "summary.json").read_text())
+    return summary["lap_times"], summary["gates_passed"], summary["gates_total"]
+
+
+def lap_table(exe, args, commit, where) -> str:
+    rows = ["| scenario | gates × laps | peer, full thrust [s/lap] | peer, planner's thrust [s/lap] "
+            "| ideal [s/lap] | ideal / peer (planner's thrust) | gates passed |",
+            "|---|---|---:|---:|---:|---:|---:|"]
+    for scenario in sorted((ROOT / "sim" / "scenarios").glob("*.json")):
+        track = json.loads(scenario.read_text())["track"]
+        full = peer_laps(exe, scenario, 1.0, args.repetitions)
+        planned = peer_laps(exe, scenario, 1.0 - THRUST_HEADROOM, args.repetitions)
+        laps, passed, total = ideal_laps(args.dyntraj, scenario)
+        mean = lambda x: sum(x) / len(x)
+        rows.append(f"| `{scenario.stem}` | {len(track['gates'])} × {track.get('laps', 3)} "
+                    f"| {mean(full):.2f} | {mean(planned):.2f} | {mean(laps):.2f} "
+                    f"| {mean(laps) / mean(planned):.2f} | {passed}/{total} |")
+    return (f"_Command: `scripts/pmm_table.py PEER_DIR --scenarios` (pmm_uav_planner at {commit}). "
+            f"Machine: {where}._\n\n" + "\n".join(rows))
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n", 1)[0])
     parser.add_argument("peer", type=pathlib.Path, help="pmm_uav_planner checkout (its src/ and include/)")
@@ -64,7 +117,12 @@ def main():
     parser.add_argument("--peer-commit", default="")
     parser.add_argument("--json", type=pathlib.Path, help="also write every course's figures here")
     parser.add_argument("--print", action="store_true", help="print the table, leave the page alone")
-    parser.add_argument("--scenarios", action="store_true", help="lap durations of sim/scenarios/*.json")
+    parser.add_argument("--scenarios", action="store_true",
+                        help="lap times of sim/scenarios/*.json: the peer beside the race's ideal "
+                             "(rewrites docs/race.md's laps table)")
+    parser.add_argument("--dyntraj", type=pathlib.Path,
+                        default=ROOT / "build" / "release" / "tools" / "dyntraj" / "dyntraj",
+                        help="the dyntraj program that flies the races (--scenarios)")
     args = parser.parse_args()
     peer = args.peer.resolve()
     if not (peer / "src" / "pmm_mg_trajectory3d.cpp").exists():
@@ -75,14 +133,11 @@ def main():
     where = machine(build_dir)
 
     if args.scenarios:
-        command = [exe, "--repetitions", str(args.repetitions)]
-        for scenario in sorted((ROOT / "sim" / "scenarios").glob("*.json")):
-            command += ["--scenario", scenario]
-        out = subprocess.run([str(c) for c in command], check=True, capture_output=True, text=True,
-                             cwd=ROOT).stdout
-        print(f"_Command: `scripts/pmm_table.py PEER_DIR --scenarios` (pmm_uav_planner at {commit}). "
-              f"Machine: {where}._\n")
-        print(out.strip())
+        block = lap_table(exe, args, commit, where)
+        if args.print:
+            print(block)
+            return
+        rewrite(RACE_PAGE, "laps", block)
         return
 
     command = [exe, "--repetitions", str(args.repetitions)]
@@ -97,12 +152,7 @@ def main():
     if args.print:
         print(block)
         return
-    text = PAGE.read_text()
-    pattern = re.compile(rf"(<!-- table {NAME}: [^\n]*-->\n)(.*?)(<!-- end table {NAME} -->)", re.S)
-    if not pattern.search(text):
-        sys.exit(f"pmm_table: no '<!-- table {NAME}: ... -->' ... '<!-- end table {NAME} -->' in {PAGE}")
-    PAGE.write_text(pattern.sub(lambda m: m.group(1) + block + "\n" + m.group(3), text, count=1))
-    print(f"pmm_table: rewrote the {NAME} table of {PAGE.relative_to(ROOT)}", file=sys.stderr)
+    rewrite(PAGE, NAME, block)
 
 
 if __name__ == "__main__":
