@@ -2,7 +2,7 @@
 """dyntraj against the time-optimal point-mass planner (ctu-mrs/pmm_uav_planner) for docs/benchmarks.md.
 
 usage: scripts/pmm_table.py PEER_DIR [--build DIR] [--repetitions N] [--peer-commit SHA]
-                            [--json FILE] [--print] [--scenarios]
+                            [--json FILE] [--print] [--scenarios [--dyntraj EXE]]
 
 Configures DIR (default build/pmm) with -DDYNTRAJ_PMM_SOURCE=PEER_DIR, builds
 benchmarks/peers/pmm_courses and runs it. Without --scenarios it replaces the table between
@@ -13,8 +13,10 @@ benchmarks/peers/pmm_courses and runs it. Without --scenarios it replaces the ta
 
 in docs/benchmarks.md with the program's output, preceded by one line naming the command, the
 peer's commit and the machine (--print: to stdout instead; --json: every course's figures too).
-With --scenarios it prints the peer's and dyntraj's durations through the gate centres of every
-sim/scenarios/*.json, per lap, and changes nothing.
+With --scenarios it replaces docs/race.md's laps table instead: per sim/scenarios/*.json, the
+peer's lap through the gate centres at the vehicle's full thrust and at the race planner's, beside
+the laps `dyntraj race --strategy ideal` flies with the gates static (EXE: the dyntraj program,
+default build/release/tools/dyntraj/dyntraj).
 The peer's commit is `git -C PEER_DIR rev-parse`, or --peer-commit for a copy without .git.
 """
 
