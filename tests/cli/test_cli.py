@@ -29,11 +29,11 @@ BASE = {
 LIMITS = {"velocity": 5.0, "acceleration": 8.0}
 KEYS = ["status", "allocation_status", "allocation_message", "evaluations", "segment_times", "duration", "cost", "max_speed", "max_acceleration",
         "max_yaw_rate", "max_yaw_acceleration", "min_thrust", "max_thrust", "max_body_rate",
-        "coefficients", "yaw_coefficients", "samples",
+        "min_position", "max_position", "coefficients", "yaw_coefficients", "samples",
         "solve_time_us"]
 SAMPLE_KEYS = ["t", "segment", "position", "velocity", "acceleration", "jerk", "snap"]
 SAMPLE_YAW_KEYS = ["yaw", "yaw_rate", "yaw_acceleration"]
-REPLAY_KEYS = ["status", "samples", "events", "waypoint_times", "log"]
+REPLAY_KEYS = ["status", "samples", "events", "waypoint_times", "log", "min_position", "max_position"]
 REPLAY_SAMPLE_KEYS = ["t", "position", "velocity", "acceleration", "jerk"] + SAMPLE_YAW_KEYS
 # 170° then −170°: the short way is +20°, not −340°.
 YAW_1, YAW_2 = math.radians(170.0), math.radians(-170.0)

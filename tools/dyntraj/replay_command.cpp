@@ -365,10 +365,10 @@ int replay_document(const Json& document, std::ostream& out) {
   const auto triple = [](const Eigen::Vector3d& v) {
     return v.allFinite() ? OrderedJson{v.x(), v.y(), v.z()} : OrderedJson(nullptr);
   };
-  out << "{\"status\":\"ok\",\"min_position\":" << triple(lowest).dump()
-      << ",\"max_position\":" << triple(highest).dump() << ",\"samples\":[" << samples
-      << "],\"events\":" << events.dump() << ",\"waypoint_times\":" << waypoint_times.dump()
-      << ",\"log\":" << log.dump() << "}\n";
+  out << "{\"status\":\"ok\",\"samples\":[" << samples << "],\"events\":" << events.dump()
+      << ",\"waypoint_times\":" << waypoint_times.dump() << ",\"log\":" << log.dump()
+      << ",\"min_position\":" << triple(lowest).dump()
+      << ",\"max_position\":" << triple(highest).dump() << "}\n";
   return 0;
 }
 
