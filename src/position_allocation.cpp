@@ -11,6 +11,7 @@
 #include <cmath>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "dyntraj/detail/hermite.hpp"
@@ -310,7 +311,9 @@ void keep_inside(TimeAllocationResult& result, std::span<const Waypoint> waypoin
           for (const double sign : {1.0, -1.0}) {
             const auto& bound = sign > 0.0 ? low : high;
             if (!bound) continue;
-            const auto [value, u] = shape.extreme(i, axis, sign > 0.0);
+            // Not a structured binding: clang 14 cannot capture one in the lambda below.
+            const std::pair<double, double> extreme = shape.extreme(i, axis, sign > 0.0);
+            const double value = extreme.first, u = extreme.second;
             if (!(sign * (*bound - value) > tolerance(*bound))) continue;
             const Contact contact{i, u, *bound + sign * margin(*bound), sign};
             const auto close =
