@@ -274,6 +274,61 @@ BoxViolation free_violation(const PiecewisePolynomial& p, const std::vector<char
   return worst;
 }
 
+/// The active-set exchange on one axis: add the farthest point outside on each free segment
+/// (moving a contact of that segment within kMerge instead of adding one beside it), drop contacts
+/// whose multiplier says they pull the wrong way, until the exact extrema are all inside. Returns
+/// the contacts used (0: the axis was inside or unbounded), or −1 with the reason in `why`
+/// (`excursion` describes what was outside).
+template <int S>
+int bend_axis(BoxShape<S>& shape, int axis, const DynamicLimits& limits,
+              const std::vector<char>& is_free, const std::string& excursion, std::string& why) {
+  const auto& low = limits.position_min[axis];
+  const auto& high = limits.position_max[axis];
+  if (!low && !high) return 0;
+  std::vector<Contact> contacts;
+  std::vector<double> multipliers;
+  for (int exchange = 0;; ++exchange) {
+    bool added = false;
+    for (int i = 0; i < shape.segments(); ++i) {
+      if (!is_free[i]) continue;
+      for (const double sign : {1.0, -1.0}) {
+        const auto& bound = sign > 0.0 ? low : high;
+        if (!bound) continue;
+        // Not a structured binding: clang 14 cannot capture one in the lambda below.
+        const std::pair<double, double> extreme = shape.extreme(i, axis, sign > 0.0);
+        const double value = extreme.first, u = extreme.second;
+        if (!(sign * (*bound - value) > tolerance(*bound))) continue;
+        const Contact contact{i, u, *bound + sign * margin(*bound), sign};
+        const auto close = std::find_if(contacts.begin(), contacts.end(), [&](const Contact& c) {
+          return c.segment == i && c.sign == sign && std::abs(c.u - u) < kMerge;
+        });
+        if (close != contacts.end())
+          *close = contact;
+        else
+          contacts.push_back(contact);
+        added = true;
+      }
+    }
+    if (!added) return static_cast<int>(contacts.size());
+    if (exchange >= kExchanges) {
+      const PiecewisePolynomial bent = shape.trajectory();
+      why = "bending the trajectory inside the position box did not converge (" +
+            describe(free_violation(bent, is_free, limits), limits, bent) + ")";
+      return -1;
+    }
+    for (int drop = 0;; ++drop) {
+      if (!shape.bend(axis, contacts, multipliers)) {
+        why = "the trajectory leaves the position box (" + excursion +
+              ") and no free waypoint derivative near it can bend it back";
+        return -1;
+      }
+      const auto worst = std::max_element(multipliers.begin(), multipliers.end());
+      if (contacts.size() <= 1 || drop > 8 || !(*worst > 0.0)) break;
+      contacts.erase(contacts.begin() + (worst - multipliers.begin()));
+    }
+  }
+}
+
 template <int S>
 void keep_inside(TimeAllocationResult& result, std::span<const Waypoint> waypoints,
                  const TimeAllocationOptions& options, const std::vector<char>& is_free) {
@@ -295,54 +350,12 @@ void keep_inside(TimeAllocationResult& result, std::span<const Waypoint> waypoin
       return fail("no shape within the position box meets the other limits too (" +
                   describe(first, limits, p) + ")");
     BoxShape<S> shape(waypoints, p, is_free);
+    const std::string excursion = describe(first, limits, p);
     for (int axis = 0; axis < 3; ++axis) {
-      const auto& low = limits.position_min[axis];
-      const auto& high = limits.position_max[axis];
-      if (!low && !high) continue;
-      // Active set: add the farthest point outside on each segment (moving a contact of that
-      // segment within kMerge instead of adding one beside it), drop contacts whose multiplier
-      // says they pull the wrong way, until the exact extrema are all inside.
-      std::vector<Contact> contacts;
-      std::vector<double> multipliers;
-      for (int exchange = 0;; ++exchange) {
-        bool added = false;
-        for (int i = 0; i < shape.segments(); ++i) {
-          if (!is_free[i]) continue;
-          for (const double sign : {1.0, -1.0}) {
-            const auto& bound = sign > 0.0 ? low : high;
-            if (!bound) continue;
-            // Not a structured binding: clang 14 cannot capture one in the lambda below.
-            const std::pair<double, double> extreme = shape.extreme(i, axis, sign > 0.0);
-            const double value = extreme.first, u = extreme.second;
-            if (!(sign * (*bound - value) > tolerance(*bound))) continue;
-            const Contact contact{i, u, *bound + sign * margin(*bound), sign};
-            const auto close =
-                std::find_if(contacts.begin(), contacts.end(), [&](const Contact& c) {
-                  return c.segment == i && c.sign == sign && std::abs(c.u - u) < kMerge;
-                });
-            if (close != contacts.end())
-              *close = contact;
-            else
-              contacts.push_back(contact);
-            added = true;
-          }
-        }
-        if (!added) break;
-        if (exchange >= kExchanges)
-          return fail("bending the trajectory inside the position box did not converge (" +
-                      describe(free_violation(shape.trajectory(), is_free, limits), limits,
-                               shape.trajectory()) +
-                      ")");
-        for (int drop = 0;; ++drop) {
-          if (!shape.bend(axis, contacts, multipliers))
-            return fail("the trajectory leaves the position box (" + describe(first, limits, p) +
-                        ") and no free waypoint derivative near it can bend it back");
-          const auto worst = std::max_element(multipliers.begin(), multipliers.end());
-          if (contacts.size() <= 1 || drop > 8 || !(*worst > 0.0)) break;
-          contacts.erase(contacts.begin() + (worst - multipliers.begin()));
-        }
-      }
-      contacts_used += static_cast<int>(contacts.size());
+      std::string why;
+      const int used = bend_axis(shape, axis, limits, is_free, excursion, why);
+      if (used < 0) return fail(std::move(why));
+      contacts_used += used;
     }
     PiecewisePolynomial bent = shape.trajectory();
     if (p.has_yaw()) bent = bent.with_yaw(p.yaw_coefficient_count(), p.yaw_coefficients());
