@@ -71,15 +71,37 @@ DynamicTrajectory::BumpPlan DynamicTrajectory::plan_bumps(
 
 std::vector<BumpModifier> DynamicTrajectory::install_bumps(Plan& plan,
                                                            const BumpPlan& bumps) const {
-  BumpModifierSet set = plan.composition.bumps;  // copy first: add may throw, state intact
   std::vector<BumpModifier> installed;
   const double start = bumps.from - bumps.origin;
   for (BumpModifier b : bumps.limited.bumps) {
     b.start = b.start == start ? bumps.from : b.start + bumps.origin;
     b.mu += bumps.origin;
     b.end += bumps.origin;
-    set.add(b);
     installed.push_back(b);
+  }
+  // A bump on exactly the window of one already held adds to its amplitude instead: the same
+  // shape, so F is the same, and a waypoint moved again and again keeps one bump, not hundreds
+  // that every later limit check composes (docs/dynamic-trajectory.md, "Modifier kinds").
+  std::vector<BumpModifier> held = plan.composition.bumps.modifiers();
+  bool merged = false;
+  for (const BumpModifier& b : installed) {
+    const auto same = std::find_if(held.begin(), held.end(), [&](const BumpModifier& h) {
+      return h.start == b.start && h.mu == b.mu && h.end == b.end;
+    });
+    if (same != held.end()) {
+      same->amplitude += b.amplitude;
+      merged = true;
+    } else {
+      held.push_back(b);
+    }
+  }
+  BumpModifierSet set;  // built aside: add may throw, the plan intact
+  if (merged) {
+    set.reserve(held.size());
+    for (const BumpModifier& b : held) set.add(b);
+  } else {
+    set = plan.composition.bumps;
+    for (const BumpModifier& b : installed) set.add(b);
   }
   plan.composition.bumps = std::move(set);
   return installed;

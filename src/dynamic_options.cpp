@@ -64,6 +64,8 @@ std::string_view to_string(EventKind kind) noexcept {
       return "request_superseded";
     case EventKind::change_dropped:
       return "change_dropped";
+    case EventKind::plan_extended:
+      return "plan_extended";
   }
   return "unknown";
 }

@@ -484,9 +484,12 @@ void DynamicTrajectory::settle_job(const Job& job, double now) {
   }
   attempts_ = 0;
   regeneration_wanted_ = false;
-  fall_back(now, true, -std::numeric_limits<double>::infinity(),
-            "the regeneration failed " + std::to_string(options_.tuning.max_regeneration_attempts) +
-                " times (last: " + *job.failure + ")");
+  const std::string why = "the regeneration failed " +
+                          std::to_string(options_.tuning.max_regeneration_attempts) +
+                          " times (last: " + *job.failure + ")";
+  // Waypoints appended after the plan's end need no regeneration from the moving state.
+  extend_plan(now, job.covers, why);
+  fall_back(now, true, -std::numeric_limits<double>::infinity(), why);
 }
 
 }  // namespace dyntraj

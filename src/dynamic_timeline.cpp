@@ -141,6 +141,12 @@ void DynamicTrajectory::prune(double now) {
     const std::vector<WaypointTime> dropped = plan.dropped;
     for (const WaypointTime& d : dropped) pass_waypoint(d, live > 0 ? before : flown, now);
     requests_flown(plans_[live].requests_seen, now);
+    for (const std::uint64_t id : plans_[live].flies)
+      for (std::size_t i = 0; i < open_.size(); ++i)
+        if (open_[i].id == id) {
+          close_request(i, EventKind::request_flown, now);
+          break;
+        }
   }
   std::vector<WaypointTime> reached;
   for (const Waypoint& w : active_)

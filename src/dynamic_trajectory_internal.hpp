@@ -18,6 +18,7 @@ struct DynamicTrajectory::Plan {
   std::vector<WaypointTime> dropped;  ///< waypoints inside its stitching window: passed on swap
   std::uint64_t covers = 0;           ///< regenerations it answers (up to this number)
   std::uint64_t requests_seen = 0;    ///< requests up to this id were committed when it started
+  std::vector<std::uint64_t> flies;   ///< further requests flown when it goes live (extend_plan)
   bool live = false;                  ///< has become the live plan
 };
 

@@ -28,6 +28,9 @@ enum class EventKind {
   request_flown,           ///< terminal: the live reference reflects `request`
   request_superseded,      ///< terminal: `by` (a later move of the same waypoint) replaced it
   change_dropped,          ///< terminal: `request` cannot be honoured; `reason`, `miss` [m]
+  /// `regeneration` failed every attempt; its appended waypoints are flown by a plan from the
+  /// end of the flown one, at rest, live `at`; `reason` = the last failure
+  plan_extended,
 };
 [[nodiscard]] std::string_view to_string(EventKind kind) noexcept;
 /// True for the kinds that end a request.

@@ -185,6 +185,11 @@ class DynamicTrajectory {
   /// Emits what became of `job` and retries or falls back after a failure or an overrun: at once in
   /// worker mode, when the job is due in simulated mode.
   void settle_job(const Job& job, double now);
+  /// After every attempt failed: the waypoints after the last one a plan passes (appended) get a
+  /// plan of their own from the latest plan's end, at rest, where F already holds still; the
+  /// requests for them then end when it goes live. False (nothing changed) when there are none or
+  /// that generation fails too (dynamic_extension.cpp).
+  bool extend_plan(double now, std::uint64_t covers, const std::string& why);
   void first_generation(std::span<const Waypoint> waypoints, double now);
   void wake_worker();
   void worker_loop();
@@ -235,7 +240,8 @@ class DynamicTrajectory {
   std::vector<BumpModifier> install_bumps(Plan& plan, const BumpPlan& bumps) const;
   // The request ledger and events (dynamic_ledger.cpp).
   enum class RequestKind { set, append, modify, remove };
-  enum class Await { nothing, regeneration, remainder };  ///< what an open request waits for
+  /// What an open request waits for; `extension`: the plan extend_plan made for it going live.
+  enum class Await { nothing, regeneration, remainder, extension };
   /// Numbers an accepted request, emits request_accepted, supersedes what it replaces, and keeps it
   /// open unless it awaits nothing (then the caller closes it at once with fly_now).
   std::uint64_t open_request(RequestKind kind, WaypointId waypoint, double now,

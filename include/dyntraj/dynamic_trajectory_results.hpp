@@ -45,13 +45,15 @@ struct WaypointTime {
 
 struct DynamicTrajectoryStats {
   std::uint64_t modifiers_added = 0;
-  std::uint64_t regenerations = 0;       ///< computations finished (also the discarded ones)
-  std::uint64_t swaps = 0;               ///< regenerated trajectories that went live
-  std::uint64_t discarded = 0;           ///< results thrown away: overrun or made stale
-  std::uint64_t failed = 0;              ///< computations that threw or found no trajectory
-  std::uint64_t retries = 0;             ///< failed or overrun regenerations tried again
-  std::uint64_t deferred = 0;            ///< regenerations held back (tuning.regeneration_hold)
-  std::uint64_t fallbacks = 0;           ///< requests flown by a modifier after all
+  std::uint64_t regenerations = 0;  ///< computations finished (also the discarded ones)
+  std::uint64_t swaps = 0;          ///< regenerated trajectories that went live
+  std::uint64_t discarded = 0;      ///< results thrown away: overrun or made stale
+  std::uint64_t failed = 0;         ///< computations that threw or found no trajectory
+  std::uint64_t retries = 0;        ///< failed or overrun regenerations tried again
+  std::uint64_t deferred = 0;       ///< regenerations held back (tuning.regeneration_hold)
+  std::uint64_t fallbacks = 0;      ///< requests flown by a modifier after all
+  /// plans extended from the end at rest for appended waypoints regenerations could not add
+  std::uint64_t extensions = 0;
   std::uint64_t changes_dropped = 0;     ///< requests ended by change_dropped
   std::uint64_t rejected = 0;            ///< modifications rejected
   std::uint64_t modifiers_widened = 0;   ///< bump modifications whose window was widened

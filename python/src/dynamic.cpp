@@ -201,6 +201,7 @@ py::dict stats_dict(const DynamicTrajectoryStats& s) {
   d["retries"] = s.retries;
   d["deferred"] = s.deferred;
   d["fallbacks"] = s.fallbacks;
+  d["extensions"] = s.extensions;
   d["changes_dropped"] = s.changes_dropped;
   d["events_lost"] = s.events_lost;
   d["last_failure"] = s.last_failure;
@@ -220,6 +221,7 @@ py::dict event_dict(const DynamicEvent& e) {
     case EventKind::swap:
     case EventKind::waypoint_passed:
     case EventKind::regeneration_finished:
+    case EventKind::plan_extended:
       d["at"] = e.at;
       break;
     default:

@@ -277,7 +277,8 @@ OrderedJson event_json(const DynamicEvent& e) {
   if (e.regeneration != 0) j["regeneration"] = e.regeneration;
   if (e.waypoint >= 0) j["waypoint"] = e.waypoint;
   if (e.kind == EventKind::modifier_added || e.kind == EventKind::swap ||
-      e.kind == EventKind::waypoint_passed || e.kind == EventKind::regeneration_finished)
+      e.kind == EventKind::waypoint_passed || e.kind == EventKind::regeneration_finished ||
+      e.kind == EventKind::plan_extended)
     j["at"] = e.at;
   if (e.kind == EventKind::modifier_added || e.kind == EventKind::waypoint_passed ||
       e.kind == EventKind::change_dropped)
