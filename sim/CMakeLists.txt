@@ -1,8 +1,8 @@
 # The race simulator behind `dyntraj race`: a quadrotor rigid-body model, its SE(3) controller, the
-# gate track, one race flown on a DynamicTrajectory, the sweep and its outputs. One static library,
-# dyntraj_sim, on the core library only (no JSON, no Google Benchmark).
-add_library(dyntraj_sim STATIC vehicle.cpp controller.cpp track.cpp heading.cpp camera.cpp race.cpp sweep.cpp
-            output.cpp results_tables.cpp)
+# gate track, the racer's perception, one race flown on a DynamicTrajectory, the sweep and its
+# outputs. One static library, dyntraj_sim, on the core library only (no JSON, no Google Benchmark).
+add_library(dyntraj_sim STATIC vehicle.cpp controller.cpp track.cpp heading.cpp camera.cpp
+            perception.cpp race.cpp race_check.cpp sweep.cpp output.cpp results_tables.cpp)
 add_library(dyntraj::sim ALIAS dyntraj_sim)
 target_include_directories(dyntraj_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(dyntraj_sim PUBLIC dyntraj::dyntraj Eigen3::Eigen Threads::Threads)

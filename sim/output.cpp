@@ -127,7 +127,8 @@ std::vector<double> lap_time_vs_ideal(std::span<const RaceResult> results) {
   const auto same_problem = [](const RaceConfig& a, const RaceConfig& b) {
     return a.speed_limit == b.speed_limit && a.seed == b.seed && a.modifier == b.modifier &&
            a.gate_speed == b.gate_speed && a.perception_noise == b.perception_noise &&
-           a.laps == b.laps && a.heading == b.heading && a.constant_yaw == b.constant_yaw;
+           a.perception == b.perception && a.laps == b.laps && a.heading == b.heading &&
+           a.constant_yaw == b.constant_yaw;
   };
   std::vector<double> ratios(results.size(), 0.0);
   for (std::size_t i = 0; i < results.size(); ++i) {
@@ -148,6 +149,14 @@ void write_run(const RaceResult& r, const std::filesystem::path& dir, bool logs)
   write_text(dir / "summary.json", summary_json(r) + "\n");
 
   const RaceConfig& c = r.config;
+  const PerceptionModel& p = c.perception;
+  double worst_estimate = 0.0, estimate_sum = 0.0;
+  for (const GateOutcome& g : r.gates) {
+    worst_estimate = std::max(worst_estimate, g.estimate_error);
+    estimate_sum += g.estimate_error;
+  }
+  const double mean_estimate =
+      r.gates.empty() ? 0.0 : estimate_sum / static_cast<double>(r.gates.size());
   std::ostringstream d;
   d << "{\n  \"summary\": " << summary_json(r)
     << ",\n  \"end_reason\": " << json_string(r.end_reason)
@@ -169,7 +178,18 @@ void write_run(const RaceResult& r, const std::filesystem::path& dir, bool logs)
             : format_number(c.ideal ? 1e-6 : c.nominal_computation_time))
     << ",\n  \"perception\": {\"rate\": " << format_number(c.perception_rate)
     << ", \"threshold\": " << format_number(c.perception_threshold)
-    << ", \"noise\": " << format_number(c.perception_noise) << "}"
+    << ", \"noise\": " << format_number(c.perception_noise)
+    << ", \"latency\": " << format_number(c.perception_latency)
+    << ", \"map_error\": " << format_number(p.map_error)
+    << ", \"range\": " << optional_number(p.range)
+    << ", \"field_of_view\": " << format_number(p.field_of_view)
+    << ", \"min_distance\": " << format_number(p.min_distance)
+    << ", \"dropout\": " << format_number(p.dropout)
+    << ", \"estimator\": " << json_string(estimator_name(p.estimator))
+    << ", \"observations\": " << r.observations
+    << ", \"observations_dropped\": " << r.observations_dropped
+    << ", \"max_estimate_error\": " << format_number(worst_estimate)
+    << ", \"mean_estimate_error\": " << format_number(mean_estimate) << "}"
     << ",\n  \"gate_speed\": " << format_number(c.gate_speed)
     << ",\n  \"modifier\": " << json_string(to_string(c.modifier))
     << ",\n  \"reference\": {\"max_acceleration\": " << format_number(r.max_reference_acceleration)
@@ -192,13 +212,15 @@ void write_run(const RaceResult& r, const std::filesystem::path& dir, bool logs)
   write_text(dir / "details.json", d.str());
 
   std::ostringstream gates;
-  gates << "instance,gate,lap,dynamic,result,time,lateral,vertical,speed\n";
+  gates << "instance,gate,lap,dynamic,result,time,lateral,vertical,speed,observations,"
+           "estimate_error,map_error\n";
   for (const GateOutcome& g : r.gates)
     gates << g.instance << ',' << g.gate << ',' << g.lap << ','
           << (r.track.gates[static_cast<std::size_t>(g.gate)].dynamic ? 1 : 0) << ','
           << crossing_name(g.result) << ',' << format_number(g.time) << ','
           << format_number(g.lateral) << ',' << format_number(g.vertical) << ','
-          << format_number(g.speed) << '\n';
+          << format_number(g.speed) << ',' << g.observations << ','
+          << format_number(g.estimate_error) << ',' << format_number(g.map_error) << '\n';
   write_text(dir / "gates.csv", gates.str());
   if (!logs) return;
 
@@ -312,11 +334,13 @@ std::string results_csv(std::span<const RaceResult> results) {
          "switch_on_jump_velocity,max_waypoint_miss,mean_waypoint_miss,modifiers_widened,"
          "modifiers_scaled,rejected,modifiers_reshaped,carried_over,scenario,gate_speed,"
          "perception_noise,laps_completed,mean_lap_time,lap_time_vs_ideal,worst_gate_offset,"
-         "crashed,heading,worst_camera_angle_deg,mean_camera_angle_deg\n";
+         "crashed,heading,worst_camera_angle_deg,mean_camera_angle_deg,map_error,field_of_view,"
+         "range,dropout,estimator\n";
   const std::vector<double> ratios = lap_time_vs_ideal(results);
   for (std::size_t k = 0; k < results.size(); ++k) {
     const RaceResult& r = results[k];
     const RaceConfig& c = r.config;
+    const PerceptionModel& p = c.perception;
     out << format_number(c.speed_limit) << ',' << format_number(c.ideal ? 0.0 : c.delay) << ','
         << strategy_name(c) << ',' << c.seed << ',' << format_number(r.max_reference_speed) << ','
         << format_number(r.mean_reference_speed) << ',' << format_number(r.max_speed) << ','
@@ -333,7 +357,10 @@ std::string results_csv(std::span<const RaceResult> results) {
         << format_number(mean_lap_time(r)) << ',' << format_number(ratios[k]) << ','
         << format_number(r.worst_gate_offset) << ',' << (r.crashed ? 1 : 0) << ','
         << heading_name(c.heading) << ',' << format_number(degrees(r.worst_camera_angle)) << ','
-        << format_number(degrees(r.mean_camera_angle)) << '\n';
+        << format_number(degrees(r.mean_camera_angle)) << ',' << format_number(p.map_error) << ','
+        << format_number(p.field_of_view) << ','
+        << (p.range && std::isfinite(*p.range) ? format_number(*p.range) : std::string("inf"))
+        << ',' << format_number(p.dropout) << ',' << estimator_name(p.estimator) << '\n';
   }
   return out.str();
 }

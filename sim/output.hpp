@@ -29,17 +29,20 @@ namespace dyntraj::race {
 [[nodiscard]] double degrees(double radians) noexcept;
 
 /// Writes into `dir` (created if needed): summary.json, details.json (planner statistics, why the
-/// race ended), gates.csv (one row per gate instance); with `logs` also trajectory.csv (vehicle and
+/// race ended, perception's counts), gates.csv (one row per gate instance, with what perception
+/// knew of it when it was resolved); with `logs` also trajectory.csv (vehicle and
 /// reference at the log rate), events.csv (every planner call), swaps.csv and gate_motion.csv (the
 /// gates' centres at 10 Hz). Throws std::runtime_error when a file cannot be written.
 void write_run(const RaceResult& result, const std::filesystem::path& dir, bool logs);
 
-/// One row per run, the summary's keys as columns.
+/// One row per run, the summary's keys as columns, the perception model's last (range "inf":
+/// unlimited).
 [[nodiscard]] std::string results_csv(std::span<const RaceResult> results);
 /// Mean lap time of a run that completed every lap [s]; 0 otherwise.
 [[nodiscard]] double mean_lap_time(const RaceResult& result);
 /// Per run, its mean lap time over that of the `ideal` run on the same problem (speed limit,
-/// seed, modifier kind, gate speed, noise, laps, heading) in `results`; 0 where either is missing.
+/// seed, modifier kind, gate speed, noise, perception model, laps, heading) in `results`; 0 where
+/// either is missing.
 [[nodiscard]] std::vector<double> lap_time_vs_ideal(std::span<const RaceResult> results);
 /// The paper's layout: one table per delay, a row per speed limit, a column per strategy; each cell
 /// the mean success over seeds (minimum in brackets) and the mean top speed.

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <random>
 #include <string>
 #include <utility>
@@ -59,37 +58,8 @@ ModifierKind parse_modifier(std::string_view text, std::string_view field) {
 
 namespace {
 
-void require(bool ok, std::string_view field, std::string_view what) {
-  if (!ok) throw InvalidInput(std::string(field) + " " + std::string(what));
-}
-
 /// An ideal planner's computation: small enough that T_security and the swap delay vanish.
 constexpr double kInstantComputation = 1e-6;
-
-constexpr double kMaxArenaCoordinate = 1e4;  ///< [m] the scenario files' coordinate range
-
-std::string number_text(double x) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%g", x);
-  return text;
-}
-
-/// Throws InvalidInput naming arena.min[k] / arena.max[k] unless `point` (called `what`) is inside
-/// the arena.
-void require_inside(const Arena& arena, const Eigen::Vector3d& point, const std::string& what) {
-  static constexpr const char* kAxis[] = {"x", "y", "z"};
-  for (int k = 0; k < 3; ++k) {
-    const std::string index = "[" + std::to_string(k) + "]";
-    if (arena.min[k] && point[k] < *arena.min[k])
-      throw InvalidInput("arena.min" + index + ": " + what + " is at " + kAxis[k] + " = " +
-                         number_text(point[k]) + " m, below the arena's " +
-                         number_text(*arena.min[k]) + " m");
-    if (arena.max[k] && point[k] > *arena.max[k])
-      throw InvalidInput("arena.max" + index + ": " + what + " is at " + kAxis[k] + " = " +
-                         number_text(point[k]) + " m, above the arena's " +
-                         number_text(*arena.max[k]) + " m");
-  }
-}
 
 }  // namespace
 
@@ -115,110 +85,6 @@ DynamicLimits planner_limits(const RaceConfig& config) {
   limits.position_min = arena.min;
   limits.position_max = arena.max;
   return limits;
-}
-
-void check_config(const RaceConfig& c) {
-  const auto positive = [](double x) { return std::isfinite(x) && x > 0.0; };
-  const auto non_negative = [](double x) { return std::isfinite(x) && x >= 0.0; };
-  require(positive(c.speed_limit), "speed_limit", "must be a finite number > 0");
-  require(positive(c.acceleration_limit), "acceleration_limit", "must be a finite number > 0");
-  require(non_negative(c.delay), "delay", "must be a finite number >= 0");
-  require(c.laps >= 1 && c.laps <= 100, "laps", "must be between 1 and 100");
-  require(positive(c.nominal_computation_time), "nominal_computation_time", "must be > 0");
-  require(non_negative(c.gate_speed) && c.gate_speed <= 10.0, "gate_speed",
-          "must be in [0, 10] m/s");
-  require(positive(c.perception_rate), "perception_rate", "must be > 0");
-  require(non_negative(c.perception_threshold), "perception_threshold", "must be >= 0");
-  require(non_negative(c.perception_noise), "perception_noise", "must be >= 0");
-  require(non_negative(c.hold_time), "hold_time", "must be >= 0");
-  require(c.aggressiveness >= 0.0 && c.aggressiveness <= 1.0, "aggressiveness",
-          "must be in [0, 1]");
-  require(non_negative(c.state_noise_position), "state_noise_position", "must be >= 0");
-  require(non_negative(c.state_noise_velocity), "state_noise_velocity", "must be >= 0");
-  require(positive(c.physics_rate) && c.physics_rate >= 500.0, "physics_rate", "must be >= 500 Hz");
-  require(positive(c.control_rate) && c.control_rate <= c.physics_rate, "control_rate",
-          "must be > 0 and <= physics_rate");
-  require(non_negative(c.log_rate), "log_rate", "must be >= 0");
-  double opening = 1.5;  // the stadium's
-  if (c.track) {
-    require(!c.track->gates.empty(), "track.gates", "must hold at least one gate");
-    opening = c.track->gates.front().opening;
-    for (const Gate& g : c.track->gates) {
-      require(g.nominal_centre.allFinite(), "track.gates[].position", "must be finite");
-      require(std::abs(g.normal.norm() - 1.0) < 1e-9, "track.gates[].normal",
-              "must be a unit vector");
-      require(positive(g.opening), "track.gates[].size", "must be > 0");
-      require(!g.dynamic || (positive(g.amplitude) && non_negative(g.speed) && g.speed <= 10.0 &&
-                             std::isfinite(g.phase)),
-              "track.gates[].motion", "needs amplitude > 0, speed in [0, 10] m/s, a finite phase");
-      opening = std::min(opening, g.opening);
-    }
-    require(c.track->start.allFinite() && c.track->finish.allFinite(), "track.start",
-            "must be finite");
-  }
-  require(positive(c.body_radius) && c.body_radius < 0.5 * opening, "body_radius",
-          "must be > 0 and smaller than half the gate opening");
-  require(non_negative(c.perception_latency), "perception_latency", "must be >= 0");
-  require(positive(c.crash_distance), "crash_distance", "must be > 0");
-  require(std::abs(c.constant_yaw) <= 100.0, "heading.yaw",
-          "must be a finite number within [-100, 100] rad");
-  require(non_negative(c.camera_min_distance), "camera_min_distance", "must be >= 0");
-
-  // The vehicle limits: hover (thrust g) must lie strictly inside the thrust range.
-  const double g = c.vehicle.gravity;
-  if (c.thrust_min_limit)
-    require(non_negative(*c.thrust_min_limit) && *c.thrust_min_limit < g, "limits.thrust_min",
-            "must be >= 0 and below gravity (" + number_text(g) + " m/s²)");
-  else
-    require(c.vehicle.min_thrust_to_weight + kIdleThrustHeadroom < 1.0,
-            "vehicle.min_thrust_to_weight",
-            "plus the idle-thrust headroom (" + number_text(kIdleThrustHeadroom) +
-                ") must stay below 1: the planner's thrust_min would not let it hover");
-  if (c.thrust_max_limit)
-    require(std::isfinite(*c.thrust_max_limit) && *c.thrust_max_limit > g, "limits.thrust_max",
-            "must be a finite number above gravity (" + number_text(g) + " m/s²)");
-  else
-    require((1.0 - kThrustHeadroom) * c.vehicle.thrust_to_weight > 1.0, "vehicle.thrust_to_weight",
-            "must exceed " + number_text(1.0 / (1.0 - kThrustHeadroom)) + ": the planner keeps " +
-                number_text(100.0 * kThrustHeadroom) +
-                " % of the thrust for the controller and needs the rest above hover");
-  if (c.body_rate_limit)
-    require(positive(*c.body_rate_limit), "limits.body_rate", "must be a finite number > 0");
-  else
-    require(positive(c.vehicle.max_body_rate.x()) && positive(c.vehicle.max_body_rate.y()),
-            "vehicle.max_body_rate", "must be finite and > 0");
-  const DynamicLimits limits = planner_limits(c);
-  require(*limits.thrust_min < *limits.thrust_max, "limits.thrust_min",
-          "must be below limits.thrust_max");
-
-  // The arena: a valid box holding the start, the finish and every gate's whole motion.
-  const Arena arena = c.arena.value_or(default_arena(c.body_radius));
-  for (int k = 0; k < 3; ++k) {
-    const std::string index = "[" + std::to_string(k) + "]";
-    const auto& low = arena.min[k];
-    const auto& high = arena.max[k];
-    require(!low || (std::isfinite(*low) && std::abs(*low) <= kMaxArenaCoordinate),
-            "arena.min" + index, "must be a finite number within ±1e4 m or null");
-    require(!high || (std::isfinite(*high) && std::abs(*high) <= kMaxArenaCoordinate),
-            "arena.max" + index, "must be a finite number within ±1e4 m or null");
-    require(!low || !high || *low < *high, "arena.min" + index,
-            "(" + number_text(low.value_or(0.0)) + " m) must be below arena.max" + index + " (" +
-                number_text(high.value_or(0.0)) + " m)");
-  }
-  const Track track = race_track(c);
-  require_inside(arena, track.start, "the start");
-  require_inside(arena, track.finish, "the finish");
-  for (std::size_t i = 0; i < track.gates.size(); ++i) {
-    const Gate& gate = track.gates[i];
-    const std::string name = "gate " + std::to_string(i);
-    if (!gate.dynamic) {
-      require_inside(arena, gate.nominal_centre, name);
-      continue;
-    }
-    const Eigen::Vector3d axis = gate.axis.value_or(gate.lateral());
-    require_inside(arena, gate.nominal_centre - gate.amplitude * axis, name + " (its motion)");
-    require_inside(arena, gate.nominal_centre + gate.amplitude * axis, name + " (its motion)");
-  }
 }
 
 DynamicTrajectoryOptions planner_options(const RaceConfig& config) {
@@ -308,11 +174,16 @@ RaceResult run_race(const RaceConfig& config) {
     return Eigen::Vector3d(sigma * normal(rng), sigma * normal(rng), sigma * normal(rng));
   };
 
-  // All 24 gate centres (as seen at t = 0) and the finish point, set at the start.
+  // Every gate instance at its map centre (the true ones at t = 0 unless the map has an error)
+  // and the finish point, set at the start.
+  const std::size_t gates = track.gates.size();
+  GatePerception perception(track, config.perception, config.perception_noise,
+                            config.perception_latency, config.seed);
+  std::vector<Eigen::Vector3d> tick_noise(gates);
   std::vector<Eigen::Vector3d> last_sent(static_cast<std::size_t>(instances));
   std::vector<Waypoint> waypoints;
   for (int k = 0; k < instances; ++k) {
-    last_sent[static_cast<std::size_t>(k)] = track.gate_of(k).centre(0.0);
+    last_sent[static_cast<std::size_t>(k)] = perception.map()[static_cast<std::size_t>(k) % gates];
     Waypoint w;
     w.id = k;
     w.position = last_sent[static_cast<std::size_t>(k)];
@@ -379,8 +250,17 @@ RaceResult run_race(const RaceConfig& config) {
     return Eigen::Vector3d(before->second + f * (after->second - before->second));
   };
 
+  // What perception knew of instance k's gate at time t.
+  const auto note_estimate = [&](int k, double t) {
+    GateOutcome& g = result.gates[static_cast<std::size_t>(k)];
+    const auto gate = static_cast<std::size_t>(g.gate);
+    g.observations = perception.estimate(gate).observations();
+    g.estimate_error = (perception.estimate(gate).at(t) - track.gates[gate].centre(t)).norm();
+    g.map_error = (perception.map()[gate] - track.gates[gate].centre(0.0)).norm();
+  };
   const auto resolve = [&](int k, Crossing crossing, double t, const CrossingResult& c) {
     GateOutcome& g = result.gates[static_cast<std::size_t>(k)];
+    note_estimate(k, t);
     g.result = crossing;
     g.time = t;
     g.lateral = c.lateral;
@@ -402,22 +282,23 @@ RaceResult run_race(const RaceConfig& config) {
     const double t = static_cast<double>(i) * dt;
     if (i % control_every == 0) {
       trajectory.set_time(t);
-      // Perception at its own rate: every gate's centre, re-sent for each not yet passed instance
-      // (this lap and later ones) that moved more than the threshold from what was last sent.
+      // Perception at its own rate: the gates the camera sees are observed (noise drawn for every
+      // gate), and each gate's estimate is re-sent for each not yet passed instance (this lap and
+      // later ones) it moved more than the threshold away from.
       const auto tick = static_cast<std::int64_t>(std::floor(t * config.perception_rate));
       if (tick != perception_tick) {
         perception_tick = tick;
         refresh_active();
-        for (std::size_t g = 0; g < track.gates.size(); ++g) {
-          const Eigen::Vector3d seen = track.gates[g].centre(t - config.perception_latency) +
-                                       noise(perception_rng, config.perception_noise);
-          for (int k = static_cast<int>(g); k < instances;
-               k += static_cast<int>(track.gates.size())) {
+        for (Eigen::Vector3d& n : tick_noise) n = noise(perception_rng, config.perception_noise);
+        perception.tick(t, state.position, state.attitude, tick_noise);
+        for (std::size_t g = 0; g < gates; ++g) {
+          const Eigen::Vector3d estimated = perception.estimate(g).at(t);
+          for (int k = static_cast<int>(g); k < instances; k += static_cast<int>(gates)) {
             if (!active[static_cast<std::size_t>(k)]) continue;
             Eigen::Vector3d& sent = last_sent[static_cast<std::size_t>(k)];
-            if ((seen - sent).norm() <= config.perception_threshold) continue;
+            if ((estimated - sent).norm() <= config.perception_threshold) continue;
             const State before = trajectory.preview(t);
-            const ModificationResult r = trajectory.modify_waypoint(k, seen);
+            const ModificationResult r = trajectory.modify_waypoint(k, estimated);
             if (r.outcome == ModificationOutcome::modifier) {
               const State after = trajectory.preview(t);
               result.switch_on_jump_position = std::max(result.switch_on_jump_position,
@@ -425,10 +306,10 @@ RaceResult run_race(const RaceConfig& config) {
               result.switch_on_jump_velocity = std::max(result.switch_on_jump_velocity,
                                                         (after.velocity - before.velocity).norm());
             }
-            record(k, r, seen);
+            record(k, r, estimated);
             if (r.accepted()) {
-              target[static_cast<std::size_t>(k)] = seen;
-              sent = seen;
+              target[static_cast<std::size_t>(k)] = estimated;
+              sent = estimated;
             }
           }
         }
@@ -506,6 +387,11 @@ RaceResult run_race(const RaceConfig& config) {
     }
   }
   // Gates never reached count as missed (result stays `none` to tell them apart in the logs).
+  for (int k = next_gate; k < instances; ++k) note_estimate(k, result.time_elapsed);
+  result.observations = perception.observations();
+  result.observations_dropped = perception.dropped();
+  for (std::size_t g = 0; g < gates; ++g)
+    result.gate_observations.push_back(perception.estimate(g).observations());
   if (speed_samples > 0) {
     result.mean_speed = speed_sum / static_cast<double>(speed_samples);
     result.mean_reference_speed = reference_speed_sum / static_cast<double>(speed_samples);

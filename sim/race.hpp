@@ -13,6 +13,7 @@
 #include "controller.hpp"
 #include "dyntraj/dynamic_trajectory.hpp"
 #include "heading.hpp"
+#include "perception.hpp"
 #include "track.hpp"
 #include "vehicle.hpp"
 
@@ -79,7 +80,7 @@ struct RaceConfig {
   bool ideal = false;  ///< the `ideal` strategy: policy regenerate_only, no delay, instant planning
   /// options.modifier_kind: the paper's Gaussian or the compact, limit-aware bump.
   ModifierKind modifier = ModifierKind::bump;
-  std::uint64_t seed = 1;  ///< gate phases and noise
+  std::uint64_t seed = 1;  ///< gate phases, noise, the map and dropout
   /// The track; empty = the built-in stadium (make_stadium_track), whose moving gates slide at
   /// `gate_speed`. A given track keeps its gates' own speeds (set_gate_speed changes them).
   std::optional<Track> track;
@@ -93,9 +94,11 @@ struct RaceConfig {
   /// arrive inside the security zone matter: what LGMs are for (docs/race.md).
   double gate_speed = 0.1;
   double perception_rate = 30.0;       ///< [Hz]
-  double perception_threshold = 0.15;  ///< a gate is re-sent when it moved more than this [m]
+  double perception_threshold = 0.15;  ///< a gate's estimate is re-sent when it moved this far [m]
   double perception_noise = 0.0;       ///< σ of the Gaussian noise on observed centres [m]
   double perception_latency = 0.0;  ///< observations show the gates as they were this long ago [s]
+  /// The map, the camera's range and field of view, dropout and the gate estimator.
+  PerceptionModel perception;
   /// [s] The planner's DynamicTrajectoryTuning::regeneration_hold (the library defers a
   /// regeneration that would restart just before a waypoint).
   double hold_time = 0.6;
@@ -135,9 +138,15 @@ struct GateOutcome {
   double lateral = 0.0;   ///< [m] crossing point offset from the gate's centre at that time
   double vertical = 0.0;  ///< [m]
   double speed = 0.0;     ///< [m/s] at the crossing
+  /// Observations of its gate until `time` (earlier laps' included).
+  std::int64_t observations = 0;
+  /// [m] ‖estimate − true centre‖ of its gate at `time` (never reached: at the race's end).
+  double estimate_error = 0.0;
+  /// [m] ‖map − true centre at t = 0‖ of its gate.
+  double map_error = 0.0;
 };
 
-/// One observation perception sent to the planner (a modify_waypoint call) and its result.
+/// One gate estimate perception sent to the planner (a modify_waypoint call) and its result.
 struct Send {
   double time = 0.0;
   WaypointId id = 0;
@@ -192,6 +201,10 @@ struct RaceResult {
   int waypoints_passed = 0;
   double initial_duration = 0.0;  ///< [s] of the first trajectory, to the finish point
   std::size_t modify_calls = 0;   ///< modify_waypoint calls made by perception
+  /// Observations perception made (one gate, one tick) and those lost to dropout.
+  std::int64_t observations = 0;
+  std::int64_t observations_dropped = 0;
+  std::vector<std::int64_t> gate_observations;  ///< per gate of the track, over the race
   /// [s] Duration of each lap the vehicle completed: from the previous lap's last gate (the start
   /// for the first) to this lap's last gate, whether its gates were passed or missed.
   std::vector<double> lap_times;

@@ -282,11 +282,13 @@ std::string heading_table(std::span<const RaceResult> results) {
 }  // namespace
 
 std::string results_markdown(std::span<const RaceResult> results) {
-  // One block per modifier kind, difficulty (gate speed, perception noise) and heading.
-  using Block = std::tuple<int, double, double, int, double>;
+  // One block per modifier kind, difficulty (gate speed, perception noise), heading and
+  // perception (map error, field of view).
+  using Block = std::tuple<int, double, double, int, double, double, double>;
   const auto block_of = [](const RaceConfig& c) {
-    return Block{static_cast<int>(c.modifier), c.gate_speed, c.perception_noise,
-                 static_cast<int>(c.heading), c.constant_yaw};
+    const PerceptionModel& p = c.perception;
+    return Block(static_cast<int>(c.modifier), c.gate_speed, c.perception_noise,
+                 static_cast<int>(c.heading), c.constant_yaw, p.map_error, p.field_of_view);
   };
   std::vector<Block> blocks;
   for (const RaceResult& r : results)
@@ -294,12 +296,14 @@ std::string results_markdown(std::span<const RaceResult> results) {
         std::find(blocks.begin(), blocks.end(), b) == blocks.end())
       blocks.push_back(b);
   std::sort(blocks.begin(), blocks.end());
-  if (blocks.empty()) blocks.emplace_back(0, 0.0, 0.0, 0, 0.0);
-  bool difficulty = false, headings = false;
+  if (blocks.empty()) blocks.emplace_back(0, 0.0, 0.0, 0, 0.0, 0.0, 360.0);
+  bool difficulty = false, headings = false, perception = false;
   for (const Block& b : blocks) {
     difficulty = difficulty || std::get<1>(b) != std::get<1>(blocks.front()) ||
                  std::get<2>(b) != std::get<2>(blocks.front());
     headings = headings || std::get<3>(b) != 0 || std::get<4>(b) != 0.0;
+    perception = perception || std::get<5>(b) != std::get<5>(blocks.front()) ||
+                 std::get<6>(b) != std::get<6>(blocks.front());
   }
   std::ostringstream out;
   out << "Scenario: " << (results.empty() ? std::string("stadium") : results.front().track.name)
@@ -316,6 +320,9 @@ std::string results_markdown(std::span<const RaceResult> results) {
             << format_number(std::get<2>(block)) << " m";
       if (headings)
         out << ", heading " << heading_name(static_cast<HeadingPolicy>(std::get<3>(block)));
+      if (perception)
+        out << ", map error " << format_number(std::get<5>(block)) << " m, field of view "
+            << format_number(std::get<6>(block)) << "°";
       out << "\n\n";
     }
     out << success_tables(of_block) << '\n'

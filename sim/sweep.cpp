@@ -21,31 +21,41 @@ std::vector<RaceConfig> sweep_runs(const SweepConfig& sweep) {
   const std::vector<double> noises = sweep.perception_noises.empty()
                                          ? std::vector<double>{sweep.base.perception_noise}
                                          : sweep.perception_noises;
+  const std::vector<double> map_errors = sweep.map_errors.empty()
+                                             ? std::vector<double>{sweep.base.perception.map_error}
+                                             : sweep.map_errors;
+  const std::vector<double> fields_of_view =
+      sweep.fields_of_view.empty() ? std::vector<double>{sweep.base.perception.field_of_view}
+                                   : sweep.fields_of_view;
   const std::vector<HeadingPolicy> headings =
       sweep.headings.empty() ? std::vector<HeadingPolicy>{sweep.base.heading} : sweep.headings;
   for (HeadingPolicy heading : headings)
     for (ModifierKind modifier : sweep.modifiers)
       for (double gate_speed : gate_speeds)
         for (double noise : noises)
-          for (double speed : sweep.speed_limits)
-            for (std::size_t d = 0; d < sweep.delays.size(); ++d)
-              for (const std::string& strategy : sweep.strategies) {
-                RaceConfig planner = sweep.base;
-                set_strategy(planner, strategy, "strategies");
-                if (planner.ideal && d > 0) continue;
-                for (int s = 0; s < sweep.seeds; ++s) {
-                  RaceConfig c = planner;
-                  c.heading = heading;
-                  c.modifier = modifier;
-                  // Only a --gate-speeds grid overrides the track's own per-gate speeds.
-                  if (!sweep.gate_speeds.empty()) set_gate_speed(c, gate_speed);
-                  c.perception_noise = noise;
-                  c.speed_limit = speed;
-                  c.delay = planner.ideal ? 0.0 : sweep.delays[d];
-                  c.seed = sweep.first_seed + static_cast<std::uint64_t>(s);
-                  runs.push_back(c);
-                }
-              }
+          for (double map_error : map_errors)
+            for (double field_of_view : fields_of_view)
+              for (double speed : sweep.speed_limits)
+                for (std::size_t d = 0; d < sweep.delays.size(); ++d)
+                  for (const std::string& strategy : sweep.strategies) {
+                    RaceConfig planner = sweep.base;
+                    set_strategy(planner, strategy, "strategies");
+                    if (planner.ideal && d > 0) continue;
+                    for (int s = 0; s < sweep.seeds; ++s) {
+                      RaceConfig c = planner;
+                      c.heading = heading;
+                      c.modifier = modifier;
+                      // Only a --gate-speeds grid overrides the track's own per-gate speeds.
+                      if (!sweep.gate_speeds.empty()) set_gate_speed(c, gate_speed);
+                      c.perception_noise = noise;
+                      c.perception.map_error = map_error;
+                      c.perception.field_of_view = field_of_view;
+                      c.speed_limit = speed;
+                      c.delay = planner.ideal ? 0.0 : sweep.delays[d];
+                      c.seed = sweep.first_seed + static_cast<std::uint64_t>(s);
+                      runs.push_back(c);
+                    }
+                  }
   return runs;
 }
 
@@ -56,6 +66,9 @@ std::string run_name(const RaceConfig& c) {
   if (c.modifier != ModifierKind::bump) name << '_' << to_string(c.modifier);
   if (c.gate_speed != 0.1) name << "_g" << format_number(c.gate_speed);
   if (c.perception_noise != 0.0) name << "_n" << format_number(c.perception_noise);
+  if (c.perception.map_error != 0.0) name << "_m" << format_number(c.perception.map_error);
+  if (c.perception.field_of_view != 360.0)
+    name << "_fov" << format_number(c.perception.field_of_view);
   if (c.heading != HeadingPolicy::constant) name << '_' << heading_name(c.heading);
   return name.str();
 }

@@ -21,6 +21,10 @@ struct SweepConfig {
   /// base configuration's. Every run above once per value.
   std::vector<double> gate_speeds;
   std::vector<double> perception_noises;
+  /// Perception: σ of the map's error [m] and the camera's field of view [°]; empty = the base
+  /// configuration's (base.perception). Every run above once per value.
+  std::vector<double> map_errors;
+  std::vector<double> fields_of_view;
   /// Heading policies: every run above once per policy; empty = the base configuration's.
   std::vector<HeadingPolicy> headings;
   int seeds = 5;  ///< seeds first_seed .. first_seed + seeds − 1
@@ -29,9 +33,9 @@ struct SweepConfig {
   unsigned threads = 0;  ///< 0: std::thread::hardware_concurrency(), at least 1
 };
 
-/// The runs of a sweep, in a fixed order (heading, modifier, gate speed, noise, speed, delay,
-/// strategy, seed). `ideal` has no
-/// delay, so it is run once per speed and seed (with delay 0), not once per delay.
+/// The runs of a sweep, in a fixed order (heading, modifier, gate speed, noise, map error, field
+/// of view, speed, delay, strategy, seed). `ideal` has no delay, so it is run once per speed and
+/// seed (with delay 0), not once per delay.
 [[nodiscard]] std::vector<RaceConfig> sweep_runs(const SweepConfig& sweep);
 
 /// Runs every configuration on `threads` threads; results come back in the order of `runs`
@@ -52,7 +56,8 @@ struct SweepConfig {
 
 /// Folder name of one run inside a sweep's output: v10_d0.5_full_s1 (Gaussian modifiers, the
 /// paper's), v10_d0.5_full_s1_bump (bumps); _g0.5 / _n0.05 when the gate speed is not 0.1 m/s or
-/// the perception noise not 0; _velocity / _next-gate for those heading policies.
+/// the perception noise not 0; _m1.5 / _fov90 when the map error is not 0 or the field of view not
+/// 360°; _velocity / _next-gate for those heading policies.
 [[nodiscard]] std::string run_name(const RaceConfig& config);
 
 }  // namespace dyntraj::race

@@ -126,7 +126,9 @@ def race(scenario: Optional[_Path] = None, **options: Any) -> dict[str, Any]:
     ``perception_noise`` [m], ``hold_time`` [s], ``heading`` ('constant' | 'velocity' |
     'next-gate'), ``computation_time`` [s], ``measured_computation``; also ``minimize``,
     ``aggressiveness``, ``perception_rate`` [Hz], ``state_noise_position`` [m],
-    ``state_noise_velocity`` [m/s]. ``scenario``: a scenario file (e.g.
+    ``state_noise_velocity`` [m/s]; the perception model: ``map_error`` [m], ``range`` [m] (None:
+    unlimited), ``field_of_view`` [°], ``min_detection_distance`` [m], ``dropout``, ``estimator``
+    ('latest' | 'mean' | 'kalman'). ``scenario``: a scenario file (e.g.
     ``sim/scenarios/split-s.json``, keys in docs/cli.md); the keywords override it.
     Deterministic for the same keywords unless ``measured_computation=True``. The GIL is released
     while the race runs.

@@ -43,6 +43,12 @@ const char* const kRaceOptions[] = {
     "perception_rate",
     "threshold",
     "perception_noise",
+    "map_error",
+    "range",
+    "field_of_view",
+    "min_detection_distance",
+    "dropout",
+    "estimator",
     "hold_time",
     "heading",
     "state_noise_position",
@@ -103,6 +109,18 @@ RaceConfig race_config(const py::dict& options) {
       c.perception_threshold = to_double(value, name);
     else if (name == "perception_noise")
       c.perception_noise = to_double(value, name);
+    else if (name == "map_error")
+      c.perception.map_error = to_double(value, name);
+    else if (name == "range")
+      c.perception.range = to_optional_double(value, name);
+    else if (name == "field_of_view")
+      c.perception.field_of_view = to_double(value, name);
+    else if (name == "min_detection_distance")
+      c.perception.min_distance = to_double(value, name);
+    else if (name == "dropout")
+      c.perception.dropout = to_double(value, name);
+    else if (name == "estimator")
+      c.perception.estimator = race::parse_estimator(to_text(value, name), name);
     else if (name == "hold_time")
       c.hold_time = to_double(value, name);
     else if (name == "state_noise_position")
@@ -139,6 +157,15 @@ py::dict config_dict(const RaceConfig& c) {
   d["perception_rate"] = c.perception_rate;
   d["threshold"] = c.perception_threshold;
   d["perception_noise"] = c.perception_noise;
+  d["map_error"] = c.perception.map_error;
+  if (c.perception.range)
+    d["range"] = *c.perception.range;
+  else
+    d["range"] = py::none();
+  d["field_of_view"] = c.perception.field_of_view;
+  d["min_detection_distance"] = c.perception.min_distance;
+  d["dropout"] = c.perception.dropout;
+  d["estimator"] = std::string(race::estimator_name(c.perception.estimator));
   d["hold_time"] = c.hold_time;
   d["state_noise_position"] = c.state_noise_position;
   d["state_noise_velocity"] = c.state_noise_velocity;
@@ -187,6 +214,8 @@ py::dict row(const race::RaceResult& r) {
   d["swaps"] = r.stats.swaps;
   d["modifiers_added"] = r.stats.modifiers_added;
   d["rejected"] = r.stats.rejected;
+  d["observations"] = r.observations;
+  d["observations_dropped"] = r.observations_dropped;
   return d;
 }
 

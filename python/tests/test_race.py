@@ -20,7 +20,8 @@ SUMMARY_KEYS = ["speed_limit", "delay", "strategy", "seed", "max_reference_speed
 ROW_KEYS = SUMMARY_KEYS + ["modifier", "gate_speed", "perception_noise", "laps", "end_reason",
                            "max_tracking_error", "max_waypoint_miss", "mean_waypoint_miss",
                            "speed_overshoot", "acceleration_overshoot", "modify_calls",
-                           "regenerations", "swaps", "modifiers_added", "rejected"]
+                           "regenerations", "swaps", "modifiers_added", "rejected", "observations",
+                           "observations_dropped"]
 
 
 @pytest.fixture(scope="module")
@@ -186,3 +187,36 @@ def test_scenario_sweeps_grid_the_gate_speed_only_when_asked():
     assert fast == [dyntraj.race(scenario=scenario, speed=8, delay=0.5, strategy="full", laps=1,
                                  gate_speed=1.0, heading="velocity")]
     assert fast[0]["gate_speed"] == 1.0 and fast[0]["heading"] == "velocity"
+
+
+def test_the_perception_model_equals_the_clis(cli, tmp_path):
+    options = dict(map_error=0.2, range=25.0, field_of_view=120.0, min_detection_distance=0.5,
+                   dropout=0.1, estimator="kalman", perception_noise=0.05)
+    code, out, err = cli(["race", "--laps", "1", "--map-error", "0.2", "--range", "25",
+                          "--field-of-view", "120", "--min-detection-distance", "0.5", "--dropout",
+                          "0.1", "--estimator", "kalman", "--perception-noise", "0.05",
+                          "--no-plots", "--out", str(tmp_path)])
+    assert code == 0, err
+    expected = json.loads(out)
+    got = dyntraj.race(laps=1, **options)
+    assert_summary(got, expected)
+    details = json.loads((tmp_path / "details.json").read_text())["perception"]
+    assert got["observations"] == details["observations"] > 0
+    assert got["observations_dropped"] == details["observations_dropped"] > 0
+    config = dyntraj.race_config(**options)
+    assert dyntraj.race_config(**config) == config
+    assert dyntraj.race_config()["range"] is None and dyntraj.race_config()["estimator"] == "latest"
+    # Everything seen by default; a narrow camera sees less.
+    assert dyntraj.race(laps=1, field_of_view=60.0)["observations"] < dyntraj.race(laps=1)["observations"]
+
+
+def test_bad_perception_options_name_the_field():
+    for options, field in ((dict(dropout=1.0), "perception.dropout"),
+                           (dict(field_of_view=0.0), "perception.field_of_view"),
+                           (dict(map_error=11.0), "perception.map_error"),
+                           (dict(range=5.0, min_detection_distance=6.0), "perception.min_distance"),
+                           (dict(estimator="median"), "estimator")):
+        with pytest.raises(ValueError, match=field.replace(".", r"\.")):
+            dyntraj.race_config(**options)
+    with pytest.raises(TypeError):
+        dyntraj.race_config(estimator=1)

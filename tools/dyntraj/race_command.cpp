@@ -33,10 +33,13 @@ constexpr std::string_view kUsage =
     "dyntraj race [--scenario FILE] [--speed V] [--acceleration A] [--delay D] "
     "[--computation-time S] [--measured-computation] [--strategy full|regen-only|lgm-only|ideal] "
     "[--modifier gaussian|bump] [--seed N] [--laps N] [--gate-speed V] [--threshold M] "
-    "[--perception-noise M] [--hold-time S] [--heading constant|velocity|next-gate] "
+    "[--perception-noise M] [--map-error M] [--range M] [--field-of-view DEG] "
+    "[--min-detection-distance M] [--dropout P] [--estimator latest|mean|kalman] "
+    "[--hold-time S] [--heading constant|velocity|next-gate] "
     "[--minimize snap|jerk|acceleration] [--aggressiveness A] [--out DIR] "
     "[--no-plots] [--sweep] [--seeds N] [--speeds V,V] [--delays D,D] [--strategies NAME,NAME] "
-    "[--modifiers gaussian,bump] [--gate-speeds V,V] [--noises M,M] "
+    "[--modifiers gaussian,bump] [--gate-speeds V,V] [--noises M,M] [--map-errors M,M] "
+    "[--fields-of-view DEG,DEG] "
     "[--headings constant,velocity,next-gate] [--threads N]";
 
 double parse_double(std::string_view option, std::string_view text) {
@@ -79,6 +82,14 @@ std::vector<double> parse_list(std::string_view option, std::string_view text, d
   }
 }
 
+/// [°] A camera's full cone angle, in (0, 360].
+double parse_field_of_view(std::string_view option, std::string_view text) {
+  const double value = parse_number_in(option, text, 0.0, 360.0);
+  if (!(value > 0.0))
+    throw InvalidInput(std::string(option) + ": must be above 0, got " + std::string(text));
+  return value;
+}
+
 /// A comma-separated list of names, each passed through `parse_one`.
 template <typename Parse>
 void for_each_name(std::string_view text, Parse parse_one) {
@@ -101,6 +112,8 @@ struct Options {
   std::vector<double> speeds;                 ///< sweep: speed limits; empty = 5, 10, 15, 20 m/s
   std::vector<double> gate_speeds;            ///< sweep: empty = config.gate_speed only
   std::vector<double> noises;                 ///< sweep: empty = config.perception_noise only
+  std::vector<double> map_errors;             ///< sweep: empty = perception.map_error only
+  std::vector<double> fields_of_view;         ///< sweep: empty = perception.field_of_view only
   std::vector<double> delays;                 ///< sweep: empty = 0, 0.5, 1 s
   std::vector<std::string> strategies;        ///< sweep: empty = all four
   std::vector<race::HeadingPolicy> headings;  ///< sweep: empty = config.heading only
@@ -216,6 +229,28 @@ Options parse(std::span<const std::string_view> args) {
       race::set_gate_speed(o.config, parse_number_in(name, next(), 0.0, 10.0));
     else if (name == "--perception-noise")
       o.config.perception_noise = parse_number_in(name, next(), 0.0, 10.0);
+    else if (name == "--map-error")
+      o.config.perception.map_error = parse_number_in(name, next(), 0.0, 10.0);
+    else if (name == "--map-errors")
+      o.map_errors = parse_list(name, next(), 0.0, 10.0);
+    else if (name == "--range")
+      o.config.perception.range = parse_number_in(name, next(), 1e-3, 1e4);
+    else if (name == "--field-of-view")
+      o.config.perception.field_of_view = parse_field_of_view(name, next());
+    else if (name == "--fields-of-view") {
+      o.fields_of_view.clear();
+      for_each_name(next(), [&](std::string_view v) {
+        o.fields_of_view.push_back(parse_field_of_view(name, v));
+      });
+    } else if (name == "--min-detection-distance")
+      o.config.perception.min_distance = parse_number_in(name, next(), 0.0, 1e4);
+    else if (name == "--dropout") {
+      const std::string_view text = next();
+      o.config.perception.dropout = parse_number_in(name, text, 0.0, 1.0);
+      if (!(o.config.perception.dropout < 1.0))
+        throw InvalidInput("--dropout: must be below 1, got " + std::string(text));
+    } else if (name == "--estimator")
+      o.config.perception.estimator = race::parse_estimator(next(), name);
     else if (name == "--computation-time")
       o.config.nominal_computation_time = parse_number_in(name, next(), 1e-6, 100.0);
     else if (name == "--threads")
@@ -273,6 +308,8 @@ int run_sweep(const Options& o, std::ostream& out) {
   if (!o.speeds.empty()) sweep.speed_limits = o.speeds;
   sweep.gate_speeds = o.gate_speeds;
   sweep.perception_noises = o.noises;
+  sweep.map_errors = o.map_errors;
+  sweep.fields_of_view = o.fields_of_view;
   sweep.headings = o.headings;
   if (!o.delays.empty()) sweep.delays = o.delays;
   if (!o.strategies.empty()) sweep.strategies = o.strategies;

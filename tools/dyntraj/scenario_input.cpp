@@ -198,6 +198,46 @@ void parse_arena(const JsonField& field, RaceConfig& config) {
   config.arena = arena;
 }
 
+/// The perception section: rates, noise and threshold, the map, the camera and the estimator.
+void parse_perception(const JsonField& field, RaceConfig& config) {
+  field.expect_object({"rate", "noise", "latency", "threshold", "map_error", "range",
+                       "field_of_view", "min_distance", "dropout", "estimator"});
+  race::PerceptionModel& m = config.perception;
+  if (auto r = field.find("rate")) config.perception_rate = number_in(*r, 0.1, 1000.0);
+  if (auto n = field.find("noise")) config.perception_noise = number_in(*n, 0.0, 10.0);
+  if (auto l = field.find("latency")) config.perception_latency = number_in(*l, 0.0, 10.0);
+  if (auto t = field.find("threshold")) config.perception_threshold = number_in(*t, 0.0, 10.0);
+  if (auto e = field.find("map_error")) m.map_error = number_in(*e, 0.0, 10.0);
+  if (auto r = field.find("range")) {
+    if (r->value().is_null())
+      m.range.reset();
+    else
+      m.range = number_in(*r, 1e-3, 1e4);
+  }
+  if (auto f = field.find("field_of_view")) {
+    m.field_of_view = number_in(*f, 0.0, 360.0);
+    if (!(m.field_of_view > 0.0)) f->fail("must be above 0 degrees, got " + describe(f->value()));
+  }
+  if (auto d = field.find("min_distance")) {
+    m.min_distance = number_in(*d, 0.0, 1e4);
+    if (m.range && !(m.min_distance < *m.range))
+      d->fail("must be below perception.range (" + format_bound(*m.range) + " m), got " +
+              describe(d->value()));
+  }
+  if (auto d = field.find("dropout")) {
+    m.dropout = number_in(*d, 0.0, 1.0);
+    if (!(m.dropout < 1.0)) d->fail("must be below 1, got " + describe(d->value()));
+  }
+  if (auto e = field.find("estimator")) {
+    const std::string name = e->string();
+    try {
+      m.estimator = race::parse_estimator(name, "perception.estimator");
+    } catch (const InvalidInput&) {
+      e->fail("must be \"latest\", \"mean\" or \"kalman\", got " + describe(e->value()));
+    }
+  }
+}
+
 }  // namespace
 
 void apply_scenario(const Json& document, RaceConfig& result) {
@@ -210,13 +250,7 @@ void apply_scenario(const Json& document, RaceConfig& result) {
   if (auto v = root.find("vehicle")) parse_vehicle(*v, config);
   if (auto l = root.find("limits")) parse_limits(*l, config);
   if (auto a = root.find("arena")) parse_arena(*a, config);
-  if (auto p = root.find("perception")) {
-    p->expect_object({"rate", "noise", "latency", "threshold"});
-    if (auto r = p->find("rate")) config.perception_rate = number_in(*r, 0.1, 1000.0);
-    if (auto n = p->find("noise")) config.perception_noise = number_in(*n, 0.0, 10.0);
-    if (auto l = p->find("latency")) config.perception_latency = number_in(*l, 0.0, 10.0);
-    if (auto t = p->find("threshold")) config.perception_threshold = number_in(*t, 0.0, 10.0);
-  }
+  if (auto p = root.find("perception")) parse_perception(*p, config);
   if (auto c = root.find("computation")) {
     c->expect_object({"delay", "time"});
     if (auto d = c->find("delay")) config.delay = number_in(*d, 0.0, 100.0);
