@@ -12,10 +12,21 @@ namespace dyntraj {
 using detail::fixed_state_waypoint;
 
 bool DynamicTrajectory::extend_plan(double now, std::uint64_t covers, const std::string& why) {
-  if (plans_.empty()) return false;
-  // The waypoints after the last one a plan passes: appended, and not yet in any trajectory.
+  // A new list still waiting is dropped, and appends after it with it: nothing to extend.
+  const bool list_waiting = std::any_of(open_.begin(), open_.end(), [](const Request& r) {
+    return r.kind == RequestKind::set && r.await == Await::regeneration;
+  });
+  if (plans_.empty() || list_waiting) return false;
+  // The waypoints after the last one a plan passes, each appended by an open request (not part of
+  // a new list, which replaces the plan rather than extending it).
+  const auto appended = [&](WaypointId id) {
+    return std::any_of(open_.begin(), open_.end(), [&](const Request& r) {
+      return r.kind == RequestKind::append && r.await == Await::regeneration &&
+             std::find(r.appended.begin(), r.appended.end(), id) != r.appended.end();
+    });
+  };
   std::size_t first = active_.size();
-  while (first > 0 && !timed(active_[first - 1].id)) --first;
+  while (first > 0 && !timed(active_[first - 1].id) && appended(active_[first - 1].id)) --first;
   if (first == active_.size()) return false;
   const Plan& last = plans_.back();
   const detail::Composition& end = last.composition;

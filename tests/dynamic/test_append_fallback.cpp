@@ -143,9 +143,7 @@ TEST(AppendFallback, AppendsSurviveRegenerationsThatKeepFailing) {
 // The allocator as it is.
 TEST(AppendFallback, RandomSequencesNeverDropAnAppend) { expect_every_append_flown(0.0, 60); }
 
-// Every regeneration from a moving state fails: an append is flown after the current plan, which
-// ends at rest at its last waypoint, with an event saying so.
-TEST(AppendFallback, AppendAfterFailedRegenerationsExtendsThePlan) {
+DynamicTrajectoryOptions failing_from_motion() {
   DynamicTrajectoryOptions o;
   o.limits.velocity = 5.0;
   o.limits.acceleration = 5.0;
@@ -156,6 +154,39 @@ TEST(AppendFallback, AppendAfterFailedRegenerationsExtendsThePlan) {
       throw std::runtime_error("no timing from this moving state");
     return dyntraj::allocate_times(input, options);
   };
+  return o;
+}
+
+// A new list replaces the plan rather than extending it: when it cannot be flown it is dropped,
+// and so is an append made after it, with no extension.
+TEST(AppendFallback, ANewListThatFailsIsDroppedNotExtended) {
+  DynamicTrajectory traj(State{}, failing_from_motion());
+  traj.set_waypoints(std::vector<Waypoint>{{1, Vector3d(4, 0, 0)}, {2, Vector3d(8, 2, 0)}});
+  traj.set_time(0.5);
+  const auto list =
+      traj.set_waypoints(std::vector<Waypoint>{{5, Vector3d(3, 3, 0)}, {6, Vector3d(6, 5, 0)}});
+  const auto append = traj.append_waypoint({7, Vector3d(9, 6, 0)});
+  ASSERT_TRUE(list.accepted() && append.accepted());
+  std::vector<DynamicEvent> events;
+  for (double t = 0.5; t < 12.0; t += 0.01) {
+    traj.set_time(t);
+    for (DynamicEvent& e : traj.drain_events()) events.push_back(std::move(e));
+  }
+  const auto ended = [&](std::uint64_t request, EventKind kind) {
+    return std::any_of(events.begin(), events.end(), [&](const DynamicEvent& e) {
+      return e.request == request && e.kind == kind;
+    });
+  };
+  EXPECT_TRUE(ended(list.request_id, EventKind::change_dropped));
+  EXPECT_TRUE(ended(append.request_id, EventKind::change_dropped));
+  EXPECT_EQ(traj.stats().extensions, 0u);
+  for (const auto& w : traj.passed_waypoints()) EXPECT_LT(w.id, 5) << "flew a dropped waypoint";
+}
+
+// Every regeneration from a moving state fails: an append is flown after the current plan, which
+// ends at rest at its last waypoint, with an event saying so.
+TEST(AppendFallback, AppendAfterFailedRegenerationsExtendsThePlan) {
+  const DynamicTrajectoryOptions o = failing_from_motion();
   DynamicTrajectory traj(State{}, o);
   traj.set_waypoints(std::vector<Waypoint>{{1, Vector3d(4, 0, 0)}, {2, Vector3d(8, 2, 0)}});
   traj.set_time(0.5);
