@@ -134,8 +134,8 @@ void expect_every_append_flown(double failure_rate, int sequences) {
   EXPECT_EQ(flown, appends);
 }
 
-// Regenerations from the moving state that fail 70 % of the time: one in six requests sees every
-// attempt fail, and its appends are flown from the plan's end instead.
+// Regenerations from the moving state that fail 90 % of the time: more than half of the requests
+// see every attempt fail, and their appends are flown from the plan's end instead.
 TEST(AppendFallback, AppendsSurviveRegenerationsThatKeepFailing) {
   expect_every_append_flown(0.9, 60);
 }
